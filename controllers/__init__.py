@@ -1,0 +1,1 @@
+"""Controllers for the tether FMUs: spin-axis LQR, current MPC and baselines."""

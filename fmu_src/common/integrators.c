@@ -1,0 +1,205 @@
+/* Co-Simulation integrators. Dormand-Prince 5(4) with Hairer's PI step-size control; the
+ * stiff Rosenbrock method lives in rosenbrock.c. */
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "integrators.h"
+
+enum { MODEL_OK_ = 0, MODEL_DISCARD_ = 1, MODEL_ERROR_ = 2 };   /* as in model_api.h */
+
+/* Provided by rosenbrock.c when a model is built with it. */
+int ode_rosenbrock_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                             double t0, double t1, double *x, double *work, double *t_reached,
+                             char *message, size_t message_size) __attribute__((weak));
+
+size_t ode_work_size(int n)
+{
+    const size_t nn = (size_t)(n > 0 ? n : 1);
+    const size_t dopri = 10 * nn;
+    const size_t rosenbrock = 2 * nn * nn + 16 * nn;
+    return dopri > rosenbrock ? dopri : rosenbrock;
+}
+
+/* RMS norm of v_i / (rtol (max(|x_i|, |y_i|) + scale_i)) */
+static double error_norm(int n, const double *v, const double *x, const double *y,
+                         const double *scale, double rtol)
+{
+    double sum = 0.0;
+    for (int i = 0; i < n; i++) {
+        const double ax = fabs(x[i]), ay = fabs(y[i]);
+        const double sc = rtol * ((ax > ay ? ax : ay) + scale[i]);
+        const double r = v[i] / sc;
+        sum += r * r;
+    }
+    return sqrt(sum / (n > 0 ? n : 1));
+}
+
+/* Dormand & Prince (1980) coefficients */
+static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
+static const double A21 = 1.0 / 5;
+static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
+static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
+static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561,
+                    A54 = -212.0 / 729;
+static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247,
+                    A64 = 49.0 / 176, A65 = -5103.0 / 18656;
+static const double A71 = 35.0 / 384, A73 = 500.0 / 1113, A74 = 125.0 / 192,
+                    A75 = -2187.0 / 6784, A76 = 11.0 / 84;
+static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920,
+                    E5 = -17253.0 / 339200, E6 = 22.0 / 525, E7 = -1.0 / 40;
+
+static int initial_step(const OdeSystem *sys, const OdeSettings *set, double t0, double t1,
+                        const double *x, const double *f0, double *xt, double *f1, double *h_out)
+{
+    const int n = sys->n;
+    double d0 = error_norm(n, x, x, x, sys->scale, set->rtol);
+    double d1 = error_norm(n, f0, x, x, sys->scale, set->rtol);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 * (t1 - t0) : 0.01 * d0 / d1;
+    if (set->h_max > 0 && h0 > set->h_max) h0 = set->h_max;
+    for (int i = 0; i < n; i++) xt[i] = x[i] + h0 * f0[i];
+    const int st = sys->rhs(sys->context, t0 + h0, xt, f1);
+    if (st != MODEL_OK_) {
+        *h_out = 0.1 * h0;
+        return st == MODEL_ERROR_ ? st : MODEL_OK_;
+    }
+    for (int i = 0; i < n; i++) xt[i] = (f1[i] - f0[i]) / h0;
+    const double d2 = error_norm(n, xt, x, x, sys->scale, set->rtol);
+    const double dm = d1 > d2 ? d1 : d2;
+    const double h1 = dm <= 1e-15 ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 0.2);
+    *h_out = fmin(100 * h0, h1);
+    return MODEL_OK_;
+}
+
+static int dopri5(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
+                  double t1, double *x, double *work, double *t_reached, char *message,
+                  size_t message_size)
+{
+    const int n = sys->n;
+    double *k1 = work, *k2 = k1 + n, *k3 = k2 + n, *k4 = k3 + n, *k5 = k4 + n, *k6 = k5 + n,
+           *k7 = k6 + n, *y = k7 + n, *err = y + n, *xs = err + n;
+    double t = t0;
+    *t_reached = t0;
+    int st = sys->rhs(sys->context, t, x, k1);
+    stats->n_rhs++;
+    if (st != MODEL_OK_) {
+        snprintf(message, message_size, "the right-hand side failed at the start of the step");
+        return st == MODEL_ERROR_ ? ODE_ERROR : ODE_DISCARD;
+    }
+    double h = stats->h;
+    if (!(h > 0)) {
+        st = initial_step(sys, set, t0, t1, x, k1, y, k2, &h);
+        stats->n_rhs++;
+        if (st == MODEL_ERROR_) {
+            snprintf(message, message_size, "the right-hand side failed");
+            return ODE_ERROR;
+        }
+    }
+    if (set->h_max > 0 && h > set->h_max) h = set->h_max;
+    double facold = 1e-4;
+    const double beta = 0.04, expo1 = 0.2 - beta * 0.75, safe = 0.9;
+    long steps = 0;
+    int last_rejected = 0;
+    double h_proposal = h;
+    while (t < t1) {
+        if (steps++ >= set->max_steps) {
+            snprintf(message, message_size, "more than %ld integrator steps in one call",
+                     set->max_steps);
+            return ODE_DISCARD;
+        }
+        int truncated = 0;
+        if (t + h >= t1 || t + 1.01 * h >= t1) {
+            h_proposal = h;
+            h = t1 - t;
+            truncated = 1;
+        }
+        if (h < set->h_min) {
+            snprintf(message, message_size,
+                     "step size %g below the minimum %g at t = %.17g (the solution may be "
+                     "leaving the model's domain)", h, set->h_min, t);
+            return ODE_DISCARD;
+        }
+        /* the six stages; a stage outside the domain rejects the step */
+        int stage = MODEL_OK_;
+#define STAGE(kout, tc, EXPR)                                         \
+        if (stage == MODEL_OK_) {                                     \
+            for (int i = 0; i < n; i++) xs[i] = x[i] + h * (EXPR);    \
+            stage = sys->rhs(sys->context, t + (tc) * h, xs, kout);   \
+            stats->n_rhs++;                                           \
+        }
+        STAGE(k2, C2, A21 * k1[i])
+        STAGE(k3, C3, A31 * k1[i] + A32 * k2[i])
+        STAGE(k4, C4, A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        STAGE(k5, C5, A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+        STAGE(k6, 1.0, A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
+#undef STAGE
+        if (stage == MODEL_OK_) {
+            for (int i = 0; i < n; i++)
+                y[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] +
+                                   A76 * k6[i]);
+            stage = sys->rhs(sys->context, t + h, y, k7);
+            stats->n_rhs++;
+        }
+        if (stage == MODEL_ERROR_) {
+            snprintf(message, message_size, "the right-hand side failed at t = %.17g", t);
+            return ODE_ERROR;
+        }
+        if (stage == MODEL_DISCARD_) {
+            stats->n_rejected++;
+            h *= 0.25;
+            last_rejected = 1;
+            continue;
+        }
+        for (int i = 0; i < n; i++)
+            err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] +
+                          E7 * k7[i]);
+        const double e = error_norm(n, err, x, y, sys->scale, set->rtol);
+        if (!isfinite(e)) {
+            stats->n_rejected++;
+            h *= 0.25;
+            last_rejected = 1;
+            continue;
+        }
+        const double fac11 = pow(e, expo1);
+        if (e <= 1.0) {
+            double fac = fac11 / pow(facold, beta);
+            fac = fmax(0.1, fmin(5.0, fac / safe));  /* h_new = h / fac in Hairer's form */
+            double h_new = h / fac;
+            facold = fmax(e, 1e-4);
+            t = (truncated) ? t1 : t + h;
+            memcpy(x, y, sizeof(double) * (size_t)n);
+            memcpy(k1, k7, sizeof(double) * (size_t)n);
+            stats->n_steps++;
+            *t_reached = t;
+            if (last_rejected && h_new > h) h_new = h;
+            last_rejected = 0;
+            if (set->h_max > 0 && h_new > set->h_max) h_new = set->h_max;
+            /* a step shortened to land on t1 says little about the next one */
+            stats->h = truncated ? fmax(h_new, fmin(h_proposal, 5.0 * h)) : h_new;
+            h = h_new;
+        } else {
+            stats->n_rejected++;
+            h = h / fmin(5.0, fac11 / safe);
+            last_rejected = 1;
+        }
+    }
+    return ODE_OK;
+}
+
+int ode_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
+                  double t1, double *x, double *work, double *t_reached, char *message,
+                  size_t message_size)
+{
+    if (message_size > 0) message[0] = '\0';
+    if (set->method == ODE_ROSENBROCK) {
+        if (!ode_rosenbrock_integrate) {
+            snprintf(message, message_size, "the Rosenbrock integrator is not built in");
+            *t_reached = t0;
+            return ODE_ERROR;
+        }
+        return ode_rosenbrock_integrate(sys, set, stats, t0, t1, x, work, t_reached, message,
+                                        message_size);
+    }
+    return dopri5(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
+}

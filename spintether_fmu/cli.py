@@ -1,0 +1,77 @@
+"""The ``spintether`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from .registry import describe, models
+
+    for name in models():
+        decl = describe(name)
+        print(f"{name:22s} {decl.description}")
+        if args.verbose:
+            for var in decl.variables:
+                print(f"    {var.value_reference:3d} {var.name:22s} {var.causality:20s} "
+                      f"[{var.unit}] {var.description}")
+    return 0
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from .registry import fmu_path, models
+
+    names = args.models or models()
+    unknown = sorted(set(names) - set(models()))
+    if unknown:
+        print(f"spintether build: unknown models {unknown}; the models are {models()}",
+              file=sys.stderr)
+        return 2
+    for name in names:
+        print(fmu_path(name, out_dir=args.out, rebuild=args.force))
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    run_demo(Path(args.out))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="spintether", description="Space-tether FMUs: build, simulate, analyse.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("list", help="list the models")
+    p.add_argument("-v", "--verbose", action="store_true", help="also list every variable")
+    p.set_defaults(func=_cmd_list)
+
+    p = sub.add_parser("build", help="build FMUs (all models unless named)")
+    p.add_argument("models", nargs="*", help="model identifiers (default: all)")
+    p.add_argument("--out", default=None, help="output folder (default: the FMU cache)")
+    p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.set_defaults(func=_cmd_build)
+
+    p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
+    p.add_argument("--out", default="out/demo", help="folder for plots and results")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (KeyError, ValueError, RuntimeError, FileNotFoundError) as exc:
+        print(f"spintether {args.command}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,291 @@
+"""A thin handle on an FMI 2.0 FMU through FMPy's low-level API: variables by name, the
+FMU's log messages kept, and errors that say what the FMU said.
+
+This is what the master, the analyses and the tests use to talk to an FMU; it works for any
+FMI 2.0 FMU, ours or not.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
+
+__all__ = ["FMIError", "LogMessage", "ExtractedFMU", "FMUInstance"]
+
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class FMIError(RuntimeError):
+    """An FMI call returned fmi2Error/fmi2Fatal (or fmi2Discard where that is a failure).
+
+    Attributes
+    ----------
+    function : str
+    status : int
+    messages : list of LogMessage
+        What the FMU logged during the call.
+    """
+
+    def __init__(self, function: str, status: int, messages: Sequence["LogMessage"]):
+        self.function, self.status, self.messages = function, status, list(messages)
+        reasons = "; ".join(m.text for m in self.messages if m.status >= 1) or \
+            "the FMU logged no reason"
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        super().__init__(f"{function} returned fmi2{label}: {reasons}")
+
+
+@dataclass(frozen=True)
+class LogMessage:
+    instance: str
+    status: int
+    category: str
+    text: str
+
+
+class ExtractedFMU:
+    """An FMU unpacked once, whose instances can be created many times.
+
+    Parameters
+    ----------
+    path : path
+        The ``.fmu`` file (or an already extracted folder).
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"no FMU at {self.path}")
+        self._owned = None
+        if self.path.is_dir():
+            self.unzipdir = self.path
+        else:
+            self._owned = tempfile.mkdtemp(prefix="spintether-fmu-")
+            self.unzipdir = Path(extract(str(self.path), unzipdir=self._owned))
+        self.model_description = read_model_description(str(self.unzipdir))
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+
+    def variable(self, name: str):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"{self.model_description.modelName} has no variable {name!r}") \
+                from None
+
+    def close(self) -> None:
+        if self._owned:
+            shutil.rmtree(self._owned, ignore_errors=True)
+            self._owned = None
+
+    def __del__(self):
+        self.close()
+
+    def instantiate(self, kind: str = "ModelExchange", name: str | None = None,
+                    logging_on: bool = False) -> "FMUInstance":
+        return FMUInstance(self, kind=kind, name=name, logging_on=logging_on)
+
+
+class FMUInstance:
+    """One instance of an FMU (Model Exchange or Co-Simulation).
+
+    Every failing call raises :class:`FMIError` carrying the FMU's own log messages;
+    ``messages`` keeps everything the FMU logged.
+    """
+
+    def __init__(self, fmu: ExtractedFMU, kind: str = "ModelExchange",
+                 name: str | None = None, logging_on: bool = False):
+        md = fmu.model_description
+        if kind not in ("ModelExchange", "CoSimulation"):
+            raise ValueError(f"kind = {kind!r}: use 'ModelExchange' or 'CoSimulation'")
+        impl = md.modelExchange if kind == "ModelExchange" else md.coSimulation
+        if impl is None:
+            raise ValueError(f"{md.modelName} does not support {kind}")
+        self.fmu, self.kind = fmu, kind
+        self.messages: list[LogMessage] = []
+        self._mark = 0
+        cls = FMU2Model if kind == "ModelExchange" else FMU2Slave
+        self._fmu = cls(guid=md.guid, unzipDirectory=str(fmu.unzipdir),
+                        modelIdentifier=impl.modelIdentifier,
+                        instanceName=name or impl.modelIdentifier)
+        self._callbacks = fmi2CallbackFunctions()
+        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.logger = self._logger
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(self._callbacks))
+        except Exception:      # pragma: no cover - messages then keep their format codes
+            pass
+        self.n_states = md.numberOfContinuousStates
+        self.n_event_indicators = md.numberOfEventIndicators
+        self._call("instantiate", self._fmu.instantiate, callbacks=self._callbacks,
+                   loggingOn=logging_on)
+        self._x = (ctypes.c_double * max(self.n_states, 1))()
+        self._dx = (ctypes.c_double * max(self.n_states, 1))()
+        self._z = (ctypes.c_double * max(self.n_event_indicators, 1))()
+        self._freed = False
+
+    # -- plumbing -------------------------------------------------------------------------
+
+    def _log(self, env, instance, status, category, message):
+        decode = lambda b: b.decode("utf-8", "replace") if b else ""
+        self.messages.append(LogMessage(decode(instance), int(status), decode(category),
+                                        decode(message)))
+
+    def _call(self, function: str, f, *args, **kwargs):
+        start = len(self.messages)
+        try:
+            return f(*args, **kwargs)
+        except FMICallException as exc:
+            status = 3 if "status 3" in str(exc) else 4 if "status 4" in str(exc) else 2
+            raise FMIError(function, status, self.messages[start:]) from None
+        except Exception as exc:
+            if function == "instantiate":
+                raise FMIError("fmi2Instantiate", 3, self.messages[start:]) from exc
+            raise
+
+    def __getattr__(self, name):
+        # any other method of FMPy's FMU2Model/FMU2Slave, with our error handling
+        attr = getattr(self._fmu, name)
+        if callable(attr):
+            return lambda *a, **k: self._call(name, attr, *a, **k)
+        return attr
+
+    def vr(self, names: str | Iterable[str]) -> list[int]:
+        """Value references of variables by name."""
+        if isinstance(names, str):
+            names = [names]
+        return [self.fmu.variable(n).valueReference for n in names]
+
+    # -- values ---------------------------------------------------------------------------
+
+    def get(self, names: str | Sequence[str]) -> np.ndarray | float:
+        """Values of Real variables by name (a float for one name)."""
+        single = isinstance(names, str)
+        values = self._call("fmi2GetReal", self._fmu.getReal, self.vr(names))
+        return float(values[0]) if single else np.array(values)
+
+    def set(self, values: dict[str, float]) -> None:
+        """Set Real variables by name."""
+        if values:
+            self._call("fmi2SetReal", self._fmu.setReal, self.vr(list(values)),
+                       [float(v) for v in values.values()])
+
+    def initialize(self, parameters: dict[str, float] | None = None, start_time: float = 0.0,
+                   stop_time: float | None = None, tolerance: float | None = None) -> None:
+        """setupExperiment, parameters, enter/exit initialization mode (ME: then
+        continuous-time mode after the initial event iteration)."""
+        self._call("fmi2SetupExperiment", self._fmu.setupExperiment, tolerance=tolerance,
+                   startTime=start_time, stopTime=stop_time)
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        self.set(parameters or {})
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        if self.kind == "ModelExchange":
+            self.event_update()
+            self._call("fmi2EnterContinuousTimeMode", self._fmu.enterContinuousTimeMode)
+
+    def event_update(self) -> bool:
+        """Event iteration (ME, in event mode); returns terminateSimulation."""
+        while True:
+            info = self._call("fmi2NewDiscreteStates", self._fmu.newDiscreteStates)
+            if info[1]:
+                return True
+            if not info[0]:
+                return False
+
+    # ME
+    def states(self) -> np.ndarray:
+        self._call("fmi2GetContinuousStates", self._fmu.getContinuousStates, self._x,
+                   self.n_states)
+        return np.ctypeslib.as_array(self._x)[: self.n_states].copy()
+
+    def set_states(self, x: Sequence[float]) -> None:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_states,):
+            raise ValueError(f"x has shape {x.shape}; the model has {self.n_states} states")
+        self._x[: self.n_states] = x
+        self._call("fmi2SetContinuousStates", self._fmu.setContinuousStates, self._x,
+                   self.n_states)
+
+    def derivatives(self) -> np.ndarray:
+        self._call("fmi2GetDerivatives", self._fmu.getDerivatives, self._dx, self.n_states)
+        return np.ctypeslib.as_array(self._dx)[: self.n_states].copy()
+
+    def event_indicators(self) -> np.ndarray:
+        if self.n_event_indicators == 0:
+            return np.zeros(0)
+        self._call("fmi2GetEventIndicators", self._fmu.getEventIndicators, self._z,
+                   self.n_event_indicators)
+        return np.ctypeslib.as_array(self._z)[: self.n_event_indicators].copy()
+
+    def directional_derivative(self, unknowns: Sequence[str], knowns: Sequence[str],
+                               seed: Sequence[float]) -> np.ndarray:
+        return np.array(self._call("fmi2GetDirectionalDerivative",
+                                   self._fmu.getDirectionalDerivative, self.vr(unknowns),
+                                   self.vr(knowns), [float(s) for s in seed]))
+
+    def jacobian(self, unknowns: Sequence[str], knowns: Sequence[str]) -> np.ndarray:
+        """d unknowns / d knowns, column by column from directional derivatives."""
+        cols = []
+        for j in range(len(knowns)):
+            seed = np.zeros(len(knowns))
+            seed[j] = 1.0
+            cols.append(self.directional_derivative(unknowns, knowns, seed))
+        return np.array(cols).T
+
+    # FMU state
+    def get_state(self):
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        return bytes(self._call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state))
+
+    def deserialize_state(self, data: bytes):
+        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate,
+                          bytes(data))
+
+    def do_step(self, t: float, h: float) -> None:
+        self._call("fmi2DoStep", self._fmu.doStep, currentCommunicationPoint=t,
+                   communicationStepSize=h)
+
+    def free(self) -> None:
+        if not self._freed:
+            self._freed = True
+            self._fmu.freeInstance()
+
+    def __enter__(self) -> "FMUInstance":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.free()
+
+
+_libc = ctypes.CDLL(None)
+_libc.calloc.restype = ctypes.c_void_p
+_libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_libc.free.argtypes = [ctypes.c_void_p]
+
+
+def _calloc(n, size):
+    return _libc.calloc(n, size)
+
+
+def _free(ptr):
+    _libc.free(ptr)

@@ -1,0 +1,112 @@
+"""Find the models and their built FMUs.
+
+The model sources are ``fmu_src/`` of a source checkout, or the copy packaged inside
+``spintether_fmu`` when installed from a wheel. FMUs are built on first use into a cache
+folder (``$SPINTETHER_FMU_DIR``, else ``build/fmus`` of a checkout, else the user cache) and
+rebuilt whenever their sources change.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from contextlib import contextmanager
+from functools import lru_cache
+from pathlib import Path
+
+from .declaration import ModelDeclaration, read_declaration
+
+__all__ = ["source_root", "models", "model_folder", "fmu_path", "describe", "fmu_dir"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def source_root() -> Path:
+    """The folder holding ``common/`` and one folder per model."""
+    checkout = _PACKAGE.parent / "fmu_src"
+    if (checkout / "common").is_dir():
+        return checkout
+    packaged = _PACKAGE / "_fmu_src"
+    if (packaged / "common").is_dir():
+        return packaged
+    raise FileNotFoundError("the FMU sources (fmu_src/) are not installed with spintether_fmu")
+
+
+def _declarations() -> dict[str, ModelDeclaration]:
+    found = {}
+    for folder in sorted(source_root().iterdir()):
+        if (folder / "variables.toml").is_file() and (folder / "model.c").is_file():
+            decl = read_declaration(folder)
+            found[decl.name] = decl
+    return found
+
+
+def models() -> list[str]:
+    """The model identifiers, sorted (e.g. ``['OneBarTether', 'TwoBarTether', ...]``)."""
+    return sorted(_declarations())
+
+
+def model_folder(name: str) -> Path:
+    """The source folder of model ``name``."""
+    decls = _declarations()
+    if name not in decls:
+        raise KeyError(f"no model named {name!r}; the models are {', '.join(sorted(decls))}")
+    return decls[name].folder
+
+
+def describe(name: str) -> ModelDeclaration:
+    """The declaration of model ``name``: its variables with units, ranges, descriptions."""
+    return read_declaration(model_folder(name))
+
+
+def fmu_dir() -> Path:
+    """Where built FMUs are kept."""
+    env = os.environ.get("SPINTETHER_FMU_DIR")
+    if env:
+        return Path(env)
+    if (_PACKAGE.parent / "pyproject.toml").is_file():
+        return _PACKAGE.parent / "build" / "fmus"
+    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    from . import __version__
+
+    return Path(cache) / "spintether-fmu" / __version__
+
+
+@contextmanager
+def _lock(path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False) -> Path:
+    """The built FMU of model ``name``, building it first when missing or stale.
+
+    Parameters
+    ----------
+    name : str
+        A model identifier from :func:`models`.
+    out_dir : path, optional
+        Folder for the FMU (default :func:`fmu_dir`).
+    rebuild : bool
+        Build even if an up-to-date FMU exists.
+
+    Returns
+    -------
+    pathlib.Path
+        Path of ``<name>.fmu``.
+    """
+    from .build import build_fmu, is_stale
+
+    folder = model_folder(name)
+    out = Path(out_dir) if out_dir is not None else fmu_dir()
+    target = out / f"{name}.fmu"
+    decl = read_declaration(folder)
+    with _lock(out / f".{name}.lock"):     # concurrent workers build once
+        if rebuild or is_stale(target, decl, source_root()):
+            build_fmu(folder, out, source_root())
+    return target

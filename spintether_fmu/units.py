@@ -1,0 +1,75 @@
+"""Unit strings of the declarations (``"m/s2"``, ``"kg.km2"``, ``"1/A"``) and their SI base
+units, for ``modelDescription.xml``'s ``UnitDefinitions``."""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["UnitError", "parse_unit", "per_time", "BASE_UNITS"]
+
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+# atom -> (factor, {base unit: exponent})
+_ATOMS: dict[str, tuple[float, dict[str, int]]] = {
+    "1": (1.0, {}),
+    "kg": (1.0, {"kg": 1}), "m": (1.0, {"m": 1}), "s": (1.0, {"s": 1}),
+    "A": (1.0, {"A": 1}), "rad": (1.0, {"rad": 1}), "K": (1.0, {"K": 1}),
+    "km": (1e3, {"m": 1}), "g": (1e-3, {"kg": 1}), "deg": (0.017453292519943295, {"rad": 1}),
+    "N": (1.0, {"kg": 1, "m": 1, "s": -2}),
+    "J": (1.0, {"kg": 1, "m": 2, "s": -2}),
+    "T": (1.0, {"kg": 1, "s": -2, "A": -1}),
+}
+_TOKEN = re.compile(r"^([A-Za-z]+|1)(-?\d+)?$")
+
+
+class UnitError(ValueError):
+    """A unit string the declaration format does not know."""
+
+
+def parse_unit(unit: str) -> tuple[float, dict[str, int]]:
+    """Factor and base-unit exponents of a unit string such as ``"kg.km2/s"``.
+
+    Numerator and denominator are separated by one ``/``; factors by ``.``; an integer
+    after an atom is its exponent (``m2``, ``s-2``).
+    """
+    parts = unit.split("/")
+    if len(parts) > 2 or not all(parts):
+        raise UnitError(f"unit {unit!r}: use at most one '/' between non-empty parts")
+    factor, exps = 1.0, {}
+    for sign, part in zip((1, -1), parts):
+        for token in part.split("."):
+            match = _TOKEN.match(token)
+            if not match or match.group(1) not in _ATOMS:
+                raise UnitError(f"unit {unit!r}: unknown factor {token!r} "
+                                f"(known: {', '.join(sorted(_ATOMS))})")
+            atom_factor, atom_exps = _ATOMS[match.group(1)]
+            power = sign * int(match.group(2) or 1)
+            factor *= atom_factor ** power
+            for base, e in atom_exps.items():
+                exps[base] = exps.get(base, 0) + e * power
+    return factor, {b: e for b, e in exps.items() if e}
+
+
+def _format(exps: dict[str, int]) -> str:
+    num = [b + (str(e) if e != 1 else "") for b, e in exps.items() if e > 0]
+    den = [b + (str(-e) if e != -1 else "") for b, e in exps.items() if e < 0]
+    text = ".".join(num) or "1"
+    return text + ("/" + ".".join(den) if den else "")
+
+
+def per_time(unit: str, time_unit: str) -> str:
+    """Unit of ``d(unit)/d(FMU time)``: unchanged when FMU time is dimensionless."""
+    if time_unit == "1":
+        return unit
+    if unit == "1":
+        return "1/" + time_unit
+    if "/" not in unit:
+        return f"{unit}/{time_unit}"
+    num, den = unit.split("/")
+    tokens = den.split(".")
+    for k, token in enumerate(tokens):
+        match = _TOKEN.match(token)
+        if match and match.group(1) == time_unit:
+            tokens[k] = time_unit + str(int(match.group(2) or 1) + 1)
+            return f"{num}/{'.'.join(tokens)}"
+    return f"{num}/{den}.{time_unit}"
