@@ -42,6 +42,25 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from cosim.master import SimulationError
+    from cosim.scenario import ScenarioError, run_scenario
+
+    out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
+    try:
+        result = run_scenario(args.scenario, out_dir=out, plot=args.plot, progress=True)
+    except ScenarioError as exc:
+        print(f"spintether run: {exc}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        print(f"spintether run: {exc}\npartial result written to {out}", file=sys.stderr)
+        return 1
+    meta = result.metadata
+    print(f"{args.scenario}: {result.status}, t = {meta['start_time']:g}..{meta['stop_time']:g}"
+          f" in {meta['wall_seconds']:.2f} s; results in {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="spintether", description="Space-tether FMUs: build, simulate, analyse.")
@@ -56,6 +75,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default: the FMU cache)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.set_defaults(func=_cmd_build)
+
+    p = sub.add_parser("run", help="run a scenario file (TOML)")
+    p.add_argument("scenario", help="scenario file")
+    p.add_argument("--out", default=None, help="output folder (default: out/<scenario name>)")
+    p.add_argument("--plot", action="store_true", help="also write a PNG plot")
+    p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")

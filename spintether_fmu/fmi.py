@@ -10,7 +10,7 @@ from __future__ import annotations
 import ctypes
 import shutil
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -243,6 +243,54 @@ class FMUInstance:
             seed[j] = 1.0
             cols.append(self.directional_derivative(unknowns, knowns, seed))
         return np.array(cols).T
+
+    # -- fast access for inner loops: fixed variables, preallocated buffers -----------------
+
+    @property
+    def component(self) -> int:
+        return self._fmu.component
+
+    def raw(self, function: str, *argtypes):
+        """An FMI function of the binary as a fresh ctypes function returning the status
+        (first argument: the component, then ``argtypes``); FMPy's own bindings stay
+        untouched."""
+        proto = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, *argtypes)
+        return proto((function, self._fmu.dll))
+
+    def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
+        """A function returning the current values of ``names`` (a reused numpy view:
+        copy it to keep it)."""
+        n = len(names)
+        vrs = (ctypes.c_uint * max(n, 1))(*self.vr(names))
+        buf = (ctypes.c_double * max(n, 1))()
+        view = np.ctypeslib.as_array(buf)[:n]
+        get_real = self.raw("fmi2GetReal", ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+        comp = self._fmu.component
+
+        def read() -> np.ndarray:
+            mark = len(self.messages)
+            if n and get_real(comp, vrs, n, buf) > 1:
+                raise FMIError("fmi2GetReal", 3, self.messages[mark:])
+            return view
+
+        return read
+
+    def real_writer(self, names: Sequence[str]) -> Callable[[Sequence[float]], None]:
+        """A function setting ``names`` to the given values."""
+        n = len(names)
+        vrs = (ctypes.c_uint * max(n, 1))(*self.vr(names))
+        buf = (ctypes.c_double * max(n, 1))()
+        set_real = self.raw("fmi2SetReal", ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+        comp = self._fmu.component
+
+        def write(values) -> None:
+            for k in range(n):
+                buf[k] = values[k]
+            mark = len(self.messages)
+            if n and set_real(comp, vrs, n, buf) > 1:
+                raise FMIError("fmi2SetReal", 3, self.messages[mark:])
+
+        return write
 
     # FMU state
     def get_state(self):

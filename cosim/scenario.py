@@ -1,0 +1,228 @@
+"""Scenario files (TOML): FMUs and parameters, connections, controllers, run settings.
+
+Example::
+
+    [simulation]
+    stop_time = 62.83185307179586     # FMU time units (here: 10 orbits of nu)
+    output_interval = 0.05
+    rtol = 1e-8
+    outputs = ["tether.phi1", "tether.theta1"]
+
+    [fmu.tether]
+    model = "TwoBarTether"           # one of ours, or: path = "other.fmu" (relative to this file)
+    kind = "ModelExchange"           # or "CoSimulation"
+    parameters = { inclination = 0.3490658503988659 }
+
+    [[connection]]                   # output -> input between FMUs
+    from = "a.y"
+    to = "b.u"
+
+    [controller.modulation]
+    class = "controllers.baselines:ConstantCurrent"   # import path "module:Class"
+    period = 0.05
+    delay = false
+    measurements = { phi = "tether.phi1" }
+    commands = { eps = "tether.eps1" }
+    options = { value = 0.2 }        # keyword arguments of the class
+
+    [plot]
+    variables = ["tether.phi1"]
+    time_scale = 6.283185307179586
+    time_label = "orbits"
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from .master import ConfigurationError, Master, SimulationError
+from .results import Result
+
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario"]
+
+_TOP = {"simulation", "fmu", "connection", "controller", "plot"}
+_SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communication_step",
+               "outputs"}
+_FMU = {"model", "path", "kind", "parameters", "solver", "jacobian", "max_step"}
+_CONNECTION = {"from", "to"}
+_CONTROLLER = {"class", "period", "delay", "measurements", "commands", "options"}
+_PLOT = {"variables", "time_scale", "time_label", "title"}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be run; the message names the file and the entry."""
+
+
+def _check_keys(where: str, table: Any, allowed: set[str], required: set[str] = frozenset()):
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table")
+    for key in table:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, sorted(allowed), n=1)
+            raise ScenarioError(f"{where}: unknown key {key!r}"
+                                + (f" (did you mean {hint[0]!r}?)" if hint else
+                                   f"; allowed: {', '.join(sorted(allowed))}"))
+    missing = required - set(table)
+    if missing:
+        raise ScenarioError(f"{where}: missing {', '.join(sorted(missing))}")
+
+
+def _number(where: str, value: Any, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where} = {value!r} must be a number")
+    if positive and not value > 0:
+        raise ScenarioError(f"{where} = {value!r} must be > 0")
+    return float(value)
+
+
+def _import(where: str, spec: Any):
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ScenarioError(f"{where} = {spec!r}: write 'package.module:ClassName'")
+    module_name, _, attr = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ScenarioError(f"{where}: cannot import module {module_name!r} ({exc})") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        names = [n for n in dir(module) if not n.startswith("_")]
+        hint = difflib.get_close_matches(attr, names, n=1)
+        raise ScenarioError(f"{where}: module {module_name!r} has no {attr!r}"
+                            + (f" (did you mean {hint[0]!r}?)" if hint else "")) from None
+
+
+class Scenario:
+    """A checked scenario, ready to run."""
+
+    def __init__(self, data: dict[str, Any], path: Path | None = None):
+        self.path = path
+        self.name = path.stem if path else "scenario"
+        where = str(path) if path else "scenario"
+        _check_keys(where, data, _TOP, {"simulation", "fmu"})
+        sim = data["simulation"]
+        _check_keys(f"{where}: [simulation]", sim, _SIMULATION, {"stop_time"})
+        self.run_options: dict[str, Any] = {"stop_time": _number("stop_time", sim["stop_time"])}
+        for key in ("start_time",):
+            if key in sim:
+                self.run_options[key] = _number(key, sim[key])
+        for key in ("output_interval", "rtol", "communication_step"):
+            if key in sim:
+                self.run_options[key] = _number(f"[simulation] {key}", sim[key], positive=True)
+        if "outputs" in sim:
+            if not isinstance(sim["outputs"], list) or not all(isinstance(o, str)
+                                                               for o in sim["outputs"]):
+                raise ScenarioError(f"{where}: [simulation] outputs must be a list of strings")
+            self.run_options["outputs"] = sim["outputs"]
+        self.master = Master()
+        fmus = data["fmu"]
+        if not isinstance(fmus, dict) or not fmus:
+            raise ScenarioError(f"{where}: add at least one [fmu.<name>] table")
+        try:
+            for name, spec in fmus.items():
+                here = f"{where}: [fmu.{name}]"
+                _check_keys(here, spec, _FMU)
+                if ("model" in spec) == ("path" in spec):
+                    raise ScenarioError(f"{here}: give exactly one of 'model' or 'path'")
+                source = spec.get("model")
+                if "path" in spec:
+                    source = Path(spec["path"])
+                    if not source.is_absolute() and path is not None:
+                        source = path.parent / source
+                params = spec.get("parameters", {})
+                if not isinstance(params, dict):
+                    raise ScenarioError(f"{here}: parameters must be a table")
+                self.master.add_fmu(name, source, kind=spec.get("kind", "ModelExchange"),
+                                    parameters={k: _number(f"{here} parameters.{k}", v)
+                                                for k, v in params.items()},
+                                    solver=spec.get("solver", "bdf"),
+                                    jacobian=bool(spec.get("jacobian", True)),
+                                    max_step=_number(f"{here} max_step",
+                                                     spec.get("max_step", float("inf"))))
+            for k, conn in enumerate(data.get("connection", [])):
+                here = f"{where}: [[connection]] #{k + 1}"
+                _check_keys(here, conn, _CONNECTION, _CONNECTION)
+                self.master.connect(conn["from"], conn["to"])
+            for name, spec in data.get("controller", {}).items():
+                here = f"{where}: [controller.{name}]"
+                _check_keys(here, spec, _CONTROLLER, {"class", "measurements", "commands"})
+                cls = _import(f"{here} class", spec["class"])
+                options = spec.get("options", {})
+                if not isinstance(options, dict):
+                    raise ScenarioError(f"{here}: options must be a table")
+                try:
+                    controller = cls(**options)
+                except TypeError as exc:
+                    raise ScenarioError(f"{here}: {spec['class']}(**options) failed: {exc}") \
+                        from None
+                period = spec.get("period")
+                self.master.add_controller(
+                    controller, spec["measurements"], spec["commands"],
+                    period=None if period is None else _number(f"{here} period", period, True),
+                    delay=bool(spec.get("delay", False)), name=name)
+        except ConfigurationError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        self.plot_options = data.get("plot", {})
+        _check_keys(f"{where}: [plot]", self.plot_options, _PLOT)
+
+    def run(self, progress: bool = False, on_failure: str = "raise") -> Result:
+        try:
+            return self.master.run(progress=progress, on_failure=on_failure, **self.run_options)
+        except ConfigurationError as exc:
+            raise ScenarioError(f"{self.path or 'scenario'}: {exc}") from None
+
+    def close(self) -> None:
+        self.master.close()
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and check a scenario file (all errors name the file and the entry)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return Scenario(data, path)
+
+
+def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool = False,
+                 progress: bool = False) -> Result:
+    """Run a scenario file; with ``out_dir``, write ``<name>.csv``, ``<name>.npz`` (and
+    ``<name>.png`` with ``plot``). A failed run still writes its partial result, then
+    raises :class:`cosim.master.SimulationError`."""
+    scenario = load_scenario(path)
+    try:
+        try:
+            result = scenario.run(progress=progress)
+        except SimulationError as exc:
+            if out_dir is not None:
+                _write(scenario, exc.result, Path(out_dir), plot)
+            raise
+        if out_dir is not None:
+            _write(scenario, result, Path(out_dir), plot)
+        return result
+    finally:
+        scenario.close()
+
+
+def _write(scenario: Scenario, result: Result, out: Path, plot: bool) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    result.to_csv(out / f"{scenario.name}.csv")
+    result.save(out / f"{scenario.name}.npz")
+    if plot:
+        opts = scenario.plot_options
+        fig = result.plot(opts.get("variables"), path=out / f"{scenario.name}.png",
+                          time_scale=float(opts.get("time_scale", 1.0)),
+                          time_label=opts.get("time_label", "time"),
+                          title=opts.get("title", scenario.name))
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

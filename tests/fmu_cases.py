@@ -1,0 +1,38 @@
+"""The FMUs the generic FMI tests run on: every registered model and the test models."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import spintether_fmu
+from spintether_fmu.build import build_fmu
+from spintether_fmu.declaration import ModelDeclaration, read_declaration
+
+TEST_MODELS = Path(__file__).resolve().parent / "models"
+
+#: parametrization ids: registered model names, and "test:<folder>" for tests/models/
+ALL_FMUS = spintether_fmu.models() + [f"test:{p.name}" for p in sorted(TEST_MODELS.iterdir())
+                                       if (p / "variables.toml").is_file()]
+
+
+@lru_cache(maxsize=None)
+def fmu_file(case: str) -> Path:
+    """Build (if stale) and return the FMU of a case id."""
+    if case.startswith("test:"):
+        folder = TEST_MODELS / case[5:]
+        out = spintether_fmu.registry.fmu_dir() / "tests"
+        decl = read_declaration(folder)
+        target = out / f"{decl.name}.fmu"
+        from spintether_fmu.build import is_stale
+
+        if is_stale(target, decl, spintether_fmu.source_root()):
+            build_fmu(folder, out, spintether_fmu.source_root())
+        return target
+    return spintether_fmu.fmu_path(case)
+
+
+def declaration(case: str) -> ModelDeclaration:
+    if case.startswith("test:"):
+        return read_declaration(TEST_MODELS / case[5:])
+    return spintether_fmu.describe(case)
