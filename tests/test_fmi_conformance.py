@@ -113,7 +113,8 @@ def test_model_exchange_and_co_simulation_agree(case):
 
 def test_directional_derivatives_match_central_differences(case):
     """fmi2GetDirectionalDerivative (d derivatives, d outputs / d states, d inputs) equals
-    central finite differences of fmi2GetDerivatives/GetReal to 1e-6 relative."""
+    Richardson-extrapolated central differences of fmi2GetDerivatives/GetReal to 1e-6 of
+    (|entry| + 1e-3 |largest entry of its row|), plus the differences' rounding error."""
     decl = declaration(case)
     fmu = ExtractedFMU(fmu_file(case))
     with fmu.instantiate("ModelExchange") as inst:
@@ -133,21 +134,26 @@ def test_directional_derivatives_match_central_differences(case):
                 inst.set(dict(zip(inputs, u)))
             return inst.get(unknowns)
 
+        y0 = f(x0, u0)
         fd = np.zeros_like(jac)
-        for j, name in enumerate(states + inputs):
+        rounding = np.zeros_like(jac)
+        for j in range(len(states) + len(inputs)):
             if j < len(states):
-                h = 1e-6 * decl.states[j].nominal
-                e = np.zeros(len(states)); e[j] = h
-                fd[:, j] = (f(x0 + e, u0) - f(x0 - e, u0)) / (2 * h)
+                h = 1e-4 * decl.states[j].nominal
+                e = np.zeros(len(states)); e[j] = 1.0
+                g = lambda s: f(x0 + s * e, u0)
             else:
                 k = j - len(states)
-                h = 1e-6 * (abs(u0[k]) + 1.0)
-                e = np.zeros(len(inputs)); e[k] = h
-                fd[:, j] = (f(x0, u0 + e) - f(x0, u0 - e)) / (2 * h)
+                h = 1e-4 * (abs(u0[k]) + 1.0)
+                e = np.zeros(len(inputs)); e[k] = 1.0
+                g = lambda s: f(x0, u0 + s * e)
+            d1 = (g(h) - g(-h)) / (2 * h)
+            d2 = (g(h / 2) - g(-h / 2)) / h
+            fd[:, j] = (4 * d2 - d1) / 3          # Richardson: error O(h^4)
+            rounding[:, j] = 10 * np.finfo(float).eps * (np.abs(y0) + 1.0) / h
         f(x0, u0)
-    scale = np.abs(fd) + np.max(np.abs(fd), axis=1, keepdims=True) * 1e-3 + 1e-9
-    err = np.abs(jac - fd) / scale
-    bad = np.argwhere(err > 1e-5)
+    tol = 1e-6 * (np.abs(fd) + 1e-3 * np.max(np.abs(fd), axis=1, keepdims=True)) + rounding
+    bad = np.argwhere(np.abs(jac - fd) > tol)
     assert bad.size == 0, [(unknowns[i], (states + inputs)[j], jac[i, j], fd[i, j])
                            for i, j in bad[:5]]
 

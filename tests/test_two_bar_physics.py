@@ -151,7 +151,8 @@ def test_hinge_damping_damps_only_the_lateral_modes(fmu):
     hinge_damping = 0 the paper's model is recovered (all four modes undamped)."""
     A, _ = linearization(fmu, dict(PROSEDS_EXACT, hinge_damping=0.05))
     lam = np.linalg.eigvals(A)
-    rigid = [l for l in lam if abs(abs(l.imag) - np.sqrt(3)) < 1e-6 or abs(abs(l.imag) - 2) < 1e-6]
+    rigid = [l for l in lam
+             if abs(abs(l.imag) - np.sqrt(3)) < 1e-6 or abs(abs(l.imag) - 2) < 1e-6]
     assert len(rigid) == 4
     assert max(abs(l.real) for l in rigid) < 1e-10
     lateral = [l for l in lam if abs(l.imag) > 5]
@@ -169,8 +170,9 @@ def test_first_order_periodic_solution_uniform_tether(fmu):
         x = first_order_periodic_solution(fmu, uniform(delta, inc), 1.0, 1.0)(nu)
         a1 = 4 * (delta + 3) / (11 * delta + 24)
         a2 = 4 / 3 * (delta + 3) / (5 * delta + 24)
-        expected = np.array([-a1 * np.cos(inc) + 0 * nu, a1 * np.sin(inc) * np.cos(nu),
-                             -a2 * np.cos(inc) + 0 * nu, a2 * np.sin(inc) * np.cos(nu)])
+        const = np.ones_like(nu)
+        expected = np.array([-a1 * np.cos(inc) * const, a1 * np.sin(inc) * np.cos(nu),
+                             -a2 * np.cos(inc) * const, a2 * np.sin(inc) * np.cos(nu)])
         np.testing.assert_allclose(x[:4], expected, atol=1e-9)
 
 
@@ -260,7 +262,8 @@ def test_directional_derivatives_match_central_differences(fmu):
         x0 = 0.3 * rng.standard_normal(8)
         inst.set(dict(zip(INPUTS, u0)))
         inst.set_states(x0)
-        jac = np.hstack([inst.jacobian(DERIVATIVES, STATES), inst.jacobian(DERIVATIVES, INPUTS)])
+        jac = np.hstack([inst.jacobian(DERIVATIVES, STATES),
+                         inst.jacobian(DERIVATIVES, INPUTS)])
 
         def f(z):
             inst.set_states(z[:8])
