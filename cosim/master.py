@@ -80,6 +80,8 @@ class _Node:
     integrator: CVodeIntegrator | None = None
     next_time_event: float = math.inf
     inputs_changed: bool = False
+    do_step: Any = None            # raw fmi2DoStep (CS): the inner loop avoids wrappers
+    component: Any = None
     stats: dict[str, int] = field(default_factory=lambda: {"steps": 0, "events": 0})
 
     def variable(self, var: str):
@@ -105,6 +107,7 @@ class _Slot:
     writers: dict = field(default_factory=dict)
     pending: dict[str, float] | None = None
     last: dict[str, float] = field(default_factory=dict)
+    log: ControllerLog | None = None
     k: int = 0
 
 
@@ -271,6 +274,11 @@ class Master:
             inst.exitInitializationMode()
         except FMIError as exc:
             raise ConfigurationError(f"FMU {node.name!r}: {exc}") from None
+        if node.kind == "CoSimulation":
+            import ctypes
+
+            node.do_step = inst.raw("fmi2DoStep", ctypes.c_double, ctypes.c_double, ctypes.c_int)
+            node.component = inst.component
         if node.kind == "ModelExchange":
             self._event_iteration(node, t0, initial=True)
             inst.enterContinuousTimeMode()
@@ -303,7 +311,10 @@ class Master:
 
     def _advance(self, node: _Node, t: float, t_next: float, result: Result) -> None:
         if node.kind == "CoSimulation":
-            node.inst.do_step(t, t_next - t)
+            mark = len(node.inst.messages)
+            status = node.do_step(node.component, t, t_next - t, 1)
+            if status > 1:
+                raise FMIError("fmi2DoStep", status, node.inst.messages[mark:])
             node.stats["steps"] += 1
             return
         integ = node.integrator
@@ -387,32 +398,32 @@ class Master:
                 source = slot.name
                 slot.controller.reset(start_time)
             grid = self._grid(start_time, stop_time, output_interval, communication_step)
-            next_output = 0
-            n_out = int(math.floor((stop_time - start_time) / output_interval + 1e-9))
+            due, record = self._schedule(grid, start_time, stop_time, output_interval)
+            nodes = list(self.nodes.values())
+            links = self._links
             bar = None
             if progress:
                 from tqdm import tqdm
                 bar = tqdm(total=stop_time - start_time, unit="time", leave=False)
+            last = len(grid) - 1
             for k, tc in enumerate(grid):
                 t = tc
-                source = "connections"
-                self._propagate()
-                for slot in self.slots:
-                    if _due(slot, tc, start_time):
-                        source = slot.name
-                        self._sample(slot, tc, result)
-                while next_output <= n_out and \
-                        start_time + next_output * output_interval <= tc + 1e-9 * output_interval:
+                if links:
+                    source = "connections"
+                    self._propagate()
+                for slot in due[k]:
+                    source = slot.name
+                    self._sample(slot, tc, result)
+                if record[k]:
                     result.record(tc, np.concatenate([r() for r in readers]) if readers
                                   else np.zeros(0))
-                    next_output += 1
-                if k + 1 < len(grid):
+                if k < last:
                     t_next = grid[k + 1]
-                    for node in self.nodes.values():
+                    for node in nodes:
                         source = node.name
                         self._advance(node, tc, t_next, result)
-                    if bar is not None:
-                        bar.update(t_next - tc)
+                    if bar is not None and (k % 512 == 0 or k + 1 == last):
+                        bar.update(t_next - bar.n - start_time)
             if bar is not None:
                 bar.close()
             result.status = "completed"
@@ -481,12 +492,16 @@ class Master:
         for slot in self.slots:
             slot.k = 0
             slot.pending = None
-            slot.readers = [(key, self.nodes[n].inst.real_reader([v]))
-                            for key, (n, v) in slot.measurements.items()]
+            by_node: dict[str, list[tuple[str, str]]] = {}
+            for key, (n, v) in slot.measurements.items():
+                by_node.setdefault(n, []).append((key, v))
+            slot.readers = [([k for k, _ in items],
+                             self.nodes[n].inst.real_reader([v for _, v in items]))
+                            for n, items in by_node.items()]
             slot.writers = {key: (self.nodes[n].inst.real_writer([v]), self.nodes[n])
                             for key, (n, v) in slot.commands.items()}
             slot.last = {}
-            result.controllers[slot.name] = ControllerLog(
+            slot.log = result.controllers[slot.name] = ControllerLog(
                 slot.name, slot.period, measurements={k: [] for k in slot.measurements},
                 commands={k: [] for k in slot.commands})
 
@@ -497,7 +512,12 @@ class Master:
             node.inputs_changed = True
 
     def _sample(self, slot: _Slot, t: float, result: Result) -> None:
-        measured = {key: float(read()[0]) for key, read in slot.readers}
+        # the inner loop of every controlled run: kept lean (one FMI call per FMU read)
+        measured = {}
+        for keys, read in slot.readers:
+            values = read()
+            for k, key in enumerate(keys):
+                measured[key] = float(values[k])
         c0 = _time.perf_counter()
         try:
             commands = slot.controller.step(t, measured)
@@ -505,54 +525,71 @@ class Master:
             raise ControllerError(f"controller {slot.name!r} raised at t = {t:.9g}: "
                                   f"{type(exc).__name__}: {exc}") from exc
         elapsed = _time.perf_counter() - c0
-        if not isinstance(commands, Mapping):
+        if type(commands) is not dict and not isinstance(commands, Mapping):
             raise ControllerError(f"controller {slot.name!r} returned {type(commands).__name__}"
                                   f" at t = {t:.9g}; it must return a mapping of commands")
-        unknown = set(commands) - set(slot.writers)
-        if unknown:
-            raise ControllerError(f"controller {slot.name!r} returned unknown commands "
-                                  f"{sorted(unknown)}; it commands {sorted(slot.writers)}")
+        writers = slot.writers
         for key, value in commands.items():
-            if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+            if key not in writers:
+                raise ControllerError(f"controller {slot.name!r} returned unknown commands "
+                                      f"{sorted(set(commands) - set(writers))}; it commands "
+                                      f"{sorted(writers)}")
+            if (type(value) is not float and not isinstance(value, (int, np.floating))) \
+                    or isinstance(value, bool) or not -math.inf < value < math.inf:
                 raise ControllerError(f"controller {slot.name!r} commanded {key} = {value!r} "
                                       f"at t = {t:.9g}: not a finite number")
-        log = result.controllers[slot.name]
-        log.times.append(float(t))
+        log = slot.log
+        log.times.append(t)
         log.step_seconds.append(elapsed)
         for key, value in measured.items():
             log.measurements[key].append(value)
-        for key in slot.commands:
-            log.commands[key].append(float(commands[key]) if key in commands else math.nan)
+        for key, column in log.commands.items():
+            column.append(float(commands[key]) if key in commands else math.nan)
         slot.k += 1
         if slot.delay:
             commands, slot.pending = slot.pending or {}, dict(commands)
+        last = slot.last
         for key, value in commands.items():
-            if slot.last.get(key) != value:     # an unchanged input needs no solver restart
-                write, node = slot.writers[key]
+            if last.get(key) != value:     # an unchanged input needs no solver restart
+                write, node = writers[key]
                 write((float(value),))
-                slot.last[key] = value
+                last[key] = value
                 node.inputs_changed = True
 
-    def _grid(self, t0, t1, dt_out, comm_step):
-        points = [t0 + k * dt_out for k in range(int(math.floor((t1 - t0) / dt_out + 1e-9)) + 1)]
-        for slot in self.slots:
-            n = int(math.floor((t1 - t0) / slot.period + 1e-9))
-            points += [t0 + k * slot.period for k in range(n + 1)]
-        if self.connections:
-            step = comm_step or dt_out
+    def _grid(self, t0, t1, dt_out, comm_step) -> list[float]:
+        """Communication points: outputs, controller samples, connection steps, t1."""
+        def ticks(step):
             n = int(math.floor((t1 - t0) / step + 1e-9))
-            points += [t0 + k * step for k in range(n + 1)]
-        points.append(t1)
-        points = np.unique(np.clip(points, t0, t1))
-        # merge points closer than rounding (k*T and j*dt that should coincide)
-        keep = [points[0]]
-        for p in points[1:]:
-            if p - keep[-1] > 1e-12 * max(1.0, abs(p)):
-                keep.append(p)
-            else:
-                keep[-1] = max(keep[-1], p) if p == t1 else keep[-1]
-        keep[-1] = t1
-        return keep
+            return t0 + step * np.arange(n + 1)
+
+        parts = [ticks(dt_out)] + [ticks(slot.period) for slot in self.slots]
+        if self.connections:
+            parts.append(ticks(comm_step or dt_out))
+        points = np.unique(np.clip(np.concatenate(parts + [np.array([t1])]), t0, t1))
+        # merge points closer than rounding (k T and j dt that should coincide)
+        keep = np.concatenate([[True], np.diff(points) > 1e-12 * np.maximum(1.0, np.abs(points[1:]))])
+        points = points[keep]
+        points[-1] = t1
+        return points.tolist()
+
+    def _schedule(self, grid, t0, t1, dt_out):
+        """Which controllers are due, and whether to record, at each grid point."""
+        g = np.asarray(grid)
+        tol = 1e-12 * np.maximum(1.0, np.abs(g))
+
+        def hits(step):
+            n = int(math.floor((t1 - t0) / step + 1e-9))
+            targets = t0 + step * np.arange(n + 1)
+            idx = np.searchsorted(g + tol, targets)      # first point >= target - tol
+            return np.unique(np.minimum(idx, len(g) - 1))
+
+        due: list[list[_Slot]] = [[] for _ in grid]
+        for slot in self.slots:
+            for i in hits(slot.period):
+                due[i].append(slot)
+        record = np.zeros(len(grid), dtype=bool)
+        record[hits(dt_out)] = True
+        return due, record.tolist()
 
     def _metadata(self, t0, t1, dt, rtol, wall):
         meta = {"start_time": t0, "stop_time": t1, "output_interval": dt, "rtol": rtol,
@@ -590,11 +627,6 @@ class _Terminate(Exception):
     def __init__(self, node: str, t: float):
         super().__init__(node, t)
         self.node, self.time = node, t
-
-
-def _due(slot: _Slot, t: float, t0: float) -> bool:
-    target = t0 + slot.k * slot.period
-    return abs(t - target) <= 1e-12 * max(1.0, abs(t)) or t > target
 
 
 def _mixed_reader(inst: FMUInstance, node: _Node, names: Sequence[str]):

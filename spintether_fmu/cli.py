@@ -61,6 +61,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    bench = Path(__file__).resolve().parent.parent / "bench" / "run_all.py"
+    if not bench.is_file():
+        print("spintether bench: the benchmarks live in bench/ of a source checkout",
+              file=sys.stderr)
+        return 2
+    import runpy
+
+    sys.argv = [str(bench)] + (["--quick"] if args.quick else []) + \
+        (["--out", args.out] if args.out else []) + (["--only", *args.only] if args.only else [])
+    try:
+        runpy.run_path(str(bench), run_name="__main__")
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="spintether", description="Space-tether FMUs: build, simulate, analyse.")
@@ -81,6 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default: out/<scenario name>)")
     p.add_argument("--plot", action="store_true", help="also write a PNG plot")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("bench", help="run the benchmarks (source checkout) and print ratios")
+    p.add_argument("--quick", action="store_true", help="smaller problems")
+    p.add_argument("--out", default=None, help="also write the Markdown table here")
+    p.add_argument("--only", nargs="*", default=None, help="only these benchmarks")
+    p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")

@@ -95,6 +95,7 @@ class ModelDeclaration:
     cs_integrator: str
     n_event_indicators: int
     default_experiment: dict[str, float]
+    test_stop_time: float | None = None
     variables: list[Variable] = field(default_factory=list)
 
     def by_kind(self, *kinds: str) -> list[Variable]:
@@ -217,7 +218,8 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         time_unit=model.get("time_unit", "1"),
         cs_integrator=model.get("cs_integrator", "dopri5"),
         n_event_indicators=int(model.get("event_indicators", 0)),
-        default_experiment=experiment)
+        default_experiment=experiment,
+        test_stop_time=model.get("test_stop_time"))
     if decl.cs_integrator not in ("dopri5", "rosenbrock"):
         raise DeclarationError(f"{path}: cs_integrator must be 'dopri5' or 'rosenbrock'")
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import fcntl
 import os
 from contextlib import contextmanager
-from functools import lru_cache
 from pathlib import Path
 
 from .declaration import ModelDeclaration, read_declaration
@@ -32,12 +31,19 @@ def source_root() -> Path:
     raise FileNotFoundError("the FMU sources (fmu_src/) are not installed with spintether_fmu")
 
 
+_CACHE: dict[Path, tuple[int, ModelDeclaration]] = {}
+
+
 def _declarations() -> dict[str, ModelDeclaration]:
     found = {}
     for folder in sorted(source_root().iterdir()):
-        if (folder / "variables.toml").is_file() and (folder / "model.c").is_file():
-            decl = read_declaration(folder)
-            found[decl.name] = decl
+        toml = folder / "variables.toml"
+        if toml.is_file() and (folder / "model.c").is_file():
+            stamp = toml.stat().st_mtime_ns
+            cached = _CACHE.get(toml)
+            if cached is None or cached[0] != stamp:     # re-read only what changed
+                cached = _CACHE[toml] = (stamp, read_declaration(folder))
+            found[cached[1].name] = cached[1]
     return found
 
 

@@ -36,3 +36,16 @@ def declaration(case: str) -> ModelDeclaration:
     if case.startswith("test:"):
         return read_declaration(TEST_MODELS / case[5:])
     return spintether_fmu.describe(case)
+
+
+def horizon(case: str) -> tuple[float, float]:
+    """(start, stop) of the generic tests: the DefaultExperiment, shortened to the
+    declaration's ``test_stop_time`` where a model sets one (stiff or slow models)."""
+    import fmpy
+
+    md = fmpy.read_model_description(str(fmu_file(case)))
+    exp = md.defaultExperiment
+    start = float(exp.startTime) if exp and exp.startTime is not None else 0.0
+    stop = float(exp.stopTime) if exp and exp.stopTime is not None else 1.0
+    limit = declaration(case).test_stop_time
+    return start, (min(stop, float(limit)) if limit is not None else stop)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from spintether_fmu.build import compiler, fmi_headers_dir
-from fmu_cases import ALL_FMUS, declaration, fmu_file
+from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon
 
 from pathlib import Path
 
@@ -35,7 +35,7 @@ def test_c_importer_reproduces_cvode(case, importer, tmp_path):
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp_path)
     md = fmpy.read_model_description(str(fmu))
-    stop = float(md.defaultExperiment.stopTime)
+    stop = horizon(case)[1]
     lib = tmp_path / "binaries" / "linux64" / f"{decl.name}.so"
     out = subprocess.run([str(importer), str(lib), md.guid, str(md.numberOfContinuousStates),
                           str(md.numberOfEventIndicators), repr(stop), "20000"],

@@ -16,17 +16,15 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from spintether_fmu.fmi import ExtractedFMU, FMIError
-from fmu_cases import ALL_FMUS, declaration, fmu_file
+from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon
 
 pytestmark = pytest.mark.parametrize("case", ALL_FMUS)
 
 
 def _experiment(case):
     md = fmpy.read_model_description(str(fmu_file(case)))
-    exp = md.defaultExperiment
-    start = exp.startTime if exp and exp.startTime is not None else 0.0
-    stop = exp.stopTime if exp and exp.stopTime is not None else 1.0
-    return md, float(start), float(stop)
+    start, stop = horizon(case)
+    return md, start, stop
 
 
 def _perturbed_point(inst, decl, seed=7, size=1e-2):

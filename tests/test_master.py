@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from cosim.master import ConfigurationError, Master, SimulationError
 from cosim.results import Result
 from cosim.scenario import ScenarioError, load_scenario, run_scenario
-from fmu_cases import ALL_FMUS, fmu_file
+from fmu_cases import ALL_FMUS, fmu_file, horizon
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_master_model_exchange_matches_fmpy_cvode_and_co_simulation(case):
     master's CS run agree on every output and state to 1e-6 of (|value| + 1)."""
     path = fmu_file(case)
     md = fmpy.read_model_description(str(path))
-    stop = float(md.defaultExperiment.stopTime)
+    stop = horizon(case)[1]
     dt = stop / 40
     ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop,
                             output_interval=dt, relative_tolerance=1e-10)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from fmpy.build import build_platform_binary
 
-from fmu_cases import ALL_FMUS, fmu_file
+from fmu_cases import ALL_FMUS, fmu_file, horizon
 
 
 @pytest.mark.parametrize("case", ALL_FMUS)
@@ -26,7 +26,7 @@ def test_fmpy_rebuilds_the_source_fmu_and_it_simulates_identically(case, tmp_pat
     build_platform_binary(unzipdir, build_dir=tmp_path / "build")
     md = fmpy.read_model_description(str(unzipdir))
     assert (unzipdir / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so").is_file()
-    stop = float(md.defaultExperiment.stopTime)
+    stop = horizon(case)[1]
     ours = fmpy.simulate_fmu(str(fmu_file(case)), fmi_type="CoSimulation", stop_time=stop,
                              output_interval=stop / 10)
     rebuilt = fmpy.simulate_fmu(str(unzipdir), fmi_type="CoSimulation", stop_time=stop,

@@ -193,6 +193,20 @@ def test_spin_reversal_in_an_equatorial_orbit_keeps_kB_and_changes_the_sign_of_o
     assert np.all(r["kB_z"] == 1.0) and np.all(r["beta"] == 0.0)
 
 
+def test_a_tether_at_rest_runs_and_its_spin_plane_output_stays_defined():
+    """spin_rate0 = 0 (no spin plane yet, h = 0): the model runs through one orbit at
+    e = 0.75 (the perigee's gravity gradient sets the tether rotating); at the start the
+    outputs use kB from the attitude parameters and spin_rate = 0, and kB stays a unit
+    vector."""
+    times = np.linspace(0.0, 2 * np.pi, 9)
+    r = run_cs(MODEL, dict(spin_rate0=0.0), times, KB + ["spin_rate", "beta", "jacobi"])
+    assert r["spin_rate"][0] == 0.0
+    assert np.allclose(_kB(r)[0], spin_normal(0.0, 51 * DEG), atol=1e-15)
+    assert np.allclose(np.linalg.norm(_kB(r), axis=1), 1.0, atol=1e-14)
+    assert np.max(np.abs(r["spin_rate"])) > 1.0
+    assert all(np.all(np.isfinite(v)) for v in r.values())
+
+
 # -- first integrals and the electrodynamic spin-up ---------------------------------------------
 
 def test_jacobi_integral_is_conserved_over_100_orbits_for_a_circular_orbit():

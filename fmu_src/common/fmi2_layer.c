@@ -49,7 +49,7 @@ typedef struct Snapshot {
     uint32_t magic;
     int32_t machine;           /* MachineState */
     int32_t type;              /* fmi2ModelExchange / fmi2CoSimulation */
-    int32_t values_valid;      /* derivatives and outputs are up to date with v */
+    int32_t values_valid;      /* VALID_* bits: derivatives, outputs up to date with v */
     double time;
     double last_successful_time;
     double v[N_VARS];
@@ -158,6 +158,22 @@ static int allowed(Instance *inst, const char *function, int states)
     log_message(inst, fmi2OK, LOG_CALLS, "%s", function);               \
     if (!allowed(inst, function, states)) return fmi2Error
 
+/* GUARD for a function of one interface only (Model Exchange or Co-Simulation). */
+#define GUARD_FOR(c, function, states, fmu_type)                                  \
+    GUARD(c, function, states);                                                  \
+    if (inst->s.type != (fmu_type))                                              \
+        return FAIL(inst, "%s: only for %s", function,                           \
+                    (fmu_type) == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation")
+
+/* A status that an instance without asynchronous steps cannot give (fmi2Discard). */
+static fmi2Status no_status(Instance *inst, const char *function, int kind)
+{
+    log_message(inst, fmi2Discard, LOG_DISCARD, "%s: status kind %d is not available (steps "
+                "are synchronous; only fmi2LastSuccessfulTime and fmi2Terminated are given)",
+                function, kind);
+    return fmi2Discard;
+}
+
 static const char *vr_name(fmi2ValueReference vr)
 {
     return vr < N_VARS ? VAR_INFO[vr].name : "?";
@@ -187,24 +203,49 @@ static int check_finite(Instance *inst, int kinds_mask, const char **bad)
     return 1;
 }
 
+/* values_valid bits: what is up to date with the current time, inputs and states. */
+enum { VALID_DERIVATIVES = 1, VALID_OUTPUTS = 2 };
+
+/* Derivatives at the current time and values, evaluated once per change (the integrators'
+ * path: no outputs). */
+static fmi2Status evaluate_derivatives(Instance *inst, const char *where)
+{
+    if (inst->s.values_valid & VALID_DERIVATIVES) return fmi2OK;
+    inst->diag.status = MODEL_OK;
+    inst->diag.message[0] = '\0';
+    const int status = derivatives_real(inst->s.time, inst->s.v, &inst->diag);
+    if (status != MODEL_OK) return model_status(inst, status, where);
+    for (int i = 0; i < N_STATES; i++) {
+        if (!isfinite(inst->s.v[DERIVATIVE_VR[i]])) {
+            log_message(inst, fmi2Discard, LOG_DISCARD,
+                        "%s at t = %.17g: %s is not finite (the state left the model's domain)",
+                        where, inst->s.time, VAR_INFO[DERIVATIVE_VR[i]].name);
+            return fmi2Discard;
+        }
+    }
+    inst->s.values_valid |= VALID_DERIVATIVES;
+    return fmi2OK;
+}
+
 /* Derivatives and outputs at the current time and values, evaluated once per change. */
 static fmi2Status evaluate(Instance *inst, const char *where)
 {
-    if (inst->s.values_valid) return fmi2OK;
+    if (inst->s.values_valid == (VALID_DERIVATIVES | VALID_OUTPUTS)) return fmi2OK;
+    const fmi2Status st = evaluate_derivatives(inst, where);
+    if (st != fmi2OK) return st;
     inst->diag.status = MODEL_OK;
     inst->diag.message[0] = '\0';
-    int status = derivatives_real(inst->s.time, inst->s.v, &inst->diag);
-    if (status == MODEL_OK) status = outputs_real(inst->s.time, inst->s.v, &inst->diag);
+    const int status = outputs_real(inst->s.time, inst->s.v, &inst->diag);
     if (status != MODEL_OK) return model_status(inst, status, where);
     const char *bad = NULL;
-    if (!check_finite(inst, (1 << KIND_DERIVATIVE) | (1 << KIND_OUTPUT) | (1 << KIND_LOCAL) |
-                                (1 << KIND_CALCULATED), &bad)) {
+    if (!check_finite(inst, (1 << KIND_OUTPUT) | (1 << KIND_LOCAL) | (1 << KIND_CALCULATED),
+                      &bad)) {
         log_message(inst, fmi2Discard, LOG_DISCARD,
                     "%s at t = %.17g: %s is not finite (the state left the model's domain)",
                     where, inst->s.time, bad);
         return fmi2Discard;
     }
-    inst->s.values_valid = 1;
+    inst->s.values_valid |= VALID_OUTPUTS;
     return fmi2OK;
 }
 
@@ -475,7 +516,8 @@ static int check_vrs(Instance *inst, const char *function, const fmi2ValueRefere
 /* Values a getter returns must be consistent with the current inputs and states. */
 static fmi2Status refresh_for_get(Instance *inst, const char *function)
 {
-    if (inst->s.machine == S_ERROR || inst->s.values_valid) return fmi2OK;
+    if (inst->s.machine == S_ERROR ||
+        inst->s.values_valid == (VALID_DERIVATIVES | VALID_OUTPUTS)) return fmi2OK;
     if (inst->s.machine == S_INIT) {
         inst->diag.status = MODEL_OK;
         const int status = model_initialize(inst->s.time, inst->s.v, &inst->diag);
@@ -920,11 +962,12 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
 {
-    GUARD(c, "fmi2GetDerivatives", S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR);
+    GUARD_FOR(c, "fmi2GetDerivatives", S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR,
+              fmi2ModelExchange);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetDerivatives: nx = %zu, the model has %d states", nx, N_STATES);
     if (nx > 0 && !derivatives) return FAIL(inst, "fmi2GetDerivatives: derivatives is NULL");
-    const fmi2Status status = evaluate(inst, "fmi2GetDerivatives");
+    const fmi2Status status = evaluate_derivatives(inst, "fmi2GetDerivatives");
     if (status != fmi2OK) return status;
     for (size_t i = 0; i < nx; i++) derivatives[i] = inst->s.v[DERIVATIVE_VR[i]];
     return fmi2OK;
@@ -932,7 +975,8 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
-    GUARD(c, "fmi2GetEventIndicators", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR);
+    GUARD_FOR(c, "fmi2GetEventIndicators", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED |
+                                               S_ERROR, fmi2ModelExchange);
     if (ni != N_EVENT_INDICATORS)
         return FAIL(inst, "fmi2GetEventIndicators: ni = %zu, the model has %d event indicators",
                     ni, N_EVENT_INDICATORS);
@@ -949,7 +993,8 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
-    GUARD(c, "fmi2GetContinuousStates", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR);
+    GUARD_FOR(c, "fmi2GetContinuousStates", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED |
+                                                S_ERROR, fmi2ModelExchange);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetContinuousStates: nx = %zu, the model has %d states", nx, N_STATES);
     if (nx > 0 && !x) return FAIL(inst, "fmi2GetContinuousStates: x is NULL");
@@ -963,8 +1008,9 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
 {
-    GUARD(c, "fmi2GetNominalsOfContinuousStates", S_INSTANTIATED | S_INIT | S_EVENT |
-                                                      S_CONTINUOUS | S_TERMINATED | S_ERROR);
+    GUARD_FOR(c, "fmi2GetNominalsOfContinuousStates", S_INSTANTIATED | S_INIT | S_EVENT |
+                                                          S_CONTINUOUS | S_TERMINATED | S_ERROR,
+              fmi2ModelExchange);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetNominalsOfContinuousStates: nx = %zu, the model has %d states",
                     nx, N_STATES);
@@ -979,7 +1025,8 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[])
 {
     (void)vr; (void)order; (void)value;
-    GUARD(c, "fmi2SetRealInputDerivatives", S_INSTANTIATED | S_INIT | S_STEP_COMPLETE);
+    GUARD_FOR(c, "fmi2SetRealInputDerivatives", S_INSTANTIATED | S_INIT | S_STEP_COMPLETE,
+              fmi2CoSimulation);
     if (nvr == 0) return fmi2OK;
     return FAIL(inst, "fmi2SetRealInputDerivatives: canInterpolateInputs is false (inputs are "
                 "held constant over a communication step)");
@@ -989,7 +1036,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2Integer order[], fmi2Real value[])
 {
     (void)vr; (void)order; (void)value;
-    GUARD(c, "fmi2GetRealOutputDerivatives", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR);
+    GUARD_FOR(c, "fmi2GetRealOutputDerivatives", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED |
+                                                     S_ERROR, fmi2CoSimulation);
     if (nvr == 0) return fmi2OK;
     return FAIL(inst, "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
 }
@@ -1032,8 +1080,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     if (N_STATES == 0) t_reached = t1;
     for (int i = 0; i < N_STATES; i++) inst->s.v[STATE_VR[i]] = x[i];
     inst->s.time = status == ODE_OK ? t1 : t_reached;
-    inst->s.values_valid = 0;
-    const fmi2Status st = evaluate(inst, "fmi2DoStep");
+    inst->s.values_valid = 0;     /* outputs are evaluated when a getter asks for them */
+    const fmi2Status st = evaluate_derivatives(inst, "fmi2DoStep");
     if (status != ODE_OK) {
         inst->s.last_successful_time = t_reached;
         if (status == ODE_ERROR && inst->diag.status == MODEL_ERROR)
@@ -1063,18 +1111,18 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    GUARD(c, "fmi2GetStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD_FOR(c, "fmi2GetStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
     (void)s;
     if (!value) return FAIL(inst, "fmi2GetStatus: value is NULL");
     /* no asynchronous steps: there is never a pending status */
-    return fmi2Discard;
+    return no_status(inst, "fmi2GetStatus", (int)s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    GUARD(c, "fmi2GetRealStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD_FOR(c, "fmi2GetRealStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
     if (!value) return FAIL(inst, "fmi2GetRealStatus: value is NULL");
-    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    if (s != fmi2LastSuccessfulTime) return no_status(inst, "fmi2GetRealStatus", (int)s);
     *value = inst->s.last_successful_time;
     return fmi2OK;
 }
@@ -1082,16 +1130,16 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     (void)s;
-    GUARD(c, "fmi2GetIntegerStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD_FOR(c, "fmi2GetIntegerStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
     if (!value) return FAIL(inst, "fmi2GetIntegerStatus: value is NULL");
-    return fmi2Discard;
+    return no_status(inst, "fmi2GetIntegerStatus", (int)s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    GUARD(c, "fmi2GetBooleanStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD_FOR(c, "fmi2GetBooleanStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
     if (!value) return FAIL(inst, "fmi2GetBooleanStatus: value is NULL");
-    if (s != fmi2Terminated) return fmi2Discard;
+    if (s != fmi2Terminated) return no_status(inst, "fmi2GetBooleanStatus", (int)s);
     *value = fmi2False;
     return fmi2OK;
 }
@@ -1099,7 +1147,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
     (void)s;
-    GUARD(c, "fmi2GetStringStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD_FOR(c, "fmi2GetStringStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
     if (!value) return FAIL(inst, "fmi2GetStringStatus: value is NULL");
-    return fmi2Discard;
+    return no_status(inst, "fmi2GetStringStatus", (int)s);
 }

@@ -1,0 +1,64 @@
+"""Shared helpers of the benchmarks: timing, rows of the comparison table, the machine.
+
+A benchmark measures; it asserts nothing. Each comparison is reported as a ratio of two
+times measured side by side in one run (these machines are noisy: absolute times are
+context only)."""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass
+class Row:
+    """One line of the table: ``comparison | ratio | detail``."""
+
+    comparison: str
+    ratio: float
+    detail: str = ""
+    goal: str = ""
+
+    def markdown(self) -> str:
+        return f"| {self.comparison} | {self.ratio:.1f}x | {self.goal} | {self.detail} |"
+
+
+def best_time(fn: Callable[[], object], repeat: int = 3, number: int = 1) -> float:
+    """Smallest wall time of ``repeat`` runs of ``number`` calls, per call [s]."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t0) / number)
+    return min(times)
+
+
+def median_and_p99(samples: list[float]) -> tuple[float, float]:
+    ordered = sorted(samples)
+    p99 = ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))]
+    return statistics.median(ordered), p99
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"{platform.system()} {platform.release()}")
+
+
+def table(rows: list[Row]) -> str:
+    lines = ["| comparison | ratio | goal | detail |", "|---|---|---|---|"]
+    lines += [r.markdown() for r in rows]
+    return "\n".join(lines)

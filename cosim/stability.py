@@ -1,0 +1,777 @@
+"""Linear stability of FMU models: linearization, equilibria, periodic orbits by shooting,
+monodromy matrices, Floquet multipliers and stroboscopic (Poincaré) maps.
+
+Everything goes through FMI calls, so it works on any FMI 2.0 FMU with Model Exchange and
+Co-Simulation (ours, or another tool's):
+
+* Jacobians ``∂ẋ/∂x``, ``∂ẋ/∂u`` come from ``fmi2GetDirectionalDerivative`` (exact in our
+  FMUs: complex step) on a Model Exchange instance.
+* Trajectories come from ``fmi2DoStep`` of a Co-Simulation instance: the FMU's own
+  integrator (DOPRI5 in our FMUs) runs the whole interval in C. A shooting run is
+  ``fmi2Reset`` → set parameters, inputs and the start point → initialize → one
+  ``fmi2DoStep`` → read the end point: a few FMI calls per trajectory, no Python per step.
+* Monodromy matrices are finite differences of such runs (method ``"central"`` or
+  ``"forward"``), or, as an independent check, the variational equations
+  ``Φ' = A(t) Φ`` integrated by SciPy with ``A`` from directional derivatives along the
+  orbit (``"variational"``: slow, Python per step, for tests).
+
+Accuracy of finite differences. With adaptive steps the map ``x ↦ φ(x)`` computed by the
+integrator is only piecewise smooth (the step sequence depends on ``x``), which puts noise of
+the order of the tolerance divided by the difference step into a difference quotient.
+``Flow(fixed_step=h)`` instead makes the FMU's integrator take equal steps (error control
+relaxed to ``cs_tolerance = 1e-2``, ``cs_max_step`` = the step that divides the interval):
+the computed map is then an analytic function of the start point, central differences
+are accurate to ``O(δ²)`` plus rounding, and the discretization error is measured by
+halving ``h`` (see ``converged_step``). This is the default of the tether analyses.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUInstance
+
+__all__ = [
+    "FlowError", "ConvergenceError", "open_fmu", "state_names", "Flow", "ModelView",
+    "Linearization", "linearize", "Equilibrium", "equilibrium", "PeriodicOrbit",
+    "periodic_orbit", "monodromy", "floquet_multipliers", "floquet_exponents",
+    "StroboscopicMap", "poincare_map", "FixedPoint", "converged_step", "modal_weights",
+    "label_modes", "exponential_monodromy",
+]
+
+
+class FlowError(RuntimeError):
+    """A trajectory could not be computed (the FMU's reason is in the message)."""
+
+
+class ConvergenceError(RuntimeError):
+    """Newton's method did not converge; ``last`` holds the last iterate, ``residual`` its
+    residual norm."""
+
+    def __init__(self, message: str, last=None, residual: float = math.nan):
+        super().__init__(message)
+        self.last, self.residual = last, residual
+
+
+# ---- FMUs --------------------------------------------------------------------------------
+
+_EXTRACTED: dict[str, ExtractedFMU] = {}
+
+
+def open_fmu(fmu: str | Path | ExtractedFMU) -> ExtractedFMU:
+    """An extracted FMU from a model identifier (built on demand), a ``.fmu`` path or an
+    :class:`ExtractedFMU`; extracted once per process and reused."""
+    if isinstance(fmu, ExtractedFMU):
+        return fmu
+    key = str(fmu)
+    if key not in _EXTRACTED:
+        path = Path(fmu)
+        if not path.exists():
+            import spintether_fmu
+            path = spintether_fmu.fmu_path(key)
+        _EXTRACTED[key] = ExtractedFMU(path)
+    return _EXTRACTED[key]
+
+
+def state_names(fmu) -> list[str]:
+    """The continuous states in the FMU's state-vector order."""
+    md = open_fmu(fmu).model_description
+    return [d.variable.derivative.name for d in md.derivatives]
+
+
+def _nominal(var) -> float:
+    try:
+        value = float(var.nominal) if var.nominal is not None else 1.0
+    except (TypeError, ValueError):
+        value = 1.0
+    return abs(value) if value else 1.0
+
+
+# ---- the flow map, by Co-Simulation ------------------------------------------------------
+
+_u32p = ctypes.c_void_p
+
+
+class Flow:
+    """The map ``x ↦ y``: the variables ``start`` set to ``x`` at ``t0``, the FMU advanced
+    by one ``fmi2DoStep`` to ``t1``, the variables ``observe`` read.
+
+    Parameters
+    ----------
+    fmu : model identifier, ``.fmu`` path or ExtractedFMU
+    parameters, inputs : dict
+        Values set before every run (inputs are held constant over the run).
+    start : names, optional
+        What ``x`` sets: states (their start values) or parameters from which the FMU
+        computes its initial state. Default: the continuous states.
+    observe : names, optional
+        What ``y`` reads: states or outputs. Default: the continuous states.
+    tolerance : float
+        ``cs_tolerance`` of the FMU's adaptive integrator (when ``fixed_step`` is None).
+    fixed_step : float, optional
+        Take equal internal steps of at most this size (see the module docstring).
+    fd_step : float, optional
+        Relative finite-difference step: start variable ``j`` is perturbed by ``fd_step``
+        times its nominal value (default 1e-5 for central differences, about the cube root
+        of the rounding error; 1e-8 for forward differences, its square root).
+    """
+
+    def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
+                 inputs: Mapping[str, float] | None = None, *,
+                 start: Sequence[str] | None = None, observe: Sequence[str] | None = None,
+                 tolerance: float = 1e-10, fixed_step: float | None = None,
+                 fd_step: float | None = None):
+        self.fmu = open_fmu(fmu)
+        self.inst: FMUInstance = self.fmu.instantiate("CoSimulation")
+        states = state_names(self.fmu)
+        self.start = list(start) if start is not None else states
+        self.observe = list(observe) if observe is not None else (
+            self.start if start is None or set(self.start) <= set(states) else states)
+        self.n, self.m = len(self.start), len(self.observe)
+        self.scale = np.array([_nominal(self.fmu.variable(s)) for s in self.start])
+        self.fd_step = fd_step
+        self.tolerance = float(tolerance)
+        self.fixed_step = fixed_step
+        self.runs = 0                    # trajectories computed (for cost accounting)
+        I = self.inst
+        self._c = I.component
+        self._reset = I.raw("fmi2Reset")
+        self._setup = I.raw("fmi2SetupExperiment", ctypes.c_int, ctypes.c_double,
+                            ctypes.c_double, ctypes.c_int, ctypes.c_double)
+        self._enter = I.raw("fmi2EnterInitializationMode")
+        self._exit = I.raw("fmi2ExitInitializationMode")
+        self._set_real = I.raw("fmi2SetReal", _u32p, ctypes.c_size_t, ctypes.c_void_p)
+        self._get_real = I.raw("fmi2GetReal", _u32p, ctypes.c_size_t, ctypes.c_void_p)
+        self._do_step = I.raw("fmi2DoStep", ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        self._values: dict[str, float] = {}
+        self.set(parameters or {}, inputs or {})
+        self._out = np.zeros(self.m)
+        self._out_vr = (ctypes.c_uint * max(self.m, 1))(*I.vr(self.observe))
+
+    # the values of every run: parameters, inputs, integrator settings, then x
+    def set(self, parameters: Mapping[str, float] | None = None,
+            inputs: Mapping[str, float] | None = None, replace: bool = False) -> None:
+        """Change parameters or inputs (kept for all later runs; ``replace``: forget the
+        values set before)."""
+        if replace:
+            self._values = {}
+        for name, value in {**(parameters or {}), **(inputs or {})}.items():
+            self.fmu.variable(name)
+            if name in self.start:
+                raise ValueError(f"{name} is a start variable of this flow")
+            self._values[name] = float(value)
+        names = [k for k in self._values if k not in ("cs_tolerance", "cs_max_step")]
+        names += ["cs_tolerance", "cs_max_step"] + self.start
+        self._names = names
+        self._nfix = len(names) - self.n
+        self._vr = (ctypes.c_uint * len(names))(*self.inst.vr(names))
+        self._vals = np.zeros(len(names))
+        self._vals[: self._nfix - 2] = [self._values[k] for k in names[: self._nfix - 2]]
+        self._vals[self._nfix - 2] = self._values.get(
+            "cs_tolerance", 1e-2 if self.fixed_step else self.tolerance)
+        self._vals[self._nfix - 1] = self._values.get("cs_max_step", 0.0)
+
+    @property
+    def values(self) -> dict[str, float]:
+        return dict(self._values)
+
+    def _fail(self, function: str, mark: int) -> FlowError:
+        text = "; ".join(m.text for m in self.inst.messages[mark:] if m.status >= 1)
+        return FlowError(f"{self.fmu.model_description.modelName}: {function} failed"
+                         + (f": {text}" if text else ""))
+
+    def _max_step(self, span: float) -> float:
+        # equal steps that divide the interval (fixed-step mode), else the user's limit
+        if self.fixed_step and "cs_max_step" not in self._values and span > 0:
+            return span / max(1, math.ceil(span / self.fixed_step - 1e-9))
+        return self._values.get("cs_max_step", 0.0)
+
+    def _start(self, x, t0: float, span: float, mark: int) -> None:
+        c, vals = self._c, self._vals
+        vals[self._nfix:] = x
+        vals[self._nfix - 1] = self._max_step(span)
+        if self._reset(c) > 1 or self._setup(c, 0, 0.0, t0, 0, 0.0) > 1 or \
+                self._enter(c) > 1:
+            raise self._fail("fmi2Reset/SetupExperiment/EnterInitializationMode", mark)
+        if self._set_real(c, self._vr, len(vals), vals.ctypes.data) > 1:
+            raise self._fail("fmi2SetReal", mark)
+        if self._exit(c) > 1:
+            raise self._fail("fmi2ExitInitializationMode", mark)
+        if len(self.inst.messages) > 10000:      # keep the log of long sweeps bounded
+            del self.inst.messages[:-100]
+
+    def __call__(self, x: Sequence[float], t0: float, t1: float) -> np.ndarray:
+        """``y`` after advancing from ``t0`` to ``t1`` (a new array)."""
+        mark = len(self.inst.messages)
+        self._start(x, t0, t1 - t0, mark)
+        self.runs += 1
+        if t1 > t0 and self._do_step(self._c, t0, t1 - t0, 1) != 0:
+            raise self._fail(f"fmi2DoStep from {t0:g} to {t1:g}", mark)
+        if self._get_real(self._c, self._out_vr, self.m, self._out.ctypes.data) > 1:
+            raise self._fail("fmi2GetReal", mark)
+        return self._out.copy()
+
+    def trajectory(self, x, times: Sequence[float], names: Sequence[str] | None = None
+                   ) -> np.ndarray:
+        """Values of ``names`` (default: ``observe``) at ``times`` (increasing, the first
+        being the start time), by successive ``fmi2DoStep`` calls from ``x``. In
+        fixed-step mode the step is chosen for the whole span (communication points then
+        shorten a step where they fall inside one)."""
+        times = np.asarray(times, float)
+        names = list(names or self.observe)
+        mark = len(self.inst.messages)
+        self._start(x, times[0], times[-1] - times[0], mark)
+        read = self.inst.real_reader(names)
+        out = np.empty((len(times), len(names)))
+        out[0] = read()
+        for k in range(1, len(times)):
+            if self._do_step(self._c, times[k - 1], times[k] - times[k - 1], 1) != 0:
+                raise self._fail(f"fmi2DoStep at t = {times[k - 1]:g}", mark)
+            out[k] = read()
+        self.runs += 1
+        return out
+
+    def jacobian(self, x, t0: float, t1: float, scheme: str = "central",
+                 base: np.ndarray | None = None) -> np.ndarray:
+        """``∂y/∂x`` by finite differences of runs (``scheme`` "central": 2n runs, error
+        O(δ²); "forward": n runs, error O(δ), using ``base`` = the run at ``x`` if given)."""
+        x = np.asarray(x, float)
+        h = (self.fd_step or (1e-5 if scheme == "central" else 1e-8)) * self.scale
+        J = np.empty((self.m, self.n))
+        if scheme == "central":
+            for j in range(self.n):
+                xp, xm = x.copy(), x.copy()
+                xp[j] += h[j]
+                xm[j] -= h[j]
+                J[:, j] = (self(xp, t0, t1) - self(xm, t0, t1)) / (2 * h[j])
+        elif scheme == "forward":
+            y0 = self(x, t0, t1) if base is None else base
+            for j in range(self.n):
+                xp = x.copy()
+                xp[j] += h[j]
+                J[:, j] = (self(xp, t0, t1) - y0) / h[j]
+        else:
+            raise ValueError(f"scheme = {scheme!r}: use 'central' or 'forward'")
+        return J
+
+    def close(self) -> None:
+        self.inst.free()
+
+    def __enter__(self) -> "Flow":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _as_flow(fmu, parameters, inputs, **flow_options) -> Flow:
+    if isinstance(fmu, Flow):
+        if parameters or inputs:
+            fmu.set(parameters, inputs)
+        return fmu
+    return Flow(fmu, parameters, inputs, **flow_options)
+
+
+# ---- Model Exchange: right-hand side and exact Jacobians ---------------------------------
+
+class ModelView:
+    """The right-hand side ``f(t, x, u)`` of an FMU and its exact Jacobians, on one
+    initialized Model Exchange instance (states set with ``fmi2SetContinuousStates``)."""
+
+    def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
+                 inputs: Mapping[str, float] | None = None, start_time: float = 0.0):
+        self.fmu = open_fmu(fmu)
+        self.inst = self.fmu.instantiate("ModelExchange")
+        self.inst.initialize({**(parameters or {}), **(inputs or {})}, start_time=start_time)
+        self.states = state_names(self.fmu)
+        self.derivatives = [d.variable.name for d in self.fmu.model_description.derivatives]
+        self.n = len(self.states)
+        self._set_time = self.inst.raw("fmi2SetTime", ctypes.c_double)
+
+    def set(self, t: float, x, u: Mapping[str, float] | None = None) -> None:
+        if self._set_time(self.inst.component, float(t)) > 1:
+            raise FlowError(f"fmi2SetTime({t}) failed")
+        if u:
+            self.inst.set(u)
+        self.inst.set_states(np.asarray(x, float))
+
+    def f(self, t: float, x, u=None) -> np.ndarray:
+        self.set(t, x, u)
+        return self.inst.derivatives()
+
+    def jacobian(self, t: float, x, u=None, knowns: Sequence[str] | None = None,
+                 unknowns: Sequence[str] | None = None) -> np.ndarray:
+        """``∂ unknowns/∂ knowns`` (default ``∂ẋ/∂x``) from directional derivatives."""
+        self.set(t, x, u)
+        return self.inst.jacobian(list(unknowns or self.derivatives),
+                                  list(knowns or self.states))
+
+    def close(self) -> None:
+        self.inst.free()
+
+
+@dataclass
+class Linearization:
+    """``δẋ = A δx + B δu``, ``δy = C δx + D δu`` about ``(t, x, u)``."""
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    t: float
+    x: np.ndarray
+    u: dict
+    states: list
+    inputs: list
+    outputs: list
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    def frequencies(self) -> np.ndarray:
+        """Distinct positive imaginary parts of the eigenvalues (oscillation frequencies,
+        per unit FMU time), increasing."""
+        w = np.sort(np.abs(self.eigenvalues.imag))
+        return np.unique(np.round(w[w > 1e-12], 12))
+
+
+def linearize(fmu, x=None, u: Mapping[str, float] | None = None, t: float = 0.0,
+              parameters: Mapping[str, float] | None = None, inputs: Sequence[str] = (),
+              outputs: Sequence[str] = ()) -> Linearization:
+    """The linearization at ``(t, x, u)`` from the FMU's directional derivatives.
+
+    ``x`` defaults to the FMU's initial state; ``u`` sets inputs; ``inputs`` names the
+    inputs for ``B``/``D`` (default: those in ``u``); ``outputs`` names outputs for
+    ``C``/``D``.
+    """
+    view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, u)
+    try:
+        x = view.inst.states() if x is None else np.asarray(x, float)
+        inputs = list(inputs or (u or {}))
+        view.set(t, x, u)
+        A = view.inst.jacobian(view.derivatives, view.states)
+        B = view.inst.jacobian(view.derivatives, inputs) if inputs else \
+            np.zeros((view.n, 0))
+        C = view.inst.jacobian(list(outputs), view.states) if outputs else \
+            np.zeros((0, view.n))
+        D = view.inst.jacobian(list(outputs), inputs) if outputs and inputs else \
+            np.zeros((len(outputs), len(inputs)))
+        return Linearization(A, B, C, D, float(t), x.copy(), dict(u or {}), view.states,
+                             inputs, list(outputs))
+    finally:
+        if view is not fmu:
+            view.close()
+
+
+@dataclass
+class Equilibrium:
+    x: np.ndarray
+    residual: float
+    iterations: int
+    linearization: Linearization
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        return self.linearization.eigenvalues
+
+
+def equilibrium(fmu, guess, u: Mapping[str, float] | None = None, t: float = 0.0,
+                parameters: Mapping[str, float] | None = None, tol: float = 1e-12,
+                max_iter: int = 50) -> Equilibrium:
+    """A state with ``f(t, x, u) = 0`` by Newton's method from ``guess`` (exact Jacobian;
+    least-squares steps, so manifolds of equilibria and first integrals are handled, with
+    backtracking on ``|f|``). Raises ConvergenceError."""
+    view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, u)
+    try:
+        x = np.asarray(guess, float).copy()
+        r = view.f(t, x, u)
+        for it in range(max_iter + 1):
+            norm = float(np.linalg.norm(r, np.inf))
+            if norm <= tol:
+                lin = linearize(view, x, u, t)
+                return Equilibrium(x, norm, it, lin)
+            J = view.jacobian(t, x, u)
+            dx = np.linalg.lstsq(J, -r, rcond=1e-12)[0]
+            step = 1.0
+            while step > 1e-6:
+                x_try = x + step * dx
+                try:
+                    r_try = view.f(t, x_try, u)
+                except FMIError:
+                    step /= 4
+                    continue
+                if np.linalg.norm(r_try, np.inf) < norm or step < 1e-3:
+                    break
+                step /= 2
+            x, r = x_try, r_try
+        raise ConvergenceError(f"equilibrium: |f| = {norm:.3g} after {max_iter} Newton steps",
+                               x, norm)
+    finally:
+        if view is not fmu:
+            view.close()
+
+
+# ---- periodic orbits by shooting ---------------------------------------------------------
+
+@dataclass
+class PeriodicOrbit:
+    """A periodic orbit ``x(t0 + T) = x(t0)`` of a (periodically forced) FMU.
+
+    ``monodromy`` is ``∂x(t0 + T)/∂x(t0)``; with a half-period symmetry ``P``
+    (``x(t + T/2) = P x(t)``), ``half_map`` is the Jacobian of ``G(x) = P φ_{T/2}(x)`` and
+    ``monodromy = half_map²``.
+    """
+    x0: np.ndarray
+    period: float
+    t0: float
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    residual: float
+    iterations: int
+    runs: int
+    method: str
+    symmetry: np.ndarray | None = None
+    half_map: np.ndarray | None = None
+
+    @property
+    def moduli(self) -> np.ndarray:
+        return np.abs(self.multipliers)
+
+    @property
+    def determinant(self) -> float:
+        return float(np.linalg.det(self.monodromy).real)
+
+    def exponents(self) -> np.ndarray:
+        return floquet_exponents(self.multipliers, self.period)
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(self.moduli <= 1 + 1e-9))
+
+
+def _check_symmetry(P, n):
+    if P is None:
+        return None
+    P = np.asarray(P, float)
+    if P.ndim == 1:
+        P = np.diag(P)
+    if P.shape != (n, n) or not np.allclose(P @ P, np.eye(n), atol=1e-12):
+        raise ValueError("symmetry must be an n x n involution (P @ P = I)")
+    return P
+
+
+def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
+                   parameters: Mapping[str, float] | None = None,
+                   inputs: Mapping[str, float] | None = None, tol: float = 1e-11,
+                   max_iter: int = 25, jacobian: np.ndarray | None = None,
+                   scheme: str = "central", **flow_options) -> PeriodicOrbit:
+    """The periodic orbit through (near) ``guess`` by shooting with Newton's method, and its
+    monodromy matrix and Floquet multipliers.
+
+    Parameters
+    ----------
+    fmu : Flow, or what :class:`Flow` accepts (then ``parameters``, ``inputs`` and
+        ``flow_options`` make the flow)
+    period : float
+        Period ``T`` in FMU time (the forcing period of a non-autonomous model).
+    guess : array
+        Start point at ``t0``.
+    symmetry : n x n involution or its diagonal, optional
+        ``P`` with ``x(t + T/2) = P x(t)`` on the orbit and ``f(P x, t + T/2) = P f(x, t)``:
+        shooting then solves ``P φ_{T/2}(x) = x`` over half the period.
+    tol : float
+        Convergence: scaled residual ``max |G(x) - x| / nominal`` below ``tol``.
+    jacobian : array, optional
+        An approximate Jacobian of the shooting map (e.g. the neighbouring point's
+        ``half_map`` or ``monodromy`` in a continuation): Newton then starts with
+        Broyden updates of it and differentiates only at the converged orbit.
+    scheme : "central" | "forward"
+        Finite differences of the final monodromy (see :meth:`Flow.jacobian`).
+
+    Raises ConvergenceError (or FlowError if a trajectory fails).
+    """
+    flow = _as_flow(fmu, parameters, inputs, **flow_options)
+    n = flow.n
+    P = _check_symmetry(symmetry, n)
+    t1 = t0 + (period / 2 if P is not None else period)
+    scale = flow.scale
+    runs0 = flow.runs
+
+    def G(x):
+        y = flow(x, t0, t1)
+        return P @ y if P is not None else y
+
+    def DG(x, base=None):
+        J = flow.jacobian(x, t0, t1, scheme=scheme,
+                          base=None if base is None else (P @ base if P is not None else base))
+        return P @ J if P is not None else J
+
+    def residual(x):
+        try:
+            r = G(x) - x
+        except FlowError:
+            return None, math.inf
+        return r, float(np.max(np.abs(r) / scale))
+
+    x = np.asarray(guess, float).copy()
+    B = None if jacobian is None else np.asarray(jacobian, float) - np.eye(n)
+    fresh = False                      # is B the differenced Jacobian at x (not Broyden)?
+    r, res = residual(x)
+    if r is None:
+        raise ConvergenceError("periodic_orbit: the trajectory from the guess fails", x, res)
+    it = 0
+    while res > tol:
+        if it >= max_iter:
+            raise ConvergenceError(f"periodic_orbit: residual {res:.3g} after {it} Newton "
+                                   f"steps", x, res)
+        it += 1
+        if B is None:
+            B = DG(x, base=None if scheme == "central" else r + x) - np.eye(n)
+            fresh = True
+        dx = np.linalg.solve(B, -r)
+        r_new, res_new = residual(x + dx)
+        if not res_new < res:
+            if not fresh:              # a stale Broyden matrix: differentiate afresh at x
+                B = None
+                continue
+            step = 0.5                 # the exact Jacobian: damp the step
+            while not res_new < res and step > 1e-3:
+                r_new, res_new = residual(x + step * dx)
+                step /= 2
+            if r_new is None:
+                raise ConvergenceError("periodic_orbit: trajectories fail near the orbit",
+                                       x, res)
+            dx = dx * (2 * step)        # the last step tried
+        if res_new > 0.25 * res:
+            B = None                   # slow progress: differentiate afresh next time
+        else:                          # Broyden's update keeps the secant condition B s = Δr
+            B = B + np.outer(r_new - r - B @ dx, dx) / (dx @ dx)
+        fresh = False
+        x, r, res = x + dx, r_new, res_new
+    H = DG(x, base=None if scheme == "central" else r + x)
+    if P is not None:
+        M = H @ H
+        mu = np.linalg.eigvals(H)
+        lam = mu * mu
+    else:
+        M = H
+        lam = np.linalg.eigvals(M)
+    return PeriodicOrbit(x, float(period), float(t0), M, _sort_multipliers(lam), res, it,
+                         flow.runs - runs0, f"shooting, {scheme} differences of "
+                         f"Co-Simulation runs" + (" (half period, symmetry)" if P is not None
+                                                  else ""), P, H if P is not None else None)
+
+
+def _sort_multipliers(lam: np.ndarray) -> np.ndarray:
+    lam = np.asarray(lam, complex)
+    return lam[np.lexsort((-lam.imag, -np.abs(lam)))]
+
+
+def floquet_multipliers(M) -> np.ndarray:
+    """Eigenvalues of a monodromy matrix (or of ``orbit.monodromy``), by decreasing
+    modulus."""
+    M = M.monodromy if isinstance(M, PeriodicOrbit) else np.asarray(M)
+    return _sort_multipliers(np.linalg.eigvals(M))
+
+
+def floquet_exponents(multipliers, period: float) -> np.ndarray:
+    """``log(λ)/T`` (principal branch): real part = growth rate per unit time."""
+    return np.log(np.asarray(multipliers, complex)) / period
+
+
+def monodromy(fmu, x0, period: float, t0: float = 0.0, symmetry=None,
+              method: str = "central", *, parameters: Mapping[str, float] | None = None,
+              inputs: Mapping[str, float] | None = None, rtol: float = 1e-12,
+              **flow_options) -> np.ndarray:
+    """The monodromy matrix ``∂x(t0 + T)/∂x(t0)`` at ``x0``.
+
+    method:
+      * ``"central"`` / ``"forward"``: finite differences of Co-Simulation runs
+        (:meth:`Flow.jacobian`), over the half period when ``symmetry`` is given;
+      * ``"variational"``: ``Φ' = A(t, x(t)) Φ`` together with the state, integrated by
+        SciPy's DOP853 (``rtol``), ``A`` from the FMU's directional derivatives on a Model
+        Exchange instance. Independent of the Co-Simulation integrator; Python per step.
+    """
+    if method in ("central", "forward"):
+        flow = _as_flow(fmu, parameters, inputs, **flow_options)
+        P = _check_symmetry(symmetry, flow.n)
+        if P is None:
+            return flow.jacobian(x0, t0, t0 + period, scheme=method)
+        H = P @ flow.jacobian(x0, t0, t0 + period / 2, scheme=method)
+        return H @ H
+    if method != "variational":
+        raise ValueError(f"method = {method!r}: use 'central', 'forward' or 'variational'")
+    from scipy.integrate import solve_ivp
+
+    view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, inputs)
+    try:
+        n = view.n
+
+        def rhs(t, z):
+            x = z[:n]
+            view.set(t, x)
+            dx = view.inst.derivatives()
+            A = view.inst.jacobian(view.derivatives, view.states)
+            return np.concatenate([dx, (A @ z[n:].reshape(n, n)).ravel()])
+
+        z0 = np.concatenate([np.asarray(x0, float), np.eye(n).ravel()])
+        sol = solve_ivp(rhs, (t0, t0 + period), z0, method="DOP853", rtol=rtol,
+                        atol=rtol * 1e-2)
+        if not sol.success:
+            raise FlowError(f"variational equations: {sol.message}")
+        return sol.y[n:, -1].reshape(n, n)
+    finally:
+        if view is not fmu:
+            view.close()
+
+
+# ---- stroboscopic (Poincaré) maps and their fixed points ---------------------------------
+
+@dataclass
+class FixedPoint:
+    """A fixed point of a map, with the map's Jacobian there."""
+    x: np.ndarray
+    jacobian: np.ndarray
+    multipliers: np.ndarray
+    residual: float
+    iterations: int
+
+    @property
+    def index(self) -> int:
+        """Lefschetz index ``sign det(I − DP)`` (0 if degenerate)."""
+        d = np.linalg.det(np.eye(len(self.jacobian)) - self.jacobian)
+        return int(np.sign(d)) if abs(d) > 1e-10 else 0
+
+    def classify(self, tol: float = 1e-6) -> str:
+        """"elliptic" (multipliers on the unit circle, complex), "hyperbolic" (real,
+        |λ| ≠ 1), "parabolic" (λ = ±1 within tol), or "unstable"/"stable" otherwise."""
+        lam = self.multipliers
+        mod = np.abs(lam)
+        if np.all(np.abs(mod - 1) < tol):
+            if np.all(np.abs(lam.imag) > tol):
+                return "elliptic"
+            return "parabolic"
+        if np.all(np.abs(lam.imag) < tol) and np.any(mod > 1 + tol):
+            return "hyperbolic"
+        return "unstable" if np.any(mod > 1 + tol) else "stable"
+
+
+class StroboscopicMap:
+    """``P(x) = φ_{t0 → t0+T}(x)``: the Poincaré map of a ``T``-periodic system on the
+    section ``t = t0 (mod T)``. Its fixed points are the ``T``-periodic orbits."""
+
+    def __init__(self, flow: Flow, period: float, t0: float = 0.0, scheme: str = "central"):
+        self.flow, self.period, self.t0, self.scheme = flow, float(period), float(t0), scheme
+
+    def __call__(self, x) -> np.ndarray:
+        return self.flow(x, self.t0, self.t0 + self.period)
+
+    def jacobian(self, x) -> np.ndarray:
+        return self.flow.jacobian(x, self.t0, self.t0 + self.period, scheme=self.scheme)
+
+    def iterate(self, x, count: int) -> np.ndarray:
+        """``count`` iterates ``x, P(x), P²(x), …`` (rows)."""
+        out = [np.asarray(x, float)]
+        for _ in range(count - 1):
+            out.append(self(out[-1]))
+        return np.array(out)
+
+    def fixed_point(self, guess, tol: float = 1e-11, max_iter: int = 30) -> FixedPoint:
+        orbit = periodic_orbit(self.flow, self.period, guess, t0=self.t0, tol=tol,
+                               max_iter=max_iter, scheme=self.scheme)
+        return FixedPoint(orbit.x0, orbit.monodromy, orbit.multipliers, orbit.residual,
+                          orbit.iterations)
+
+
+def poincare_map(fmu, period: float, t0: float = 0.0, *,
+                 parameters: Mapping[str, float] | None = None,
+                 inputs: Mapping[str, float] | None = None, scheme: str = "central",
+                 **flow_options) -> StroboscopicMap:
+    """The stroboscopic map over one forcing period (the Poincaré map on ``t = t0 mod T``;
+    the forced FMUs here are periodic in their time, so this is their natural section)."""
+    return StroboscopicMap(_as_flow(fmu, parameters, inputs, **flow_options), period, t0,
+                           scheme)
+
+
+def converged_step(flow: Flow, x, t0: float, t1: float, tol: float = 1e-11,
+                   h0: float | None = None, max_halvings: int = 8) -> float:
+    """The largest of ``h0, h0/2, …`` whose fixed-step run differs from the run with half
+    that step by less than ``tol`` (scaled by the nominals): the step size for
+    ``Flow(fixed_step=...)`` that meets ``tol`` at ``x`` (Richardson: the error of step
+    ``h`` is about 32/31 times that difference for a 5th-order method)."""
+    saved = flow.fixed_step
+    h = h0 or (t1 - t0) / 64
+    try:
+        flow.fixed_step = h
+        flow.set()
+        y = flow(x, t0, t1)
+        for _ in range(max_halvings):
+            flow.fixed_step = h / 2
+            flow.set()
+            y2 = flow(x, t0, t1)
+            if np.max(np.abs(y2 - y) / np.maximum(flow.scale[: len(y)] if flow.m == flow.n
+                                                  else 1.0, 1e-300)) < tol:
+                return h
+            h, y = h / 2, y2
+        return h
+    finally:
+        flow.fixed_step = saved
+        flow.set()
+
+
+# ---- which mode is which -------------------------------------------------------------------
+
+def modal_weights(vectors: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """``w[i, k]``: the share of eigenvector ``vectors[:, i]`` on basis vector
+    ``basis[:, k]`` (coefficients of ``vectors`` in ``basis``, squared moduli, rows summing
+    to 1)."""
+    c = np.linalg.solve(basis, vectors)
+    w = np.abs(c.T) ** 2
+    return w / w.sum(axis=1, keepdims=True)
+
+
+def label_modes(vectors: np.ndarray, basis: np.ndarray, names: Sequence[str]) -> list[str]:
+    """Name each eigenvector (column of ``vectors``) after the basis vector (e.g. a normal
+    mode of the unforced system, ``names[k]`` for ``basis[:, k]``) it continues: a
+    one-to-one assignment maximizing the total modal share (Hungarian algorithm)."""
+    from scipy.optimize import linear_sum_assignment
+
+    w = modal_weights(vectors, basis)
+    rows, cols = linear_sum_assignment(-w)
+    out = [""] * w.shape[0]
+    for r, c in zip(rows, cols):
+        out[r] = names[c]
+    return out
+
+
+def exponential_monodromy(fmu, times: Sequence[float], states: np.ndarray,
+                          parameters: Mapping[str, float] | None = None,
+                          inputs: Mapping[str, float] | None = None) -> np.ndarray:
+    """``Φ(t_N, t_0) ≈ Π_k exp(A_k (t_{k+1} − t_k))``, ``A_k`` the FMU's exact Jacobian at
+    the midpoint of step ``k`` on a reference trajectory (``states[k]`` at
+    ``(t_k + t_{k+1})/2``): the exponential midpoint (2nd-order Magnus) rule.
+
+    For stiff oscillatory systems (tethers much stiffer than the slow dynamics of
+    interest): each factor is exact for frozen coefficients, so the step need resolve only
+    the variation of the reference motion, not the fast modes. Check by halving the steps.
+    """
+    from scipy.linalg import expm
+
+    view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, inputs)
+    try:
+        times = np.asarray(times, float)
+        Phi = np.eye(view.n)
+        for k in range(len(times) - 1):
+            h = times[k + 1] - times[k]
+            A = view.jacobian(0.5 * (times[k] + times[k + 1]), states[k])
+            Phi = expm(A * h) @ Phi
+        return Phi
+    finally:
+        if view is not fmu:
+            view.close()

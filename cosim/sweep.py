@@ -1,0 +1,386 @@
+"""Parameter sweeps with continuation, on a local process pool or a Dask cluster.
+
+A sweep is a set of *chains*: lines through the parameter grid along which each point
+starts from its neighbour's solution (continuation). Chains are independent, so they are
+the unit of parallel work: each worker process takes one chain at a time and streams back
+one record per point. A worker keeps its instantiated FMUs from chain to chain.
+
+Reliability: a point that raises is recorded with ``status = "failed"`` and the chain
+continues from the last good point. A worker that crashes (e.g. a segmentation fault in
+native code) or exceeds ``timeout`` seconds on a point is killed if needed and replaced;
+that point is recorded as ``"crashed"`` or ``"timeout"`` and the rest of its chain is
+resubmitted from the last good point. The sweep always returns one record per point.
+
+With ``scheduler=`` (a Dask scheduler address or a ``distributed.Client``) the chains are
+Dask tasks instead (optional dependency: ``pip install 'spintether-fmu[dask]'``). A chain
+task that fails (``KilledWorker`` after a crash) or does not finish in time is re-run point
+by point, each point its own task without continuation, so the failing point is isolated
+and reported; a hung task is reported as ``"timeout"`` and cancelled (Dask cannot kill a
+running thread: its worker stays busy until the point ends).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import multiprocessing as mp
+import os
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from multiprocessing.connection import wait
+
+import numpy as np
+
+from .stability import ConvergenceError, Flow, FlowError, label_modes, periodic_orbit
+
+__all__ = ["PeriodicOrbitProblem", "SweepResult", "grid_chains", "sweep"]
+
+
+# ---- the work of one point ---------------------------------------------------------------
+
+_FLOWS: dict[tuple, Flow] = {}
+
+
+def _flow(model: str, fixed_step, tolerance) -> Flow:
+    # one instantiated FMU per worker process and integrator setting, reused by every point
+    key = (model, fixed_step, tolerance)
+    if key not in _FLOWS:
+        _FLOWS[key] = Flow(model, fixed_step=fixed_step, tolerance=tolerance)
+    return _FLOWS[key]
+
+
+@dataclass
+class PeriodicOrbitProblem:
+    """The periodic orbit and Floquet multipliers of ``model`` at a grid point.
+
+    A grid point is a dict of parameter and input values (added to ``parameters``). With
+    continuation the guess is the secant extrapolation of the chain's last two orbits and
+    Newton starts from the neighbour's shooting Jacobian (Broyden updates), so most points
+    cost a few runs plus the final finite differences.
+
+    ``modes`` = (basis, names) labels each multiplier by the unforced normal mode its
+    eigenvector continues (:func:`cosim.stability.label_modes`).
+    """
+    model: str
+    period: float
+    parameters: Mapping[str, float] = field(default_factory=dict)
+    symmetry: Sequence[float] | None = None
+    guess: Sequence[float] | None = None
+    fixed_step: float | None = None
+    tolerance: float = 1e-10
+    scheme: str = "central"
+    newton_tol: float = 1e-11
+    modes: tuple | None = None
+    keep_orbit: bool = True
+
+    def __call__(self, point: Mapping[str, float], seed: dict | None):
+        flow = _flow(self.model, self.fixed_step, self.tolerance)
+        flow.set({**self.parameters, **point}, replace=True)
+        values = np.array([point[k] for k in sorted(point)], float)
+        guess, jac = self._predict(values, seed, flow.n)
+        t = time.perf_counter()
+        orbit = periodic_orbit(flow, self.period, guess, symmetry=self.symmetry,
+                               jacobian=jac, scheme=self.scheme, tol=self.newton_tol)
+        seconds = time.perf_counter() - t
+        record = {"multipliers": orbit.multipliers, "residual": orbit.residual,
+                  "iterations": orbit.iterations, "runs": orbit.runs, "seconds": seconds,
+                  "determinant": orbit.determinant}
+        if self.keep_orbit:
+            record["x0"] = orbit.x0
+        if self.modes is not None:
+            basis, names = self.modes
+            lam, vec = np.linalg.eig(orbit.monodromy)
+            labels = label_modes(vec, np.asarray(basis), names)
+            order = np.lexsort((-lam.imag, -np.abs(lam)))
+            record["multipliers"] = lam[order]
+            record["labels"] = [labels[k] for k in order]
+        history = ((seed or {}).get("history", []) + [(values, orbit.x0)])[-2:]
+        jacobian = orbit.half_map if orbit.half_map is not None else orbit.monodromy
+        return record, {"history": history, "jacobian": jacobian}
+
+    def _predict(self, values, seed, n):
+        default = np.zeros(n) if self.guess is None else np.asarray(self.guess, float)
+        if not seed:
+            return default, None
+        hist = seed["history"]
+        if len(hist) == 1:
+            return hist[-1][1], seed["jacobian"]
+        (p0, x0), (p1, x1) = hist
+        d = p1 - p0
+        s = float((values - p1) @ d / (d @ d)) if d @ d > 0 else 0.0
+        return x1 + s * (x1 - x0), seed["jacobian"]
+
+
+def _evaluate(problem: Callable, point: dict, seed):
+    """One point, never raising: (record, seed for the next point)."""
+    t = time.perf_counter()
+    try:
+        record, new_seed = problem(point, seed)
+        record = {"status": "ok", **record}
+    except (ConvergenceError, FlowError, ArithmeticError, ValueError, RuntimeError,
+            np.linalg.LinAlgError) as exc:
+        record, new_seed = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}, seed
+    record.setdefault("wall", time.perf_counter() - t)
+    return record, new_seed
+
+
+def _run_chain(problem, items, seed=None):
+    """Evaluate a chain in order (used by Dask tasks and in-process sweeps)."""
+    out = []
+    for index, point in items:
+        record, seed = _evaluate(problem, point, seed)
+        out.append((index, record))
+    return out
+
+
+# ---- the grid ----------------------------------------------------------------------------
+
+def grid_chains(axes: Mapping[str, Sequence[float]], along: str | None = None
+                ) -> list[list[dict]]:
+    """The Cartesian grid of ``axes`` as chains: one chain per combination of the other
+    axes, running through ``along`` in the order given (start where the solution is known,
+    e.g. at zero current). ``along=None``: every point is its own chain."""
+    names = list(axes)
+    if along is not None and along not in axes:
+        raise ValueError(f"along = {along!r} is not one of the axes {names}")
+    others = [n for n in names if n != along]
+    chains = []
+    for combo in itertools.product(*(axes[n] for n in others)):
+        base = dict(zip(others, map(float, combo)))
+        if along is None:
+            chains.append([base])
+        else:
+            chains.append([{**base, along: float(v)} for v in axes[along]])
+    return chains
+
+
+@dataclass
+class SweepResult:
+    """One record per grid point, in chain order; ``points[k]`` is the grid point of
+    ``records[k]``. Every record has ``status``: "ok", "failed", "crashed" or "timeout"
+    (with ``error``)."""
+    points: list
+    records: list
+    chains: list
+    wall_seconds: float
+    workers: int
+    backend: str
+
+    def ok(self) -> np.ndarray:
+        return np.array([r["status"] == "ok" for r in self.records])
+
+    def failures(self) -> list[tuple[dict, dict]]:
+        return [(p, r) for p, r in zip(self.points, self.records) if r["status"] != "ok"]
+
+    def chain_records(self, k: int) -> list[dict]:
+        start = sum(len(c) for c in self.chains[:k])
+        return self.records[start: start + len(self.chains[k])]
+
+    def values(self, key: str, fill=np.nan) -> list:
+        return [r.get(key, fill) for r in self.records]
+
+
+# ---- local process pool --------------------------------------------------------------------
+
+def _worker_main(conn) -> None:
+    # the worker's loop: chains in, one message per point out
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, KeyboardInterrupt):
+            return
+        if msg[0] == "stop":
+            return
+        _, cid, problem, items, seed = msg
+        for index, point in items:
+            record, seed = _evaluate(problem, point, seed)
+            conn.send(("point", cid, index, record, seed))
+        conn.send(("done", cid))
+
+
+class _Worker:
+    def __init__(self, ctx):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.process.start()
+        child.close()
+        self.task = None             # [cid, deque of items, seed]
+        self.deadline = math.inf
+
+    def kill(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()      # our own child, by its handle
+        self.process.join(5)
+        self.conn.close()
+
+
+def _local_sweep(problem, chains, workers, timeout, start_method):
+    ctx = mp.get_context(start_method or ("fork" if "fork" in mp.get_all_start_methods()
+                                          else "spawn"))
+    offsets = np.cumsum([0] + [len(c) for c in chains])
+    records: list = [None] * int(offsets[-1])
+    queue = deque((cid, deque((int(offsets[cid]) + k, p) for k, p in enumerate(chain)), None)
+                  for cid, chain in enumerate(chains))
+    pool = [_Worker(ctx) for _ in range(min(workers, len(chains)) or 1)]
+
+    def lose_point(worker, status, error):
+        # the worker died or hung on the first item of its task: report it, requeue the rest
+        cid, items, seed = worker.task
+        index, _ = items.popleft()
+        records[index] = {"status": status, "error": error}
+        if items:
+            queue.appendleft((cid, items, seed))
+        worker.task = None
+
+    try:
+        while queue or any(w.task for w in pool):
+            for i, w in enumerate(pool):
+                if w.task is None and queue:
+                    if not w.process.is_alive():
+                        w.kill()
+                        w = pool[i] = _Worker(ctx)
+                    cid, items, seed = queue.popleft()
+                    w.task = [cid, items, seed]
+                    w.conn.send(("chain", cid, problem, list(items), seed))
+                    w.deadline = time.monotonic() + (timeout or math.inf)
+            busy = [w for w in pool if w.task]
+            now = time.monotonic()
+            wait_for = min([w.deadline for w in busy] + [now + 3600]) - now
+            ready = wait([w.conn for w in busy] + [w.process.sentinel for w in busy],
+                         timeout=max(0.0, wait_for))
+            for i, w in enumerate(pool):
+                if not w.task:
+                    continue
+                died = False
+                try:
+                    while w.conn.poll():
+                        msg = w.conn.recv()
+                        if msg[0] == "point":
+                            _, cid, index, record, seed = msg
+                            records[index] = record
+                            w.task[1].popleft()
+                            w.task[2] = seed
+                            w.deadline = time.monotonic() + (timeout or math.inf)
+                        elif msg[0] == "done":
+                            w.task = None
+                            break
+                except (EOFError, OSError):
+                    died = True
+                if w.task is None:
+                    continue
+                if died or (w.process.sentinel in ready and not w.process.is_alive()):
+                    w.process.join(1)
+                    code = w.process.exitcode
+                    why = (f"signal {-code}" if code is not None and code < 0
+                           else f"exit code {code}")
+                    lose_point(w, "crashed", f"worker process died ({why})")
+                    w.kill()
+                    pool[i] = _Worker(ctx)
+                elif time.monotonic() >= w.deadline:
+                    lose_point(w, "timeout", f"no result within {timeout:g} s; worker killed")
+                    w.kill()
+                    pool[i] = _Worker(ctx)
+    finally:
+        for w in pool:
+            try:
+                w.conn.send(("stop",))
+            except (OSError, ValueError):
+                pass
+        for w in pool:
+            w.process.join(2)
+            if w.process.is_alive():
+                w.kill()
+    return records
+
+
+# ---- Dask -------------------------------------------------------------------------------
+
+def _dask_sweep(problem, chains, scheduler, timeout):
+    from distributed import Client, TimeoutError as DaskTimeout, wait as dask_wait
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        offsets = np.cumsum([0] + [len(c) for c in chains])
+        records: list = [None] * int(offsets[-1])
+        items_of = [[(int(offsets[cid]) + k, p) for k, p in enumerate(chain)]
+                    for cid, chain in enumerate(chains)]
+        futures = {client.submit(_run_chain, problem, items, pure=False, retries=0): cid
+                   for cid, items in enumerate(items_of)}
+        budget = None if timeout is None else timeout * max(len(c) for c in chains)
+        done, not_done = dask_wait(list(futures), timeout=budget)
+        retry = []
+        for fut in futures:
+            if fut in done and fut.status == "finished":
+                for index, record in fut.result():
+                    records[index] = record
+            else:
+                retry.append(futures[fut])
+                fut.cancel()
+        # isolate the failing points: each point of a failed chain alone, no continuation
+        singles = {client.submit(_run_chain, problem, [item], pure=False, retries=0): item[0]
+                   for cid in retry for item in items_of[cid]}
+        if singles:
+            done, _ = dask_wait(list(singles), timeout=timeout)
+            for fut, index in singles.items():
+                if fut in done and fut.status == "finished":
+                    records[index] = fut.result()[0][1]
+                elif fut in done:
+                    exc = fut.exception()
+                    status = "crashed" if type(exc).__name__ == "KilledWorker" else "failed"
+                    records[index] = {"status": status,
+                                      "error": f"{type(exc).__name__}: {exc}"}
+                else:
+                    fut.cancel()
+                    records[index] = {"status": "timeout",
+                                      "error": f"no result within {timeout:g} s"}
+        return records, len(client.scheduler_info().get("workers", {}))
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+# ---- the entry point -------------------------------------------------------------------------
+
+def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | Mapping,
+          *, along: str | None = None, workers: int | None = None, scheduler=None,
+          timeout: float | None = None, start_method: str | None = None) -> SweepResult:
+    """Evaluate ``problem(point, seed) -> (record, seed)`` over a grid.
+
+    Parameters
+    ----------
+    problem : picklable callable
+        E.g. :class:`PeriodicOrbitProblem`. ``seed`` is what the previous point of the
+        chain returned (None at a chain's start): continuation data.
+    chains : list of chains (lists of point dicts), or a dict of axes
+        A dict is expanded by :func:`grid_chains` with ``along``.
+    workers : int, optional
+        Worker processes (default: the number of CPUs); 0 runs in this process (no crash
+        or hang protection).
+    scheduler : str or distributed.Client, optional
+        Run on a Dask cluster instead.
+    timeout : float, optional
+        Seconds allowed per point (a slower point is recorded as "timeout").
+    """
+    if isinstance(chains, Mapping):
+        chains = grid_chains(chains, along)
+    chains = [[dict(p) for p in chain] for chain in chains if len(chain)]
+    t = time.perf_counter()
+    if scheduler is not None:
+        records, n = _dask_sweep(problem, chains, scheduler, timeout)
+        backend = "dask"
+    elif workers == 0:
+        offsets = np.cumsum([0] + [len(c) for c in chains])
+        records = [None] * int(offsets[-1])
+        for cid, chain in enumerate(chains):
+            for index, record in _run_chain(problem, [(int(offsets[cid]) + k, p)
+                                                      for k, p in enumerate(chain)]):
+                records[index] = record
+        n, backend = 1, "in-process"
+    else:
+        n = workers or os.cpu_count() or 1
+        records = _local_sweep(problem, chains, n, timeout, start_method)
+        backend = "processes"
+    points = [p for chain in chains for p in chain]
+    return SweepResult(points, records, chains, time.perf_counter() - t, n, backend)

@@ -1,0 +1,101 @@
+"""The stability layer on the OneBarTether FMU (rigid dumbbell): Floquet multipliers of the
+exact periodic orbit against Peláez et al. (2000), quoted in the two-bar paper:
+|λ_{1,2}| = 1 + (π/9) cos i sin²i ε³ + O(ε⁴), |λ_{3,4}| = 1 − (π/9) cos i sin²i ε³ + O(ε⁴);
+and the generic functions (linearize, equilibrium, monodromy, poincare_map)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.stability import (Flow, equilibrium, linearize, monodromy, periodic_orbit,
+                             poincare_map)
+from cosim.tether_stability import ONE_BAR_STEP, ONE_BAR_SYMMETRY, TWO_PI, sigma
+
+
+def ref8(i):
+    return math.pi / 9 * math.cos(i) * math.sin(i) ** 2
+
+
+def one_bar_orbit(eps, degrees, step=ONE_BAR_STEP, symmetry=ONE_BAR_SYMMETRY):
+    flow = Flow("OneBarTether", {"inclination": math.radians(degrees)}, {"eps": eps},
+                fixed_step=step)
+    guess = [-eps / 3 * math.cos(math.radians(degrees)), 0, 0, 0]   # first order: θ = −(ε/3) ci
+    return periodic_orbit(flow, TWO_PI, guess, symmetry=symmetry)
+
+
+@pytest.mark.parametrize("degrees", [30.0, 45.0, 60.0])
+def test_sigma_tends_to_pi_over_9_cos_i_sin2_i(degrees):
+    """σ = (|λ| − 1)/ε³ at ε = 0.02 is ±(π/9) cos i sin²i within 1% (Ref. 8): the
+    out-of-plane pair (near +1) grows, the in-plane pair decays."""
+    eps = 0.02
+    orbit = one_bar_orbit(eps, degrees)
+    s = sigma(orbit.multipliers, eps)
+    near_one = np.abs(orbit.multipliers - 1) < 0.01
+    assert np.all(np.abs(s[near_one] / ref8(math.radians(degrees)) - 1) < 0.01)
+    assert np.all(np.abs(s[~near_one] / ref8(math.radians(degrees)) + 1) < 0.01)
+    assert near_one.sum() == 2
+
+
+def test_sigma_error_shrinks_like_eps_squared():
+    """The O(ε⁴) remainder: σ − σ₀ at ε = 0.05 over σ − σ₀ at 0.025 is near (0.05/0.025)^k
+    with k ≥ 1.5 (the leading correction of |λ| − 1 is O(ε⁵) here: ratio ≈ 4)."""
+    i = 45.0
+    errs = []
+    for eps in (0.05, 0.025):
+        s = sigma(one_bar_orbit(eps, i).multipliers, eps)
+        errs.append(np.max(np.abs(np.abs(s) - ref8(math.radians(i)))))
+    assert errs[0] / errs[1] > 2**1.5
+
+
+def test_vertical_is_the_equilibrium_without_current():
+    """equilibrium(): Newton from a tilted guess converges to the local vertical at ε = 0,
+    whose linearization has the gravity-gradient librations ±i√3, ±2i."""
+    eq = equilibrium("OneBarTether", [0.2, -0.1, 0.0, 0.0], u={"eps": 0.0},
+                     parameters={"inclination": 0.7})
+    assert np.max(np.abs(eq.x)) < 1e-12
+    assert eq.linearization.frequencies() == pytest.approx([math.sqrt(3), 2.0], abs=1e-12)
+
+
+def test_no_equilibrium_with_current_on_an_inclined_orbit():
+    """With current on an inclined orbit the forcing is time dependent: the vertical is not
+    an equilibrium, the linearization at ν carries the input Jacobian B = ∂ẋ/∂ε."""
+    lin = linearize("OneBarTether", np.zeros(4), u={"eps": 0.1}, t=0.3,
+                    parameters={"inclination": 0.7})
+    # θ'' = −ε ci …, φ'' = ε si cν … at the vertical
+    assert lin.B[:, 0] == pytest.approx([0, 0, -math.cos(0.7), math.sin(0.7) * math.cos(0.3)],
+                                        abs=1e-12)
+
+
+def test_half_period_and_full_period_shooting_agree():
+    """Shooting over the half period with the mirror symmetry gives the same orbit and
+    monodromy as shooting over the full period (computed here at i = 45°, ε = 0.3 where
+    the full-period problem is well conditioned enough)."""
+    half = one_bar_orbit(0.3, 45.0)
+    full = one_bar_orbit(0.3, 45.0, symmetry=None)
+    assert np.max(np.abs(half.x0 - full.x0)) < 1e-9
+    assert np.max(np.abs(half.monodromy - full.monodromy)) < 1e-7
+
+
+def test_monodromy_methods_agree():
+    """Central differences of Co-Simulation runs and the variational equations (SciPy)
+    give the same monodromy matrix; det = 1."""
+    orbit = one_bar_orbit(0.3, 45.0, step=math.pi / 800)
+    M = monodromy("OneBarTether", orbit.x0, TWO_PI, method="variational",
+                  parameters={"inclination": math.radians(45)}, inputs={"eps": 0.3},
+                  rtol=1e-12)
+    assert np.max(np.abs(M - orbit.monodromy)) < 1e-8
+    assert abs(np.linalg.det(M) - 1) < 1e-10
+
+
+def test_stroboscopic_map_fixed_point_is_the_periodic_orbit():
+    """poincare_map over one orbit: its fixed point is the periodic orbit, and iterating the
+    map from it stays there."""
+    pmap = poincare_map("OneBarTether", TWO_PI, parameters={"inclination": 0.6},
+                        inputs={"eps": 0.2}, fixed_step=ONE_BAR_STEP)
+    fp = pmap.fixed_point([-0.05, 0, 0, 0])
+    assert np.max(np.abs(pmap(fp.x) - fp.x)) < 1e-10
+    assert np.max(np.abs(pmap.iterate(fp.x, 3)[-1] - fp.x)) < 1e-9
+    assert fp.classify() == "unstable"

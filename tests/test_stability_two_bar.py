@@ -1,0 +1,236 @@
+"""The stability layer (cosim.stability) on the TwoBarTether FMU against the two-bar paper
+(Peláez et al., "Two-bar model for the dynamics and stability of electrodynamic tethers"):
+the exact periodic orbit (half-period shooting) expanded in ε against the printed
+perturbation solutions, and properties of the monodromy matrix that hold exactly."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.stability import Flow, monodromy, periodic_orbit
+from cosim.tether_stability import (PROSEDS, TWO_BAR_SYMMETRY, TWO_PI, orbit_expansion,
+                                    two_bar_modes, uniform_tether)
+
+
+def truncate(value: float, decimals: int) -> float:
+    """``value`` cut (not rounded) to ``decimals`` decimals."""
+    f = 10.0**decimals
+    return math.trunc(value * f + math.copysign(1e-9, value)) / f
+
+
+@pytest.fixture(scope="module")
+def proseds_expansion():
+    """ε-expansion of the exact ProSEDS orbit (ε2 = 0) at i = 30° and 60°, from which the
+    s²i/c²i parts of each printed coefficient are separated."""
+    return {deg: orbit_expansion("TwoBarTether", {**PROSEDS, "inclination": math.radians(deg)},
+                                 lambda e: {"eps1": e}) for deg in (30, 60)}
+
+
+# Paper eqs. (12)-(15), ProSEDS, each term:
+# (component, harmonic, cos|sin, power of ε, [(printed value, decimals, trig factor)], scale)
+# with trig factor = the power of (c i, s i) multiplying the printed number.
+PROSEDS_TERMS = [
+    ("theta1", 0, "cos", 1, [(-11867, 0, (1, 0))], 1e-5),
+    ("theta1", 2, "sin", 2, [(996.8, 1, (0, 2))], 1e-5),
+    ("theta1", 2, "cos", 3, [(371.8, 1, (1, 2))], 1e-5),
+    ("theta1", 2, "sin", 4, [(-9.381, 3, (0, 4)), (-50.64, 2, (2, 2))], 1e-5),
+    ("theta1", 4, "sin", 4, [(26.05, 2, (0, 4))], 1e-5),
+    ("phi1", 1, "cos", 1, [(11867, 0, (0, 1))], 1e-5),
+    ("phi1", 1, "sin", 2, [(-2816, 0, (1, 1))], 1e-5),
+    ("phi1", 1, "cos", 3, [(20.0, 1, (0, 3)), (31.38, 2, (2, 1))], 1e-5),
+    ("phi1", 3, "cos", 3, [(-123.1, 1, (0, 3))], 1e-5),
+    ("phi1", 1, "sin", 4, [(19.83, 2, (1, 3)), (-34.73, 2, (3, 1))], 1e-5),
+    ("phi1", 3, "sin", 4, [(54.2, 1, (1, 3))], 1e-5),
+    ("theta2", 2, "sin", 2, [(25.0, 1, (0, 2))], 1e-3),
+    ("theta2", 2, "cos", 3, [(4.97, 2, (1, 2))], 1e-3),
+    # printed "[...] · 10^-3 s²i ε⁴ · 10^-3": the inner factor is 10^-5 (see the report)
+    ("theta2", 2, "sin", 4, [(1126, 0, (2, 2)), (964.1, 1, (0, 4))], 1e-8),
+    ("theta2", 4, "sin", 4, [(-19872, 0, (0, 4))], 1e-8),
+    ("phi2", 3, "cos", 3, [(1.521, 3, (0, 3))], 1e-3),
+    ("phi2", 3, "sin", 4, [(-0.6915, 4, (1, 3))], 1e-3),
+]
+
+
+def _separate(expansions, comp, n, kind, power, factors, scale):
+    """Solve for the printed numbers from the coefficient at two inclinations."""
+    rows, rhs = [], []
+    for deg, ex in expansions.items():
+        ci, si = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        rows.append([ci**p * si**q for p, q in factors])
+        rhs.append(ex[(comp, n, kind)][power] / scale)
+    if len(factors) == 1:
+        return [rhs[0] / rows[0][0], rhs[1] / rows[1][0]]
+    return list(np.linalg.solve(np.array(rows), np.array(rhs)))
+
+
+@pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[0]}-{t[2]}{t[1]}-eps{t[3]}")
+def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, term):
+    """Paper eqs. (12)-(15): every printed coefficient of the ProSEDS perturbation solution
+    equals our exact orbit's ε-expansion cut to the printed digits (the paper's numbers
+    are truncated, not rounded, and computed with the unrounded δ1 = 10/20.4,
+    δ2 = 2/20.4). For single-term coefficients both inclinations must give it."""
+    comp, n, kind, power, printed, scale = term
+    ours = _separate(proseds_expansion, comp, n, kind, power, [p[2] for p in printed], scale)
+    if len(printed) == 1:
+        value, decimals, _ = printed[0]
+        for v in ours:
+            assert truncate(v, decimals) == pytest.approx(value, abs=1e-12), (v, value)
+    else:
+        for v, (value, decimals, _) in zip(ours, printed):
+            assert truncate(v, decimals) == pytest.approx(value, abs=1e-12), (v, value)
+
+
+def test_proseds_third_order_constant_in_theta1(proseds_expansion):
+    """Eq. (12), ε³ term of θ1: [(…) s²i + 276.8 s²i − 5.92 c²i] ci. The s²i part is the
+    printed 276.8; the c²i part is −59.23 (the printed "5.92" lost a digit: no value near
+    −5.92 fits both inclinations)."""
+    a, b = _separate(proseds_expansion, "theta1", 0, "cos", 3, [(1, 2), (3, 0)], 1e-5)
+    assert truncate(a, 1) == 276.8
+    assert b == pytest.approx(-59.24, abs=0.01)
+
+
+def appendix(d: float, i: float) -> dict:
+    """Paper, Appendix: coefficients A0…D2 of the uniform tether's solution (16)-(19)."""
+    ci, si = math.cos(i), math.sin(i)
+    s2, s3, ct2 = si**2, si**3, (ci / si) ** 2
+    P137, P109 = 137 * d**2 + 960 * d + 1728, 109 * d**2 + 768 * d + 1728
+    a5, a11, d3 = 5 * d + 24, 11 * d + 24, d + 3
+    poly = lambda *c: sum(k * d**j for j, k in enumerate(reversed(c)))
+    return dict(
+        A0=64 / 3 * poly(1511, 13872, 41760, 41472) * d3**2 / (a5 * a11**2 * P137) * s2,
+        B0=-32 / 9 * (37 * d + 120) * d3**2 / (a5 * a11**2) * ci * si,
+        C0=64 / 9 * poly(2317, 29400, 122400, 165888) * d3**2 / (a5**2 * a11 * P137) * s2,
+        D0=-32 / 9 * d3**2 / a5**2 * ci * si,
+        A1=-32 / 27 * ci * s2 * d3**3 / (a5**2 * a11**4) * (
+            (8612 * ct2 - 12007) * d**3 - (79272 - 88992 * ct2) * d**2
+            - (179712 - 266112 * ct2) * d + 221184 * ct2 - 152064),
+        A2=32 / 9 * ci * s2 * d3**3 * poly(2227927, 39149688, 271889856, 933064704,
+                                           1581907968, 1059028992) / (P137 * a5**3 * a11**3),
+        B1=32 / 27 * s3 * d3**3 / (P137 * a5**2 * a11**4) * (
+            (3536950 + 840769 * ct2) * d**5 + (14088504 * ct2 + 61305888) * d**4
+            + (409167072 + 89586432 * ct2) * d**3 + (267604992 * ct2 + 1309754880) * d**2
+            + (364621824 * ct2 + 2005420032) * d + 167215104 * ct2 + 1170505728),
+        B2=64 / 15 * s3 * d3**3 / (P109 * P137 * a5**3 * a11**3) * poly(
+            62302171, 1436038464, 13860763824, 72461809152, 221103820800, 392932933632,
+            375819927552, 149060321280),
+        C1=-32 / 81 * ci * s2 * d3**3 / (a11**2 * a5**4) * (
+            (3356 * ct2 - 4977) * d**3 + (40608 * ct2 - 40680) * d**2
+            + (162432 * ct2 - 89856) * d + 221184 * ct2 - 41472),
+        C2=32 / 27 * ci * s2 * d3**3 * poly(6545537, 112897464, 760497984, 2494844928,
+                                            3979984896, 2460450816) / (P137 * a5**3 * a11**3),
+        D1=32 / 27 * s3 * d3**3 / (P137 * a11**2 * a5**4) * (
+            (541798 + 125629 * ct2) * d**5 + (2481576 * ct2 + 10882848) * d**4
+            + (19512576 * ct2 + 85685472) * d**3 + (329937408 + 76667904 * ct2) * d**2
+            + (619923456 + 150958080 * ct2) * d + 119439360 * ct2 + 453869568),
+        D2=64 / 405 * s3 * d3**3 / (P109 * P137 * a5**3 * a11**3) * poly(
+            3039872257, 84514957728, 989147994768, 6309146294784, 23649621995520,
+            52023154950144, 62123325456384, 31061877719040),
+    )
+
+
+@pytest.mark.parametrize("delta, degrees", [(1.0, 45.0), (0.4, 30.0)])
+def test_uniform_expansion_matches_appendix(delta, degrees):
+    """Paper eqs. (16)-(19) and Appendix A0-D2 (exact rational functions of δ and i): our
+    exact orbit's ε, ε² and ε³ coefficients equal them to 1e-8 relative."""
+    i = math.radians(degrees)
+    ex = orbit_expansion("TwoBarTether", {**uniform_tether(delta), "inclination": i},
+                         lambda e: {"eps1": e, "eps2": e}, order=3)
+    first1 = 4 * (delta + 3) / (11 * delta + 24)
+    first2 = 4 / 3 * (delta + 3) / (5 * delta + 24)
+    assert ex[("theta1", 0, "cos")][1] == pytest.approx(-first1 * math.cos(i), rel=1e-9)
+    assert ex[("phi1", 1, "cos")][1] == pytest.approx(first1 * math.sin(i), rel=1e-9)
+    assert ex[("theta2", 0, "cos")][1] == pytest.approx(-first2 * math.cos(i), rel=1e-9)
+    assert ex[("phi2", 1, "cos")][1] == pytest.approx(first2 * math.sin(i), rel=1e-9)
+    where = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
+                 A2=("theta1", 2, "cos", 3), B0=("phi1", 1, "sin", 2),
+                 B1=("phi1", 1, "cos", 3), B2=("phi1", 3, "cos", 3),
+                 C0=("theta2", 2, "sin", 2), C1=("theta2", 0, "cos", 3),
+                 C2=("theta2", 2, "cos", 3), D0=("phi2", 1, "sin", 2),
+                 D1=("phi2", 1, "cos", 3), D2=("phi2", 3, "cos", 3))
+    for name, value in appendix(delta, i).items():
+        comp, n, kind, power = where[name]
+        assert ex[(comp, n, kind)][power] == pytest.approx(value, rel=1e-8), name
+
+
+# ---- the monodromy matrix --------------------------------------------------------------
+
+FINE = math.pi / 1200
+
+
+def proseds_orbit(eps1, step=FINE, degrees=45.0, **options):
+    flow = Flow("TwoBarTether", {**PROSEDS, "inclination": math.radians(degrees)},
+                {"eps1": eps1}, fixed_step=step)
+    return periodic_orbit(flow, TWO_PI, np.zeros(8), symmetry=TWO_BAR_SYMMETRY, **options)
+
+
+@pytest.fixture(scope="module")
+def orbit_plus():
+    return proseds_orbit(0.4)
+
+
+def test_determinant_of_monodromy_is_one(orbit_plus):
+    """The flow preserves volume (spec: det M = 1) even with current; to 1e-9."""
+    assert orbit_plus.residual < 1e-11
+    assert abs(orbit_plus.determinant - 1) < 1e-9
+
+
+def test_multipliers_at_minus_eps_are_reciprocals(orbit_plus):
+    """(θ, φ)(ν) → (−θ, −φ)(−ν) maps the orbit at ε to the orbit at −ε (spec): the
+    multipliers at −ε are the reciprocals of those at +ε."""
+    minus = proseds_orbit(-0.4)
+    ours = np.sort_complex(np.round(minus.multipliers, 12))
+    recip = np.sort_complex(np.round(1 / orbit_plus.multipliers, 12))
+    assert np.max(np.abs(np.sort(np.abs(minus.multipliers))
+                         - np.sort(1 / np.abs(orbit_plus.multipliers)))) < 1e-9
+    assert np.max(np.abs(ours - recip)) < 1e-8
+
+
+def test_multipliers_converge_under_step_refinement(orbit_plus):
+    """Halving the internal step changes the multipliers by ~2^-5 (DOPRI5 is 5th order);
+    the finest agree with the variational equations integrated independently (SciPy
+    DOP853 with the FMU's exact Jacobian along the orbit) to 1e-9."""
+    coarse = [proseds_orbit(0.4, step=math.pi / n).multipliers for n in (300, 600)]
+    fine = orbit_plus.multipliers
+    d1 = np.max(np.abs(coarse[0] - coarse[1]))
+    d2 = np.max(np.abs(coarse[1] - fine))
+    assert d2 < d1 / 16
+    assert d2 < 1e-8
+    M = monodromy("TwoBarTether", orbit_plus.x0, TWO_PI, method="variational",
+                  parameters={**PROSEDS, "inclination": math.radians(45)},
+                  inputs={"eps1": 0.4}, rtol=1e-12)
+    variational = np.linalg.eigvals(M)
+    diffs = np.abs(variational[:, None] - fine[None, :]).min(axis=1)
+    assert diffs.max() < 1e-9
+
+
+def test_zero_current_multipliers_are_the_free_frequencies():
+    """At ε = 0 the orbit is the local vertical and its multipliers are exp(±2πiω) for the
+    paper's free frequencies √3, 2, ω2, ω4 (eq. 9), ω4² = 1 + ω2² (ProSEDS). (|λ| = 1 up to
+    the amplitude error of DOPRI5 over 600 steps per half orbit, ~3e-9 at ω ≈ 8.8.)"""
+    orbit = proseds_orbit(0.0, step=math.pi / 600)
+    d1, d2, L = PROSEDS["delta1"], PROSEDS["delta2"], PROSEDS["Lambda"]
+    w2 = math.sqrt(3 * (6 + 2 * d2 + L * d2) * ((3 * d2 + 2 * d1) * L + 3 * d2 + 6)
+                   / (L * (1 - L) * (3 * d2**2 + (12 + 4 * d1) * d2 + 12 * d1)))
+    expected = [np.exp(s * 2j * np.pi * w) for w in (math.sqrt(3), 2.0, w2,
+                                                     math.sqrt(1 + w2**2)) for s in (1, -1)]
+    assert np.max(np.abs(np.abs(orbit.multipliers) - 1)) < 1e-8
+    for lam in expected:
+        assert np.min(np.abs(orbit.multipliers - lam)) < 1e-7
+
+
+def test_mode_labels_follow_the_unforced_normal_modes():
+    """label_modes names the multipliers after the ε = 0 normal mode their eigenvector
+    continues: each of the four modes gets exactly one conjugate pair, and the rigid
+    out-of-plane pair is the one near +1 (ω = 2: exp(4πi) = 1)."""
+    from cosim.stability import label_modes
+
+    orbit = proseds_orbit(0.2, step=math.pi / 600)
+    basis, names = two_bar_modes(PROSEDS)
+    lam, vec = np.linalg.eig(orbit.monodromy)
+    labels = label_modes(vec, basis, names)
+    assert sorted(labels) == sorted(names)
+    near_one = [l for l, x in zip(labels, lam) if abs(x - 1) < 1e-3]
+    assert near_one == ["rigid out-of-plane"] * 2
