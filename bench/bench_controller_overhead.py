@@ -47,12 +47,38 @@ def _run(orbits: float, with_controller: bool) -> tuple[float, float, int]:
     return wall, controller_time, samples
 
 
+def fmi_call_costs(n: int = 100_000) -> dict[str, float]:
+    """Seconds per call of the master's FMI accessors (fmi2GetReal of one variable through
+    a prepared reader, fmi2SetReal through a writer) and of FMPy's own getReal."""
+    import spintether_fmu
+    from spintether_fmu.fmi import ExtractedFMU
+
+    fmu = ExtractedFMU(spintether_fmu.fmu_path("SpinningTether"))
+    with fmu.instantiate("CoSimulation") as inst:
+        inst.initialize()
+        read, write = inst.real_reader(["phi"]), inst.real_writer(["current"])
+        vr = inst.vr(["phi"])
+        costs = {}
+        for name, fn in (("reader", read), ("writer", lambda: write((0.0,))),
+                         ("fmpy getReal", lambda: inst._fmu.getReal(vr))):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                fn()
+            costs[name] = (time.perf_counter() - t0) / n
+    return costs
+
+
 def run(quick: bool = False) -> list[Row]:
+    costs = fmi_call_costs(20_000 if quick else 100_000)
+    rows = [Row("FMI call: FMPy getReal vs the master's prepared reader (1 variable)",
+                costs["fmpy getReal"] / costs["reader"],
+                f"reader {costs['reader'] * 1e6:.2f} us, writer {costs['writer'] * 1e6:.2f} us,"
+                f" FMPy getReal {costs['fmpy getReal'] * 1e6:.2f} us per call")]
     orbits = 2 if quick else 20
     bare, _, _ = _run(orbits, False)
     loop, ctrl, samples = _run(orbits, True)
     per_sample = (loop - bare - ctrl) / samples
-    return [Row("controller in the loop: run with a 100-samples-per-spin controller vs "
+    return rows + [Row("controller in the loop: run with a 100-samples-per-spin controller vs "
                 "without", loop / bare,
                 f"{samples} samples; master overhead {per_sample * 1e6:.1f} us/sample beyond "
                 f"the controller's own {ctrl / samples * 1e6:.1f} us "

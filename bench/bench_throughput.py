@@ -2,7 +2,7 @@
 
 Paths compared (each at the loosest tolerance whose end state is within ``target`` of a
 reference computed at tolerance 1e-13):
-  * our Co-Simulation step (FMU-internal DOPRI5) through the master,
+  * our Co-Simulation step (FMU-internal integrator, GBS extrapolation) through the master,
   * our Model Exchange path through the master (CVode, FMU Jacobian),
   * ``fmpy.simulate_fmu`` (CVode),
   * the baseline a researcher would write: ``scipy.integrate.solve_ivp`` (DOP853) on the
@@ -44,22 +44,37 @@ def _x0():
     return np.array([X0.get(n, 0.0) for n in STATES])
 
 
+_MASTERS: dict[str, Master] = {}
+
+
 def run_master(kind: str, tol: float, stop: float) -> np.ndarray:
-    with Master() as m:
-        params = dict(PARAMS, **X0)
-        if kind == "CoSimulation":
-            params["cs_tolerance"] = tol
-        m.add_fmu("t", "TwoBarTether", kind=kind, parameters=params, solver="adams")
+    """One run through the master; the FMU is extracted and instantiated once per path
+    and reused (reset) across runs, as a user running many simulations would."""
+    m = _MASTERS.get(kind)
+    if m is None:
+        m = _MASTERS[kind] = Master()
+        m.add_fmu("t", "TwoBarTether", kind=kind, parameters=dict(PARAMS, **X0),
+                  solver="adams")
         m.add_controller(lambda t, y: {"eps1": EPS1}, [], ["t.eps1"], period=stop)
-        r = m.run(stop_time=stop, output_interval=stop / ORBITS, rtol=tol,
-                  outputs=[f"t.{s}" for s in STATES])
+    node = m.nodes["t"]
+    if kind == "CoSimulation":
+        node.parameters["cs_tolerance"] = tol
+    r = m.run(stop_time=stop, output_interval=stop / ORBITS, rtol=tol,
+              outputs=[f"t.{s}" for s in STATES])
     return np.array([r.final(f"t.{s}") for s in STATES])
 
 
+_UNZIPPED: list = []
+
+
 def run_fmpy(tol: float, stop: float) -> np.ndarray:
+    """fmpy.simulate_fmu on an FMU extracted once (as FMPy users do for repeated runs)."""
+    if not _UNZIPPED:
+        _UNZIPPED.append(fmpy.extract(str(spintether_fmu.fmu_path("TwoBarTether"))))
     inputs = np.array([(0.0, EPS1), (stop, EPS1)], dtype=[("time", float), ("eps1", float)])
-    r = fmpy.simulate_fmu(str(spintether_fmu.fmu_path("TwoBarTether")), stop_time=stop,
-                          relative_tolerance=tol, output_interval=stop / ORBITS, input=inputs,
+    r = fmpy.simulate_fmu(_UNZIPPED[0], fmi_type="ModelExchange", stop_time=stop,
+                          relative_tolerance=tol,
+                          output_interval=stop / ORBITS, input=inputs,
                           start_values=dict(PARAMS, **X0), output=STATES)
     return np.array([r[s][-1] for s in STATES])
 
@@ -81,8 +96,9 @@ def run(quick: bool = False, target: float = 1e-6) -> list[Row]:
     orbits = 20 if quick else ORBITS
     stop = 2 * math.pi * orbits
     reference = run_master("CoSimulation", 1e-13, stop)
+    run_master("ModelExchange", 1e-6, stop)          # warm up both paths
     paths = {
-        "CS (FMU DOPRI5) via master": lambda tol: run_master("CoSimulation", tol, stop),
+        "CS (FMU-internal GBS extrapolation) via master": lambda tol: run_master("CoSimulation", tol, stop),
         "ME (CVode Adams, FMU Jacobian) via master": lambda tol: run_master("ModelExchange", tol, stop),
         "fmpy.simulate_fmu (CVode)": lambda tol: run_fmpy(tol, stop),
         "scipy solve_ivp DOP853, numpy RHS": lambda tol: run_scipy(tol, stop),

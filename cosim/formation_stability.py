@@ -58,11 +58,13 @@ def rigid_body_multipliers(w_low: float, w_high: float, spin_ratio: float) -> np
     return np.array([np.exp(s * 1j * phase * w) for w in (w_low, w_high) for s in (1, -1)])
 
 
-def formation_floquet(parameters: Mapping[str, float] | None = None, steps: int = 720,
-                      tolerance: float = 1e-10) -> FormationFloquet:
+def formation_floquet(parameters: Mapping[str, float] | None = None, steps: int = 360,
+                      tolerance: float = 1e-8) -> FormationFloquet:
     """Floquet analysis of the five-body model about the Likins-Pringle motion
     (``pretension_fraction = 1``: the tethers start stretched as the rigid motion needs, so
-    the axial modes are not excited)."""
+    the axial modes are not excited). ``steps`` exponential factors per spin period;
+    ``tolerance`` of the FMU's integrator for the reference motion (1e-8 and 1e-10 give
+    end states equal to 1e-9 m)."""
     params = {"pretension_fraction": 1.0, "tilt0": 0.0, **(parameters or {})}
     names = state_names(MODEL)
     flow = Flow(MODEL, params, start=[], observe=names, tolerance=tolerance)
@@ -80,9 +82,150 @@ def formation_floquet(parameters: Mapping[str, float] | None = None, steps: int 
         traj = flow.trajectory([], np.concatenate([[0.0], mids]), names)[1:]
     finally:
         flow.close()
+    # the Jacobian in coordinates spinning with the formation about the Likins-Pringle
+    # axis, where the tether stiffness is constant and only the slow gravity-gradient and
+    # inertial terms vary: the exponential rule is then accurate with steps that do not
+    # resolve the axial modes (in orbit-frame coordinates the fast mode shapes turn with
+    # the spin and the product of frozen exponentials pumps them)
+    axis = np.array([0.0, math.cos(calc["half_cone_angle"]), math.sin(calc["half_cone_angle"])])
+    nu_s = calc["spin_rate"]
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     view = ModelView(MODEL, params)
     try:
-        M = exponential_monodromy(view, edges, traj)
+        from scipy.linalg import expm
+        M = np.eye(len(names))
+        for k in range(steps):
+            t = mids[k]
+            R = expm(K * nu_s * t)
+            B = np.kron(np.eye(5), R)
+            Bd = np.kron(np.eye(5), nu_s * K @ R)
+            Bdd = np.kron(np.eye(5), nu_s**2 * K @ K @ R)
+            Z = np.zeros_like(B)
+            Q = np.block([[B, Z], [Bd, B]])
+            Qd = np.block([[Bd, Z], [Bdd, Bd]])
+            A = view.jacobian(t, traj[k])
+            At = np.linalg.solve(Q, A @ Q - Qd)
+            M = expm(At * (edges[k + 1] - edges[k])) @ M
+        # back to orbit-frame coordinates: Q(T) = Q(0) = I after one full spin turn
+        R_T = expm(K * nu_s * period)
+        QT = np.block([[np.kron(np.eye(5), R_T), np.zeros((15, 15))],
+                       [np.kron(np.eye(5), nu_s * K @ R_T), np.kron(np.eye(5), R_T)]])
+        Q0 = np.block([[np.eye(15), np.zeros((15, 15))],
+                       [np.kron(np.eye(5), nu_s * K), np.eye(15)]])
+        M = QT @ M @ np.linalg.inv(Q0)
     finally:
         view.close()
     return FormationFloquet(params, M, period, calc, steps)
+
+
+def _calculated(parameters: Mapping[str, float]) -> dict:
+    names = ["inertia_transverse", "inertia_axial", "k_t", "half_cone_angle", "omega_c",
+             "stability_b1", "stability_b2", "axis_mode_freq_low", "axis_mode_freq_high"]
+    flow = Flow(MODEL, dict(parameters), start=[], observe=names)
+    try:
+        return dict(zip(names, flow([], 0.0, 0.0)))
+    finally:
+        flow.close()
+
+
+def report_section(rep) -> None:
+    """Section 7 of the reproduction report (cosim.report)."""
+    import matplotlib.pyplot as plt
+
+    from spintether_fmu import formation as theory
+
+    rep.add("## 7. Tethered formation about the Likins–Pringle equilibrium (thesis)\n")
+    cases = theory.THESIS_CASES
+    thesis_phi = {"reference": 88.1514, "spin -3": 87.2265, "m_s/m_e = 3": 87.1810,
+                  "L/D = 9": 88.5493}
+    rows = []
+    for name, p in cases.items():
+        c = _calculated(p)
+        rows.append([name, f"{thesis_phi[name]:.4f}", f"{math.degrees(c['half_cone_angle']):.4f}",
+                     f"{c['k_t']:.4f}"])
+    ref = _calculated(cases["reference"])
+    rep.add("Half-cone angle Φ of the equilibrium, from the FMU's calculated parameters "
+            f"(I_t = {ref['inertia_transverse'] / 1e6:,.0f} kg·km², I_a = "
+            f"{ref['inertia_axial'] / 1e6:,.0f} kg·km²; thesis 330,000 and 20,000; "
+            f"k_t = {ref['k_t']:.4f}, thesis −0.9394):\n")
+    rep.table(["case", "thesis Φ [°]", "ours Φ [°]", "k_t"], rows)
+    mirrored = _calculated({**cases["reference"], "spin_ratio": 2.0})
+    rep.add(f"Φ(ν̂_s) + Φ(−ν̂_s) = {math.degrees(ref['half_cone_angle'] + mirrored['half_cone_angle']):.10f}° "
+            "(thesis: 180°). Minimum spin for taut tethers, m_e/m_s = 0.5: thesis's "
+            f"approximation √(1 + 2m_e/m_s) = {theory.approximate_minimum_spin_ratio(200, 100):.4f}; "
+            "five-body statics (all nine tensions > 0 over a spin turn): "
+            f"|ν̂_s| ≥ {abs(theory.minimum_spin_ratio(200, 100, 80e3, 10e3)):.4f}.\n")
+    # rigid-body polynomial vs five-body Floquet multipliers
+    fl = formation_floquet(cases["reference"], steps=360 if rep.full else 180)
+    pred = fl.predicted()
+    lam = fl.multipliers
+    rows = []
+    for p in pred[::2]:
+        j = int(np.argmin(np.abs(lam - p)))
+        rows.append([f"{p:.5f}", f"{lam[j]:.5f}", f"{abs(lam[j] - p):.1e}",
+                     f"{abs(np.angle(p)) / (2 * np.pi) * abs(fl.calculated['spin_ratio']):.5f}",
+                     f"{abs(np.angle(lam[j])) / (2 * np.pi) * abs(fl.calculated['spin_ratio']):.5f}"])
+    rep.add("**Rigid-body modes among the five-body Floquet multipliers** (reference case, "
+            "one spin period T = 2π/|ν_s|; monodromy of the 30-state FMU by the exponential "
+            "midpoint rule on its exact Jacobian along the Likins–Pringle motion, "
+            f"{fl.steps} steps, in coordinates spinning with the formation). The rigid polynomial's "
+            f"b1 = {fl.calculated['stability_b1']:.4f}, b2 = {fl.calculated['stability_b2']:.4f} "
+            "give modal frequencies ω_k (per ω_c) and multipliers exp(±2πi ω_k/|ν̂_s|):\n")
+    rep.table(["rigid-body multiplier", "nearest five-body multiplier", "distance",
+               "ω_k (polynomial)", "ω_k (five-body)"], rows)
+    others = lam[np.abs(lam - 1) > 0.05]
+    rep.add(f"All 30 multipliers: largest modulus away from +1 = {np.max(np.abs(others)):.6f} "
+            f"(on the unit circle: the attitude, shape and axial modes); the multipliers at +1 "
+            f"(moduli {', '.join(f'{abs(x):.4f}' for x in lam[np.abs(lam - 1) <= 0.05])}) "
+            "form neutral Jordan blocks (e.g. spin phase and spin rate: a spin-rate change "
+            "makes the phase drift linearly), whose numerical splitting ~ sqrt(error) halves "
+            "when the steps are doubled. The small distances above are the tethers' "
+            "elasticity: the rigid-body polynomial is the rigid limit.\n")
+    # stability map
+    ratios = np.linspace(-4.0, -0.5, 36 if rep.full else 15)
+    LD = np.linspace(6, 15, 19 if rep.full else 10)
+    code = np.zeros((len(LD), len(ratios)))
+    for a, ld in enumerate(LD):
+        L, D = ld * 10e3, 10e3
+        k_t = theory.inertia_ratio(200, 100, L, D)
+        for b, r in enumerate(ratios):
+            try:
+                phi = theory.half_cone_angle(k_t, r)
+            except ValueError:
+                code[a, b] = 0           # no equilibrium
+                continue
+            stable = theory.is_linearly_stable(k_t, phi)
+            taut = theory.minimum_tension(200, 100, L, D, r, n_phase=72) > 0
+            near = abs(90 - math.degrees(phi)) <= 2.0
+            code[a, b] = 1 if not stable else 2 if not taut else 3 if not near else 4
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    from matplotlib.colors import ListedColormap
+    cmap = ListedColormap(["#dddddd", "#f4a582", "#fddbc7", "#92c5de", "#2166ac"])
+    im = ax.pcolormesh(ratios, LD, code, cmap=cmap, vmin=-0.5, vmax=4.5, shading="nearest")
+    cb = fig.colorbar(im, ticks=[0, 1, 2, 3, 4])
+    cb.ax.set_yticklabels(["no equilibrium", "rigid unstable", "stable, slack tether",
+                           "stable, taut, Φ < 88°", "stable, taut, Φ ≥ 88°"], fontsize=7)
+    ax.set(xlabel="ν_s/ω_c (spin relative to the orbit frame)", ylabel="L/D (D = 10 km)",
+           title="m_s = 200 kg, m_e = 100 kg")
+    rep.figure(fig, "formation_stability_map", "Stability map over spin rate and L/D: rigid "
+               "linear stability (b1 > 0, b2 > 0, b1² > 4b2), tautness of all nine tethers "
+               "at the equilibrium (five-body statics), and the thesis's 88° criterion "
+               "(axis within 2° of nadir, §4.5).")
+    good = code == 4
+    if good.any():
+        spans = [(ld, ratios[row].min(), ratios[row].max()) for ld, row in zip(LD, good)
+                 if row.any()]
+        rep.add("Spin ratios meeting every criterion (stable, taut, Φ ≥ 88°), per L/D: "
+                + "; ".join(f"L/D = {ld:g}: {lo:.2f} … {hi:.2f}" for ld, lo, hi in spans)
+                + ". The thesis (§4.5, Fig. 4.21) concludes that stability increases with "
+                "larger L/D and lower spin rate, down to the minimum spin that keeps the "
+                "tethers taut; compare the spans. (The thesis plots against the spin "
+                "relative to its stroboscopic frame, ν̂ = ν_s/ω_c + 1, eq. 4.42.)\n")
+    if rep.full:
+        rows = []
+        for name, p in cases.items():
+            f = formation_floquet(p, steps=360)
+            others = f.multipliers[np.abs(f.multipliers - 1) > 0.05]
+            rows.append([name, f"{np.max(f.match()):.1e}", f"{np.max(np.abs(others)):.6f}"])
+        rep.add("Five-body Floquet analysis of the thesis's four cases:\n")
+        rep.table(["case", "max distance rigid ↔ five-body", "max |λ| away from +1"], rows)

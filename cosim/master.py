@@ -311,10 +311,9 @@ class Master:
 
     def _advance(self, node: _Node, t: float, t_next: float, result: Result) -> None:
         if node.kind == "CoSimulation":
-            mark = len(node.inst.messages)
             status = node.do_step(node.component, t, t_next - t, 1)
             if status > 1:
-                raise FMIError("fmi2DoStep", status, node.inst.messages[mark:])
+                raise FMIError("fmi2DoStep", status, node.inst.messages[-3:])
             node.stats["steps"] += 1
             return
         integ = node.integrator

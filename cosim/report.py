@@ -158,6 +158,19 @@ def _separate(expansions, comp, n, kind, power, factors, scale):
     return list(np.linalg.solve(np.array(rows[: len(factors)]), np.array(rhs[: len(factors)])))
 
 
+def _continued_orbit(flow, current, eps, steps=5):
+    """The orbit at ``eps`` by continuation from ε = 0 in ``steps`` steps (secant
+    predictor, the previous half-period Jacobian as Broyden's start)."""
+    xs, jac = [np.zeros(flow.n)], None
+    for e in np.linspace(0, eps, steps + 1)[1:]:
+        flow.set(inputs=current(e))
+        guess = 2 * xs[-1] - xs[-2] if len(xs) > 1 else xs[-1]
+        orbit = periodic_orbit(flow, TWO_PI, guess, symmetry=TWO_BAR_SYMMETRY, jacobian=jac)
+        xs.append(orbit.x0)
+        jac = orbit.half_map
+    return orbit
+
+
 def _horizontal_projection(flow, x0, samples=200):
     t = np.linspace(0, TWO_PI, samples)
     return flow.trajectory(x0, t, ["T_y", "T_z", "B_y", "B_z"])
@@ -227,12 +240,14 @@ def _section_periodic_solutions(rep: _Report) -> None:
              "uniform δ = 1")):
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
         summary = []
-        for ax, cases, key in ((axes[0], [(i, 0.5) for i in (15, 30, 45, 60, 75)], "i"),
-                               (axes[1], [(45, e) for e in (0.1, 0.3, 0.5, 0.7)], "ε")):
+        incs = (15, 30, 45, 60, 75) if rep.full else (15, 45, 75)
+        epss = (0.1, 0.3, 0.5, 0.7) if rep.full else (0.1, 0.5)
+        for ax, cases, key in ((axes[0], [(i, 0.5) for i in incs], "i"),
+                               (axes[1], [(45, e) for e in epss], "ε")):
             for deg, e in cases:
                 flow = Flow("TwoBarTether", {**params, "inclination": math.radians(deg)},
-                            current(e), fixed_step=TWO_BAR_STEP)
-                orbit = periodic_orbit(flow, TWO_PI, np.zeros(8), symmetry=TWO_BAR_SYMMETRY)
+                            current(0.0), fixed_step=TWO_BAR_STEP)
+                orbit = _continued_orbit(flow, current, e, steps=5 if rep.full else 3)
                 p = _horizontal_projection(flow, orbit.x0)
                 lab = f"i = {deg}°" if key == "i" else f"ε = {e}"
                 line, = ax.plot(p[:, 3], -p[:, 2], label=lab)
@@ -330,7 +345,7 @@ def _chain_eps(max_eps_sin_i, n, deg):
 def _section_multipliers(rep: _Report) -> dict:
     import matplotlib.pyplot as plt
 
-    n = 61 if rep.full else 13
+    n = 61 if rep.full else 7
     beyond = 1.2 if rep.full else 1.0
     rep.add("## 3. Floquet multipliers of the two-bar tether (paper Figs. 5, 6, 8-10)\n")
     rep.add("Monodromy matrices by central differences of the FMU's fixed-step "
@@ -338,7 +353,7 @@ def _section_multipliers(rep: _Report) -> dict:
             f"a continuation in ε (grid: {n} values of ε up to ε sin i = 0.6, the paper's "
             f"range, and on to ε sin i = {beyond} with our exact orbits). Multipliers are "
             "named after the unforced normal mode their eigenvector continues.\n")
-    incs = (7.5, 10, 15, 20, 30, 45, 60, 75)
+    incs = (7.5, 10, 15, 20, 30, 45, 60, 75) if rep.full else (7.5, 15, 30, 45, 75)
     problem = two_bar_problem(PROSEDS)
     chains = [[{"inclination": math.radians(d), "eps1": float(e)}
                for e in _chain_eps(beyond, round((n - 1) * beyond / 0.6) + 1, d)]
@@ -371,15 +386,19 @@ def _section_multipliers(rep: _Report) -> dict:
                     ax6.plot(eps[sel], s, "-" if "out" in lab else "--", color=color,
                              label=f"i = {deg}°" if "out" in lab else None)
         inside = eps * math.sin(math.radians(deg)) <= 0.6 + 1e-9
-        n_unstable = [int(np.sum(np.abs(r["multipliers"]) > 1 + 1e-10)) // 2
-                      for r in recs if r["status"] == "ok" and r is not recs[0]]
+        unstable = np.array([int(np.sum(np.abs(r["multipliers"]) > 1 + 1e-10)) // 2
+                             if r["status"] == "ok" else -1 for r in recs])
+        n_in = sorted(set(unstable[1:][inside[1:] & (unstable[1:] >= 0)].tolist()))
+        n_out = sorted(set(unstable[1:][~inside[1:] & (unstable[1:] >= 0)].tolist()))
         lat = mods[LATERAL[1]][:, 0]
         kmax_in = int(np.nanargmax(np.where(inside, lat, np.nan)))
         kmax = int(np.nanargmax(lat))
-        sig = {lab: np.nanmedian((mods[lab][1:, 0] - 1) / eps[1:] ** 3)
+        small = inside & (eps > 0)
+        sig = {lab: np.nanmedian((mods[lab][small, 0] - 1) / eps[small] ** 3)
                for lab in RIGID + LATERAL}
-        stats.append((deg, sorted(set(n_unstable)), sig, eps[kmax_in], lat[kmax_in],
-                      eps[kmax], lat[kmax], bool(_real_split(recs).any())))
+        split = _real_split(recs)
+        stats.append((deg, n_in, n_out, sig, eps[kmax_in], lat[kmax_in], eps[kmax], lat[kmax],
+                      bool(split[inside].any()), bool(split[~inside].any())))
     for ax, title in ((axes[0], "a) high inclination"), (axes[1], "b) low inclination")):
         ax.axvline(0.6, color="k", lw=0.6)
         ax.set(xlabel="ε1 sin i", ylabel="|λ|", title=f"Fig. 5{title}", yscale="log")
@@ -394,25 +413,29 @@ def _section_multipliers(rep: _Report) -> dict:
     rep.figure(fig6, "fig6_proseds_sigma", "Fig. 6 reproduced (ProSEDS): σ of each pair "
                "(out-of-plane solid, in-plane dashed).")
     rows = []
-    for deg, nu, sig, e_in, l_in, e_all, l_all, split in stats:
-        rows.append([f"{deg}", ", ".join(map(str, nu)),
+    for deg, n_in, n_out, sig, e_in, l_in, e_all, l_all, split_in, split_out in stats:
+        si = math.sin(math.radians(deg))
+        rows.append([f"{deg}", ", ".join(map(str, n_in)), ", ".join(map(str, n_out)) or "—",
                      ", ".join(f"{sig[l]:+.3g}" for l in RIGID),
                      ", ".join(f"{sig[l]:+.3g}" for l in LATERAL),
-                     f"{e_in * math.sin(math.radians(deg)):.2f} ({l_in:.4g})",
-                     f"{e_all * math.sin(math.radians(deg)):.2f} ({l_all:.4g})",
-                     "yes" if split else "no"])
-    rep.table(["i [°]", "pairs with |λ|>1", "σ rigid (in, out) median",
-               "σ lateral (in, out) median", "max lateral |λ| for ε sin i ≤ 0.6 at",
-               f"max over ε sin i ≤ {beyond} at", "real pairs"], rows)
-    one_unstable = all(s[1] == [1] for s in stats)
+                     f"{e_in * si:.2f} ({l_in:.4g})", f"{e_all * si:.2f} ({l_all:.4g})",
+                     ("yes" if split_in else "no") + " / " + ("yes" if split_out else "no")])
+    rep.table(["i [°]", "pairs with |λ|>1, ε sin i ≤ 0.6", f"beyond, to {beyond}",
+               "σ rigid (in, out), median", "σ lateral (in, out), median",
+               "max lateral |λ| for ε sin i ≤ 0.6 at (value)",
+               f"max for ε sin i ≤ {beyond} at (value)", "real pairs (inside / beyond)"],
+              rows)
+    one_inside = all(st[1] == [1] for st in stats)
     rep.add("**Disagreement with the paper (ProSEDS).** The paper states that two pairs "
             "always have |λ| > 1 and that the rigid-body pairs behave as in the one-bar "
             "model (one growing, one decaying, σ ≈ ±const). "
-            + ("In our exact computation only **one** pair (the lateral out-of-plane one) has "
-               "|λ| > 1 at every inclination and current: both rigid-body pairs have "
-               "σ < 0 (|λ| < 1), with |σ| of order 1e-4–1e-3."
-               if one_unstable else
-               "Our count of unstable pairs is in the table; it is not always two.")
+            + ("Within the paper's range (ε sin i ≤ 0.6) our exact computation has only "
+               "**one** unstable pair at every inclination and current: the lateral "
+               "out-of-plane pair; both rigid-body pairs have σ < 0 (|λ| < 1), |σ| of order "
+               "1e-4–1e-3, against ±(π/9) ci s²i ε_eq³ of the one-bar model."
+               if one_inside else
+               "Our count of unstable pairs inside the paper's range is in the table; it is "
+               "not always two.")
             + " Evidence that this is not numerical: σ of the rigid pairs is constant in ε "
             "to 4 digits from ε = 0.02 to 0.4 (the ε³ law); the same values come from the "
             "variational equations integrated independently (SciPy DOP853 with the FMU's "
@@ -421,7 +444,8 @@ def _section_multipliers(rep: _Report) -> dict:
             "+ε. For the uniform tether (below) the rigid out-of-plane pair *is* unstable, "
             "as the paper says. A plausible cause: the paper's monodromy used an ε⁵ "
             "expansion of the orbit, whose O(ε⁶) error exceeds the tiny rigid-pair "
-            "σ ε³ ≈ 4e-4 ε³ beyond ε ≈ 0.1.\n")
+            "σ ε³ ≈ 4e-4 ε³ beyond ε ≈ 0.1. Beyond the paper's range, at low inclination "
+            "(large ε1), the count and the real pairs are in the table.\n")
     rep.add("The lateral pairs do what Fig. 5b describes: rapid growth above a critical ε "
             "and a maximum, after which |λ| decreases; with exact orbits the maximum also "
             "appears at high inclinations once ε sin i goes beyond 0.6 (table: location of "
@@ -438,9 +462,15 @@ def _section_uniform(rep: _Report) -> None:
 
     n = 61 if rep.full else 13
     rep.add("### Uniform conductive tether (Figs. 8-10)\n")
-    cases8 = [(1.5, 15.0), (2.0, 10.0)]
-    cases9 = [(d, 10.0) for d in (0.2, 0.4, 0.8, 1.2, 1.6)]
-    cases10 = [(0.4, deg) for deg in (7.5, 10, 15, 20, 30)]
+    if rep.full:
+        cases8 = [(1.5, 15.0), (2.0, 10.0)]
+        cases9 = [(d, 10.0) for d in (0.2, 0.4, 0.8, 1.2, 1.6)]
+        cases10 = [(0.4, deg) for deg in (7.5, 10, 15, 20, 30)]
+    else:
+        n = 7
+        cases8 = [(1.5, 15.0)]
+        cases9 = [(d, 20.0) for d in (0.4, 1.2)]
+        cases10 = [(0.4, deg) for deg in (20, 30)]
     cases = sorted(set(cases8 + cases9 + cases10))
     chains, problems = {}, {}
     t = time.perf_counter()
@@ -450,12 +480,14 @@ def _section_uniform(rep: _Report) -> None:
         ch = [[{"inclination": math.radians(deg), "eps1": float(e), "eps2": float(e)}
                for e in _chain_eps(0.6, n, deg)] for dd, deg in cases if dd == d]
         res = sweep(problem, ch, workers=2)
-        for k, chain in enumerate(ch):
-            results[(d, math.degrees(chain[0]["inclination"]))] = (
+        for k, (dd, deg) in enumerate([c for c in cases if c[0] == d]):
+            chain = ch[k]
+            results[(d, deg)] = (
                 np.array([p["eps1"] for p in chain]), res.chain_records(k))
     rep.timings[f"uniform-tether sweeps, {len(cases)} chains × {n} points"] = \
         time.perf_counter() - t
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, len(cases8), figsize=(5.5 * len(cases8), 4), squeeze=False)
+    axes = axes[0]
     rows = []
     for ax, (d, deg) in zip(axes, cases8):
         eps, recs = results[(d, deg)]
@@ -489,20 +521,31 @@ def _section_uniform(rep: _Report) -> None:
             s_rig = (mods[RIGID[1]][sel, 0] - 1) / eps[sel] ** 3
             axes[0].plot(eps[sel], s_lat, label=lab)
             axes[1].plot(eps[sel], s_rig, label=lab)
+            ok = np.array([r["status"] == "ok" for r in recs])[sel]
+            if not ok.any():
+                rows.append([lab, "—", "—", "—", "0"])
+                continue
             k = int(np.nanargmax(s_lat))
+            last = eps[sel][ok][-1]
             rows.append([lab, f"{eps[sel][k]:.3g}", f"{s_lat[k]:.3g}",
-                         f"{np.nanmedian(s_rig[: max(2, len(s_rig) // 3)]):.3g}"])
+                         f"{np.nanmedian(s_rig[: max(2, len(s_rig) // 3)]):.3g}",
+                         f"{last:.3g} ({int((~ok).sum())} failed)"])
         axes[0].set(xlabel="ε", ylabel="σ", title=f"lateral (out-of-plane), {title}")
         axes[1].set(xlabel="ε", ylabel="σ", title=f"rigid (out-of-plane), {title}")
         for a in axes:
             a.legend(fontsize=7)
         rep.figure(fig, name, f"{'Fig. 9' if 'delta' in name else 'Fig. 10'} reproduced: "
                    f"σ = (|λ|−1)/ε³ of the unstable lateral and rigid pairs, {title}.")
-        rep.table(["case", "ε at the lateral σ peak", "peak σ", "rigid σ (low ε)"], rows)
+        rep.table(["case", "ε at the lateral σ peak", "peak σ", "rigid σ (low ε)",
+                   "largest ε with an orbit"], rows)
     rep.add("Paper (Fig. 9): the lateral σ peaks at a moderate current, at higher ε for "
             "heavier tethers; (Fig. 10) the peaks grow and move to higher ε as i "
             "decreases; the rigid σ is nearly constant at moderate ε. Compare the peak "
-            "columns above (grid resolution: the ε step of the chain).\n")
+            "columns above (grid resolution: the ε step of the chain). Where the last "
+            "column is below the paper's range (ε sin i = 0.6), continuation of the "
+            "symmetric periodic orbit failed beyond it (Newton did not converge even with "
+            "halved steps, or the trajectory reached the coordinate singularity): there "
+            "the paper's results rest on its truncated expansion alone.\n")
 
 
 def _section_one_bar(rep: _Report) -> None:
@@ -532,7 +575,7 @@ def _section_one_bar(rep: _Report) -> None:
 def _section_extensions(rep: _Report) -> None:
     import matplotlib.pyplot as plt
 
-    n = 31 if rep.full else 9
+    n = 31 if rep.full else 7
     rep.add("## 5. Beyond the paper: hinge damping and a current at twice the orbital "
             "frequency\n")
     rep.add("Both keep the half-period mirror symmetry, so the same half-period shooting "
@@ -564,12 +607,22 @@ def _section_extensions(rep: _Report) -> None:
                "(left) and a 2ν current modulation (right), ProSEDS, i = 45°.")
     rep.table(["case", "value", "max |λ| over ε", "max rigid out-of-plane |λ|",
                "periodic orbit"], rows)
+    damp = [r for r in rows if r[0].startswith("hinge")]
+    mod = [r for r in rows if r[0].startswith("modulation")]
     rep.add("Hinge damping acts only on the bending of the tether (the rigid librations are "
-            "undamped exactly, README of TwoBarTether): it removes the lateral instability; "
-            "whether the orbit becomes stable then depends on the rigid pairs, which for "
-            "ProSEDS are already (weakly) stable in our computation. The 2ν modulation "
-            "(plasma density, maximal over the poles) resonates with the out-of-plane "
-            "libration (2ω): compare the rigid out-of-plane column.\n")
+            "undamped exactly, README of TwoBarTether). Computed: the largest |λ| over the "
+            "ε range goes " + " → ".join(f"{r[2]} (c = {r[1]})" for r in damp)
+            + "; the rigid out-of-plane pair's largest modulus goes "
+            + " → ".join(f"{r[3]}" for r in damp)
+            + ". So damping removes most of the lateral growth, but the rigid out-of-plane "
+            "pair, weakly stable without damping (σ < 0, section 3), "
+            + ("becomes unstable with damping: the orbit stays unstable, now through the "
+               "libration." if any(float(r[3]) > 1 + 1e-9 for r in damp[1:]) else
+               "stays stable.")
+            + " The 2ν modulation (plasma density, maximal over the poles) resonates with "
+            "the out-of-plane libration (2ω): largest |λ| "
+            + ", ".join(f"{r[2]} (k = {r[1]})" for r in mod)
+            + "; rigid out-of-plane pair " + ", ".join(f"{r[3]}" for r in mod) + ".\n")
 
 
 # ---- spinning tether ----------------------------------------------------------------------
@@ -600,13 +653,14 @@ def _section_spinning(rep: _Report) -> None:
         fp = m0.fixed_point(sign * orbit_normal(i))
         w = math.sqrt(1 + sign * 3 / 16)
         lam = np.sort_complex(fp.multipliers)
+        expected = np.sort_complex(np.exp(np.array([2j, -2j]) * np.pi * w))
         rows.append([("+" if sign > 0 else "−") + "k_O", f"exp(±2πi·{w:.6f})",
-                     f"{lam[1]:.8f}", f"{abs(lam[1] - np.exp(2j * np.pi * w * np.sign(lam[1].imag))):.1e}"])
+                     f"{lam[1]:.8f}", f"{np.max(np.abs(lam - expected)):.1e}"])
     rep.add("**Circular orbit (e = 0, Ω = 8)**: multipliers of the one-orbit map at ±k_O "
             "against exp(±2πi sqrt(1 ± 3/(2Ω))):\n")
     rep.table(["fixed point", "expected", "ours", "difference"], rows)
     m0.close()
-    starts = 60 if rep.full else 40
+    starts = 60 if rep.full else 30
     for Om in (8.0, -8.0):
         m = SpinPlaneMap(i, 0.75, Om)
         fps = m.fixed_points(starts=starts)

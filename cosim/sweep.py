@@ -60,7 +60,9 @@ class PeriodicOrbitProblem:
     Newton starts from the neighbour's shooting Jacobian (Broyden updates), so most points
     cost a few runs plus the final finite differences.
 
-    ``modes`` = (basis, names) labels each multiplier by the unforced normal mode its
+    A point where Newton fails is approached in halves from the chain's last point
+    (``subdivisions`` levels); after ``max_failures`` failed points in a row the rest of
+    the chain is reported as failed without trying. ``modes`` = (basis, names) labels each multiplier by the unforced normal mode its
     eigenvector continues (:func:`cosim.stability.label_modes`).
     """
     model: str
@@ -74,18 +76,44 @@ class PeriodicOrbitProblem:
     newton_tol: float = 1e-11
     modes: tuple | None = None
     keep_orbit: bool = True
+    subdivisions: int = 3
+    max_failures: int = 2
 
-    def __call__(self, point: Mapping[str, float], seed: dict | None):
-        flow = _flow(self.model, self.fixed_step, self.tolerance)
+    def _solve(self, flow, point, seed, depth):
+        # natural-parameter continuation; a failed step is retried in halves from the
+        # last solved point (up to 2^depth sub-steps)
         flow.set({**self.parameters, **point}, replace=True)
         values = np.array([point[k] for k in sorted(point)], float)
         guess, jac = self._predict(values, seed, flow.n)
+        try:
+            orbit = periodic_orbit(flow, self.period, guess, symmetry=self.symmetry,
+                                   jacobian=jac, scheme=self.scheme, tol=self.newton_tol)
+            return orbit, values, seed
+        except ConvergenceError:
+            if depth == 0 or not seed:
+                raise
+        last = dict(zip(sorted(point), seed["history"][-1][0]))
+        middle = {k: 0.5 * (point[k] + last[k]) for k in point}
+        orbit, mvalues, _ = self._solve(flow, middle, seed, depth - 1)
+        seed = self._next_seed(seed, mvalues, orbit)
+        return self._solve(flow, point, seed, depth - 1)
+
+    def _next_seed(self, seed, values, orbit):
+        history = ((seed or {}).get("history", []) + [(values, orbit.x0)])[-2:]
+        jacobian = orbit.half_map if orbit.half_map is not None else orbit.monodromy
+        return {"history": history, "jacobian": jacobian}
+
+    def __call__(self, point: Mapping[str, float], seed: dict | None):
+        if seed and seed.get("failures", 0) >= self.max_failures:
+            raise ConvergenceError(f"continuation lost: {seed['failures']} points in a row "
+                                   "failed before this one")
+        flow = _flow(self.model, self.fixed_step, self.tolerance)
         t = time.perf_counter()
-        orbit = periodic_orbit(flow, self.period, guess, symmetry=self.symmetry,
-                               jacobian=jac, scheme=self.scheme, tol=self.newton_tol)
+        runs = flow.runs
+        orbit, values, seed = self._solve(flow, point, seed, self.subdivisions)
         seconds = time.perf_counter() - t
         record = {"multipliers": orbit.multipliers, "residual": orbit.residual,
-                  "iterations": orbit.iterations, "runs": orbit.runs, "seconds": seconds,
+                  "iterations": orbit.iterations, "runs": flow.runs - runs, "seconds": seconds,
                   "determinant": orbit.determinant}
         if self.keep_orbit:
             record["x0"] = orbit.x0
@@ -96,9 +124,7 @@ class PeriodicOrbitProblem:
             order = np.lexsort((-lam.imag, -np.abs(lam)))
             record["multipliers"] = lam[order]
             record["labels"] = [labels[k] for k in order]
-        history = ((seed or {}).get("history", []) + [(values, orbit.x0)])[-2:]
-        jacobian = orbit.half_map if orbit.half_map is not None else orbit.monodromy
-        return record, {"history": history, "jacobian": jacobian}
+        return record, self._next_seed(seed, values, orbit)
 
     def _predict(self, values, seed, n):
         default = np.zeros(n) if self.guess is None else np.asarray(self.guess, float)
@@ -121,7 +147,10 @@ def _evaluate(problem: Callable, point: dict, seed):
         record = {"status": "ok", **record}
     except (ConvergenceError, FlowError, ArithmeticError, ValueError, RuntimeError,
             np.linalg.LinAlgError) as exc:
-        record, new_seed = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}, seed
+        record = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+        # the next point starts from the last good one; count the failures in a row
+        new_seed = {**seed, "failures": seed.get("failures", 0) + 1} \
+            if isinstance(seed, dict) else seed
     record.setdefault("wall", time.perf_counter() - t)
     return record, new_seed
 

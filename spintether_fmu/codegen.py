@@ -26,6 +26,7 @@ LOG_CATEGORIES = [
     ("logIntegrator", "Co-Simulation integrator statistics per step"),
 ]
 
+_CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS", "rosenbrock": "ODE_ROSENBROCK"}
 _CAUSALITY_C = {"parameter": "CAUS_PARAMETER", "calculatedParameter": "CAUS_CALCULATED",
                 "input": "CAUS_INPUT", "output": "CAUS_OUTPUT", "local": "CAUS_LOCAL"}
 _KIND_C = {"parameter": "KIND_PARAMETER", "calculated_parameter": "KIND_CALCULATED",
@@ -56,7 +57,7 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         f"#define N_VARS {len(v)}",
         f"#define N_STATES {len(decl.states)}",
         f"#define N_EVENT_INDICATORS {decl.n_event_indicators}",
-        f"#define CS_METHOD {'ODE_ROSENBROCK' if decl.cs_integrator == 'rosenbrock' else 'ODE_DOPRI5'}",
+        f"#define CS_METHOD {_CS_METHOD[decl.cs_integrator]}",
         f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}",
         "",
         "enum {",

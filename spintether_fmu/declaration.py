@@ -220,8 +220,9 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         n_event_indicators=int(model.get("event_indicators", 0)),
         default_experiment=experiment,
         test_stop_time=model.get("test_stop_time"))
-    if decl.cs_integrator not in ("dopri5", "rosenbrock"):
-        raise DeclarationError(f"{path}: cs_integrator must be 'dopri5' or 'rosenbrock'")
+    if decl.cs_integrator not in ("dopri5", "gbs", "rosenbrock"):
+        raise DeclarationError(f"{path}: cs_integrator must be 'dopri5', 'gbs' or "
+                               "'rosenbrock'")
 
     entries: dict[str, list[dict]] = {k: list(data.get(k, [])) for k in _KINDS}
     entries["parameter"] += _COMMON_PARAMETERS

@@ -268,9 +268,8 @@ class FMUInstance:
         comp = self._fmu.component
 
         def read() -> np.ndarray:
-            mark = len(self.messages)
-            if n and get_real(comp, vrs, n, buf) > 1:
-                raise FMIError("fmi2GetReal", 3, self.messages[mark:])
+            if get_real(comp, vrs, n, buf) > 1:
+                raise FMIError("fmi2GetReal", 3, self.messages[-3:])
             return view
 
         return read
@@ -283,12 +282,16 @@ class FMUInstance:
         set_real = self.raw("fmi2SetReal", ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
         comp = self._fmu.component
 
-        def write(values) -> None:
-            for k in range(n):
-                buf[k] = values[k]
-            mark = len(self.messages)
-            if n and set_real(comp, vrs, n, buf) > 1:
-                raise FMIError("fmi2SetReal", 3, self.messages[mark:])
+        if n == 1:
+            def write(values) -> None:
+                buf[0] = values[0]
+                if set_real(comp, vrs, 1, buf) > 1:
+                    raise FMIError("fmi2SetReal", 3, self.messages[-3:])
+        else:
+            def write(values) -> None:
+                buf[:n] = list(values)
+                if set_real(comp, vrs, n, buf) > 1:
+                    raise FMIError("fmi2SetReal", 3, self.messages[-3:])
 
         return write
 

@@ -16,6 +16,7 @@ D = 10 km, spin_ratio = -2``.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -25,7 +26,7 @@ __all__ = [
     "half_cone_angle", "stability_coefficients", "is_linearly_stable", "modal_frequencies",
     "body_positions", "rest_lengths", "lp_axis", "lp_static_tensions",
     "minimum_tension", "taut_spin_range", "minimum_spin_ratio", "approximate_minimum_spin_ratio",
-    "tether_mode_frequencies",
+    "tether_mode_frequencies", "THESIS_CASES", "simulate",
 ]
 
 #: Earth's gravitational parameter (m^3/s^2), spec formation.md
@@ -162,39 +163,49 @@ def lp_static_tensions(mass_sat: float, mass_end: float, length_L: float, side_D
     phi = half_cone_angle(inertia_ratio(mass_sat, mass_end, length_L, side_D), spin_ratio)
     nu = spin_ratio * wc
     s2 = lp_axis(phi)
-    b3 = np.array([0.0, -math.sin(phi), math.cos(phi)])
     c1 = np.array([1.0, 0.0, 0.0])
+    b3 = np.cross(c1, s2)
     omega = np.array([0.0, -wc, 0.0])
-    m = _masses(mass_sat, mass_end)
+    nadir = np.array([0.0, 0.0, 1.0])
+    m = _masses(mass_sat, mass_end)[None, :, None]
     b = body_positions(length_L, side_D)
-    phases = np.atleast_1d(np.asarray(spin_phase, dtype=float))
-    out = np.empty((phases.size, 9))
-    for n, theta in enumerate(phases):
-        # body axes in the orbit frame after rotating by theta about s2
-        e1 = math.cos(theta) * c1 + math.sin(theta) * np.cross(s2, c1)
-        e3 = math.cos(theta) * b3 + math.sin(theta) * np.cross(s2, b3)
-        rho = b[:, [0]] * e1 + b[:, [1]] * s2 + b[:, [2]] * e3
-        vel = nu * np.cross(s2, rho)
-        acc = nu * np.cross(s2, vel)
-        field = wc**2 * (3.0 * rho[:, [2]] * np.array([0.0, 0.0, 1.0]) - rho)
-        need = m[:, None] * (acc + 2.0 * np.cross(omega, vel)
-                             + np.cross(omega, np.cross(omega, rho)) - field)
-        A = _equilibrium_matrix(rho)
-        T, *_ = np.linalg.lstsq(A, need.ravel(), rcond=None)
-        out[n] = T
-    return out if np.ndim(spin_phase) else out[0]
+    theta = np.atleast_1d(np.asarray(spin_phase, dtype=float))[:, None]
+    # body axes in the orbit frame after turning by theta about s2 (columns of C)
+    e1 = np.cos(theta) * c1 + np.sin(theta) * np.cross(s2, c1)
+    e3 = np.cos(theta) * b3 + np.sin(theta) * np.cross(s2, b3)
+    C = np.stack([e1, np.broadcast_to(s2, e1.shape), e3], axis=-1)     # (n, 3, 3)
+    rho = np.einsum("nij,kj->nki", C, b)                               # (n, 5, 3)
+    vel = nu * np.cross(s2, rho)
+    acc = nu * np.cross(s2, vel)
+    field = wc**2 * (3.0 * rho[..., 2:3] * nadir - rho)
+    need = m * (acc + 2.0 * np.cross(omega, vel)
+                + np.cross(omega, np.cross(omega, rho)) - field)
+    # solve in the body frame, where the tether directions are fixed
+    need_body = np.einsum("nji,nkj->nki", C, need).reshape(theta.shape[0], 15)
+    T = need_body @ np.linalg.pinv(_equilibrium_matrix(b)).T
+    return T if np.ndim(spin_phase) else T[0]
 
 
 def minimum_tension(mass_sat: float, mass_end: float, length_L: float, side_D: float,
-                    spin_ratio: float, n_phase: int = 360) -> float:
-    """Smallest static tension (N) over all tethers and one turn of spin phase."""
-    phases = np.linspace(0.0, 2.0 * math.pi, n_phase, endpoint=False)
-    return float(lp_static_tensions(mass_sat, mass_end, length_L, side_D, spin_ratio,
-                                    phases).min())
+                    spin_ratio: float, n_phase: int = 3600) -> float:
+    """Smallest static tension (N) over all tethers and one turn of spin phase.
+
+    The loads are quadratic in the attitude matrix, so each tension is a trigonometric
+    polynomial of degree 2 in the spin phase: 8 samples give it exactly (discrete Fourier
+    transform), and it is then evaluated on ``n_phase`` points.
+    """
+    sample = np.arange(8) * (2.0 * math.pi / 8)
+    coef = np.fft.rfft(lp_static_tensions(mass_sat, mass_end, length_L, side_D, spin_ratio,
+                                          sample), axis=0)
+    dense = np.zeros((n_phase // 2 + 1, coef.shape[1]), dtype=complex)
+    dense[:4] = coef[:4] * (n_phase / 8.0)       # harmonics 0..3, exact from 8 samples
+    T = np.fft.irfft(dense, n=n_phase, axis=0)
+    return float(T.min())
 
 
+@functools.lru_cache(maxsize=64)
 def taut_spin_range(mass_sat: float, mass_end: float, length_L: float, side_D: float,
-                    sign: float = -1.0, n_phase: int = 360, grid_step: float = 0.02
+                    sign: float = -1.0, n_phase: int = 3600, grid_step: float = 0.1
                     ) -> tuple[float, float]:
     """The range ``(min, max)`` of ``spin_ratio`` (with the given sign, ordered by
     magnitude) over which every tether stays taut in the rotating Likins-Pringle
@@ -227,7 +238,7 @@ def taut_spin_range(mass_sat: float, mass_end: float, length_L: float, side_D: f
 
 
 def minimum_spin_ratio(mass_sat: float, mass_end: float, length_L: float, side_D: float,
-                       sign: float = -1.0, n_phase: int = 360) -> float:
+                       sign: float = -1.0, n_phase: int = 3600) -> float:
     """Smallest ``|spin_ratio|`` (with the given sign) at which every tether stays taut in
     the rotating Likins-Pringle equilibrium: the lower end of :func:`taut_spin_range`,
     where the smallest static tension over tethers and spin phase reaches zero."""
@@ -250,3 +261,89 @@ def tether_mode_frequencies(mass_sat: float, mass_end: float, length_L: float,
     Ms = 1.0 / np.sqrt(m)
     w2 = np.linalg.eigvalsh(Ms[:, None] * K * Ms[None, :])
     return np.sqrt(np.clip(np.sort(w2)[6:], 0.0, None))
+
+
+#: the thesis's four simulated cases (L3143-3417): FMU parameters
+THESIS_CASES = {
+    "reference": dict(mass_sat=200.0, mass_end=100.0, length_L=80e3, side_D=10e3,
+                      spin_ratio=-2.0),
+    "spin -3": dict(mass_sat=200.0, mass_end=100.0, length_L=80e3, side_D=10e3,
+                    spin_ratio=-3.0),
+    "m_s/m_e = 3": dict(mass_sat=300.0, mass_end=100.0, length_L=80e3, side_D=10e3,
+                        spin_ratio=-2.0),
+    "L/D = 9": dict(mass_sat=200.0, mass_end=100.0, length_L=90e3, side_D=10e3,
+                    spin_ratio=-2.0),
+}
+
+
+def simulate(parameters: dict, stop_time: float, output_interval: float,
+             outputs: list[str], tolerance: float = 1e-8, stop_when=None,
+             fmu: str | None = None) -> dict[str, np.ndarray]:
+    """Run the ``TetheredFormation`` FMU in Co-Simulation with large communication steps
+    (the FMU-internal integrator does the stiff work in C).
+
+    Parameters
+    ----------
+    parameters : dict
+        FMU parameters by name (``cs_tolerance`` is set from ``tolerance``).
+    stop_time, output_interval : float
+        Seconds.
+    outputs : list of str
+        Real or Integer variables to record at every communication point.
+    stop_when : callable, optional
+        ``stop_when(row: dict) -> bool``; ends the run early at the first point where true.
+
+    Returns
+    -------
+    dict
+        ``"time"`` and one array per output, plus ``"cpu_seconds"`` (wall time of the
+        stepping).
+    """
+    import time as _time
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from .registry import fmu_path
+
+    path = str(fmu or fmu_path("TetheredFormation"))
+    md = read_model_description(path)
+    var = {v.name: v for v in md.modelVariables}
+    unzipped = extract(path)
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                      modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="formation")
+    real = [o for o in outputs if var[o].type == "Real"]
+    integer = [o for o in outputs if var[o].type == "Integer"]
+    n = int(round(stop_time / output_interval))
+    rows = []
+    try:
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0, stopTime=n * output_interval)
+        slave.enterInitializationMode()
+        values = {**parameters, "cs_tolerance": tolerance}
+        slave.setReal([var[k].valueReference for k in values], list(values.values()))
+        slave.exitInitializationMode()
+        rvr = [var[o].valueReference for o in real]
+        ivr = [var[o].valueReference for o in integer]
+
+        def sample(t):
+            row = dict(zip(real, slave.getReal(rvr)), time=t)
+            if ivr:
+                row.update(zip(integer, slave.getInteger(ivr)))
+            return row
+
+        rows.append(sample(0.0))
+        start = _time.perf_counter()
+        for k in range(n):
+            slave.doStep(k * output_interval, output_interval)
+            rows.append(sample((k + 1) * output_interval))
+            if stop_when is not None and stop_when(rows[-1]):
+                break
+        elapsed = _time.perf_counter() - start
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+    result = {key: np.array([r[key] for r in rows]) for key in ["time", *outputs]}
+    result["cpu_seconds"] = elapsed
+    return result

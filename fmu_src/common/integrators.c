@@ -1,5 +1,6 @@
-/* Co-Simulation integrators. Dormand-Prince 5(4) with Hairer's PI step-size control; the
- * stiff Rosenbrock method lives in rosenbrock.c. */
+/* Co-Simulation integrators: Dormand-Prince 5(4) with Hairer's PI step-size control, and
+ * Gragg-Bulirsch-Stoer extrapolation with order control (high order for smooth, non-stiff
+ * problems at tight tolerances); the stiff Rosenbrock method lives in rosenbrock.c. */
 
 #include <math.h>
 #include <stdio.h>
@@ -8,6 +9,8 @@
 #include "integrators.h"
 
 enum { MODEL_OK_ = 0, MODEL_DISCARD_ = 1, MODEL_ERROR_ = 2 };   /* as in model_api.h */
+
+#define GBS_KMAX 9       /* most rows (columns) of the extrapolation tableau */
 
 /* Provided by rosenbrock.c when a model is built with it. */
 int ode_rosenbrock_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
@@ -18,8 +21,10 @@ size_t ode_work_size(int n)
 {
     const size_t nn = (size_t)(n > 0 ? n : 1);
     const size_t dopri = 10 * nn;
+    const size_t extrapolation = (GBS_KMAX + 6) * nn;
     const size_t rosenbrock = 2 * nn * nn + 16 * nn;
-    return dopri > rosenbrock ? dopri : rosenbrock;
+    size_t size = dopri > rosenbrock ? dopri : rosenbrock;
+    return size > extrapolation ? size : extrapolation;
 }
 
 /* RMS norm of v_i / (rtol (max(|x_i|, |y_i|) + scale_i)) */
@@ -187,6 +192,165 @@ static int dopri5(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
     return ODE_OK;
 }
 
+/* ---- Gragg-Bulirsch-Stoer extrapolation ----------------------------------------------
+ * Each step H: the modified midpoint rule with n_j = 2j substeps (j = 1..k) gives T_j1,
+ * an expansion in even powers of H/n_j; Aitken-Neville extrapolation T_jk is of order 2k.
+ * The error of column k is |T_kk - T_k,k-1|. The column (order) is chosen per step to
+ * minimize work per unit time, as in Hairer, Norsett & Wanner, Solving ODEs I, II.9. */
+
+static int gbs_row(const OdeSystem *sys, OdeStats *stats, double t, double H, int nsub,
+                   const double *x, const double *f0, double *out, double *zp, double *zc,
+                   double *fz)
+{
+    const int n = sys->n;
+    const double h = H / nsub;
+    for (int i = 0; i < n; i++) {
+        zp[i] = x[i];
+        zc[i] = x[i] + h * f0[i];
+    }
+    for (int m = 1; m < nsub; m++) {
+        const int st = sys->rhs(sys->context, t + m * h, zc, fz);
+        stats->n_rhs++;
+        if (st != MODEL_OK_) return st;
+        for (int i = 0; i < n; i++) {
+            const double next = zp[i] + 2.0 * h * fz[i];
+            zp[i] = zc[i];
+            zc[i] = next;
+        }
+    }
+    memcpy(out, zc, sizeof(double) * (size_t)n);
+    return MODEL_OK_;
+}
+
+static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
+               double t1, double *x, double *work, double *t_reached, char *message,
+               size_t message_size)
+{
+    const int n = sys->n;
+    double *T = work;                              /* GBS_KMAX rows of n */
+    double *f0 = T + GBS_KMAX * n, *zp = f0 + n, *zc = zp + n, *fz = zc + n, *y = fz + n;
+    double work_per_step[GBS_KMAX + 1], h_opt[GBS_KMAX + 1], err[GBS_KMAX + 1];
+    int nseq[GBS_KMAX + 1];
+    work_per_step[0] = 1.0;
+    for (int j = 1; j <= GBS_KMAX; j++) {
+        nseq[j] = 2 * j;
+        work_per_step[j] = work_per_step[j - 1] + nseq[j] - 1;   /* rhs calls for rows 1..j */
+    }
+    double t = t0;
+    *t_reached = t0;
+    int k = stats->order >= 3 && stats->order < GBS_KMAX ? stats->order : 5;
+    double H = stats->h;
+    int st = sys->rhs(sys->context, t, x, f0);
+    stats->n_rhs++;
+    if (st != MODEL_OK_) {
+        snprintf(message, message_size, "the right-hand side failed at the start of the step");
+        return st == MODEL_ERROR_ ? ODE_ERROR : ODE_DISCARD;
+    }
+    if (!(H > 0)) {
+        st = initial_step(sys, set, t0, t1, x, f0, y, fz, &H);
+        stats->n_rhs++;
+        if (st == MODEL_ERROR_) {
+            snprintf(message, message_size, "the right-hand side failed");
+            return ODE_ERROR;
+        }
+        H *= 20.0;         /* the first guess is for a low-order method */
+    }
+    long steps = 0;
+    int last_rejected = 0;
+    while (t < t1) {
+        if (steps++ >= set->max_steps) {
+            snprintf(message, message_size, "more than %ld integrator steps in one call",
+                     set->max_steps);
+            return ODE_DISCARD;
+        }
+        if (set->h_max > 0 && H > set->h_max) H = set->h_max;
+        double H_natural = H;
+        int truncated = 0;
+        if (t + 1.01 * H >= t1) {
+            H = t1 - t;
+            truncated = 1;
+        }
+        if (H < set->h_min) {
+            snprintf(message, message_size,
+                     "step size %g below the minimum %g at t = %.17g (the solution may be "
+                     "leaving the model's domain)", H, set->h_min, t);
+            return ODE_DISCARD;
+        }
+        int accepted = 0, used = 0, failed = 0;
+        for (int j = 0; j <= GBS_KMAX; j++) h_opt[j] = err[j] = 0.0;
+        const int jmax = k + 1 < GBS_KMAX ? k + 1 : GBS_KMAX;
+        for (int j = 1; j <= jmax && !accepted; j++) {
+            /* row j of the tableau: y = T_j1 from the midpoint rule, then
+             * T_j,c+1 = T_jc + (T_jc - T_j-1,c) / ((n_j / n_j-c)^2 - 1); T[c-1] holds
+             * T_j-1,c on entry and T_jc on exit, T[j-1] receives T_jj */
+            st = gbs_row(sys, stats, t, H, nseq[j], x, f0, y, zp, zc, fz);
+            if (st == MODEL_ERROR_) {
+                snprintf(message, message_size, "the right-hand side failed at t = %.17g", t);
+                return ODE_ERROR;
+            }
+            if (st != MODEL_OK_) { failed = 1; break; }
+            for (int c = 1; c < j; c++) {
+                const double r = (double)nseq[j] / (double)nseq[j - c];
+                const double factor = 1.0 / (r * r - 1.0);
+                double *prev = T + (c - 1) * n;
+                for (int i = 0; i < n; i++) {
+                    const double d = (y[i] - prev[i]) * factor;
+                    prev[i] = y[i];
+                    y[i] += d;
+                }
+            }
+            double *diag = T + (j - 1) * n;
+            memcpy(diag, y, sizeof(double) * (size_t)n);
+            if (j >= 2) {
+                const double *below = T + (j - 2) * n;       /* T_j,j-1 */
+                for (int i = 0; i < n; i++) zp[i] = diag[i] - below[i];
+                err[j] = error_norm(n, zp, x, diag, sys->scale, set->rtol);
+                if (!isfinite(err[j])) { failed = 1; break; }
+                const double fac = pow(err[j] / 0.65, 1.0 / (2 * j - 1)) / 0.94;
+                h_opt[j] = H / fmin(50.0, fmax(0.02, fac));
+                if (j >= k - 1 && err[j] <= 1.0) { accepted = 1; used = j; }
+            }
+        }
+        if (!accepted || failed) {
+            stats->n_rejected++;
+            last_rejected = 1;
+            if (failed) H *= 0.25;
+            else H = fmin(0.5 * H, h_opt[jmax]);
+            if (k > 3 && !failed) k--;
+            continue;
+        }
+        double *best = T + (used - 1) * n;
+        memcpy(x, best, sizeof(double) * (size_t)n);
+        t = truncated ? t1 : t + H;
+        *t_reached = t;
+        stats->n_steps++;
+        st = sys->rhs(sys->context, t, x, f0);
+        stats->n_rhs++;
+        if (st != MODEL_OK_) {
+            snprintf(message, message_size, "the right-hand side failed at t = %.17g", t);
+            return st == MODEL_ERROR_ ? ODE_ERROR : ODE_DISCARD;
+        }
+        /* next order: the column with the least work per unit step */
+        int knew = used;
+        if (used >= 3 && work_per_step[used - 1] / h_opt[used - 1] <
+                             0.8 * work_per_step[used] / h_opt[used]) knew = used - 1;
+        double Hnew = h_opt[knew];
+        if (knew == used && used >= 3 && used < GBS_KMAX - 1 && !last_rejected &&
+            work_per_step[used] / h_opt[used] < 0.9 * work_per_step[used - 1] / h_opt[used - 1]) {
+            knew = used + 1;
+            Hnew = h_opt[used] * work_per_step[used + 1] / work_per_step[used];
+        }
+        if (last_rejected && Hnew > H) Hnew = H;
+        last_rejected = 0;
+        k = knew < 3 ? 3 : knew;
+        if (truncated) Hnew = fmax(Hnew, fmin(H_natural, 4.0 * H));
+        H = Hnew;
+        stats->h = H;
+        stats->order = k;
+    }
+    return ODE_OK;
+}
+
 int ode_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                   double t1, double *x, double *work, double *t_reached, char *message,
                   size_t message_size)
@@ -201,5 +365,7 @@ int ode_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
         return ode_rosenbrock_integrate(sys, set, stats, t0, t1, x, work, t_reached, message,
                                         message_size);
     }
+    if (set->method == ODE_GBS)
+        return gbs(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
     return dopri5(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
 }

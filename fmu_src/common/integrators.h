@@ -10,7 +10,7 @@ typedef int (*OdeRhs)(void *context, double t, const double *x, double *dxdt);
 /* Jacobian d f / d x, row-major n x n (for implicit methods). */
 typedef int (*OdeJacobian)(void *context, double t, const double *x, double *jac);
 
-typedef enum { ODE_DOPRI5 = 0, ODE_ROSENBROCK = 1 } OdeMethod;
+typedef enum { ODE_DOPRI5 = 0, ODE_ROSENBROCK = 1, ODE_GBS = 2 } OdeMethod;
 
 typedef struct OdeSystem {
     int n;
@@ -24,6 +24,7 @@ typedef struct OdeSystem {
  * bit-identically. */
 typedef struct OdeStats {
     double h;                  /* step size to try next (0: choose one) */
+    int order;                 /* extrapolation column to try next (GBS; 0: choose) */
     long n_steps, n_rejected, n_rhs, n_jacobian;
 } OdeStats;
 
