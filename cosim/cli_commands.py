@@ -74,7 +74,7 @@ def _print_json(data, out: str | None) -> None:
 
 def _periodic(args, model: str, values: dict) -> int:
     from .sweep import PeriodicOrbitProblem, sweep
-    from .tether_stability import (ONE_BAR_STEP, ONE_BAR_SYMMETRY, TWO_BAR_STEP,
+    from .tether_stability import (ONE_BAR_STEP, ONE_BAR_SYMMETRY, STEP_TOLERANCE, TWO_BAR_STEP,
                                    TWO_BAR_SYMMETRY, TWO_PI, one_bar_modes, two_bar_modes)
 
     two = model == "TwoBarTether"
@@ -87,6 +87,7 @@ def _periodic(args, model: str, values: dict) -> int:
     problem = PeriodicOrbitProblem(model, TWO_PI, params,
                                    symmetry=TWO_BAR_SYMMETRY if two else ONE_BAR_SYMMETRY,
                                    fixed_step=args.step or (TWO_BAR_STEP if two else ONE_BAR_STEP),
+                                   step_tolerance=STEP_TOLERANCE,
                                    scheme=args.scheme, modes=modes)
     if axes:
         along = args.along or list(axes)[-1]

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .stability import ModelView, Flow, exponential_monodromy, state_names
+from .stability import Flow, ModelView, state_names
 
 __all__ = ["FormationFloquet", "formation_floquet", "rigid_body_multipliers"]
 

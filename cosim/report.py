@@ -20,7 +20,8 @@ import numpy as np
 
 from .stability import Flow, linearize, periodic_orbit
 from .sweep import sweep
-from .tether_stability import (PROSEDS, PROSEDS_ROUNDED, TWO_BAR_STEP, TWO_BAR_SYMMETRY,
+from .tether_stability import (PROSEDS, PROSEDS_ROUNDED, STEP_TOLERANCE, TWO_BAR_STEP,
+                               TWO_BAR_SYMMETRY,
                                TWO_PI, SpinPlaneMap, euler_of_normal, normal_of_euler,
                                one_bar_problem, orbit_expansion, orbit_normal, sigma,
                                two_bar_problem, uniform_tether)
@@ -246,7 +247,8 @@ def _section_periodic_solutions(rep: _Report) -> None:
                                (axes[1], [(45, e) for e in epss], "ε")):
             for deg, e in cases:
                 flow = Flow("TwoBarTether", {**params, "inclination": math.radians(deg)},
-                            current(0.0), fixed_step=TWO_BAR_STEP)
+                            current(0.0), fixed_step=TWO_BAR_STEP,
+                            step_tolerance=STEP_TOLERANCE)
                 orbit = _continued_orbit(flow, current, e, steps=5 if rep.full else 3)
                 p = _horizontal_projection(flow, orbit.x0)
                 lab = f"i = {deg}°" if key == "i" else f"ε = {e}"
@@ -346,10 +348,11 @@ def _section_multipliers(rep: _Report) -> dict:
     import matplotlib.pyplot as plt
 
     n = 61 if rep.full else 7
-    beyond = 1.2 if rep.full else 1.0
+    beyond = 1.2 if rep.full else 0.9
     rep.add("## 3. Floquet multipliers of the two-bar tether (paper Figs. 5, 6, 8-10)\n")
     rep.add("Monodromy matrices by central differences of the FMU's fixed-step "
-            f"Co-Simulation runs over half an orbit (step π/600), at every grid point of "
+            f"Co-Simulation runs over half an orbit (steps π/100, GBS extrapolation at "
+            f"tolerance 1e-12), at every grid point of "
             f"a continuation in ε (grid: {n} values of ε up to ε sin i = 0.6, the paper's "
             f"range, and on to ε sin i = {beyond} with our exact orbits). Multipliers are "
             "named after the unforced normal mode their eigenvector continues.\n")
@@ -476,7 +479,7 @@ def _section_uniform(rep: _Report) -> None:
     t = time.perf_counter()
     results = {}
     for d in sorted({c[0] for c in cases}):
-        problem = two_bar_problem(uniform_tether(d), step=math.pi / 800)
+        problem = two_bar_problem(uniform_tether(d), step=math.pi / 150)
         ch = [[{"inclination": math.radians(deg), "eps1": float(e), "eps2": float(e)}
                for e in _chain_eps(0.6, n, deg)] for dd, deg in cases if dd == d]
         res = sweep(problem, ch, workers=2)

@@ -18,19 +18,21 @@ Co-Simulation (ours, or another tool's):
 Accuracy of finite differences. With adaptive steps the map ``x ↦ φ(x)`` computed by the
 integrator is only piecewise smooth (the step sequence depends on ``x``), which puts noise of
 the order of the tolerance divided by the difference step into a difference quotient.
-``Flow(fixed_step=h)`` instead makes the FMU's integrator take equal steps (error control
-relaxed to ``cs_tolerance = 1e-2``, ``cs_max_step`` = the step that divides the interval):
-the computed map is then an analytic function of the start point, central differences
-are accurate to ``O(δ²)`` plus rounding, and the discretization error is measured by
-halving ``h`` (see ``converged_step``). This is the default of the tether analyses.
+``Flow(fixed_step=h)`` instead makes the FMU's integrator take equal steps
+(``cs_max_step`` = the step that divides the interval; with DOPRI5 the error control is
+relaxed so that every step is the capped one; with the GBS extrapolation integrator the
+tolerance stays tight and only the order adapts): the computed map is then a smooth
+function of the start point, central differences are accurate to ``O(δ²)`` plus rounding,
+and the discretization error is measured by refining ``h`` (see ``converged_step``). This
+is the default of the tether analyses.
 """
 
 from __future__ import annotations
 
 import ctypes
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -115,7 +117,12 @@ class Flow:
     tolerance : float
         ``cs_tolerance`` of the FMU's adaptive integrator (when ``fixed_step`` is None).
     fixed_step : float, optional
-        Take equal internal steps of at most this size (see the module docstring).
+        Cap the internal steps at the largest step of at most this size that divides the
+        interval (``cs_max_step``), with ``cs_tolerance = step_tolerance``: loose for a
+        fixed-order method (DOPRI5: every step is the capped one), tight for the
+        extrapolation integrator (GBS: every step is the capped one, at the order that
+        meets the tolerance). Either way the step sequence does not depend on the start
+        point, so the map is smooth (see the module docstring).
     fd_step : float, optional
         Relative finite-difference step: start variable ``j`` is perturbed by ``fd_step``
         times its nominal value (default 1e-5 for central differences, about the cube root
@@ -126,7 +133,7 @@ class Flow:
                  inputs: Mapping[str, float] | None = None, *,
                  start: Sequence[str] | None = None, observe: Sequence[str] | None = None,
                  tolerance: float = 1e-10, fixed_step: float | None = None,
-                 fd_step: float | None = None):
+                 step_tolerance: float = 1e-2, fd_step: float | None = None):
         self.fmu = open_fmu(fmu)
         self.inst: FMUInstance = self.fmu.instantiate("CoSimulation")
         states = state_names(self.fmu)
@@ -138,6 +145,7 @@ class Flow:
         self.fd_step = fd_step
         self.tolerance = float(tolerance)
         self.fixed_step = fixed_step
+        self.step_tolerance = float(step_tolerance)
         self.runs = 0                    # trajectories computed (for cost accounting)
         I = self.inst
         self._c = I.component
@@ -174,7 +182,7 @@ class Flow:
         self._vals = np.zeros(len(names))
         self._vals[: self._nfix - 2] = [self._values[k] for k in names[: self._nfix - 2]]
         self._vals[self._nfix - 2] = self._values.get(
-            "cs_tolerance", 1e-2 if self.fixed_step else self.tolerance)
+            "cs_tolerance", self.step_tolerance if self.fixed_step else self.tolerance)
         self._vals[self._nfix - 1] = self._values.get("cs_max_step", 0.0)
 
     @property

@@ -43,11 +43,12 @@ __all__ = ["PeriodicOrbitProblem", "SweepResult", "grid_chains", "sweep"]
 _FLOWS: dict[tuple, Flow] = {}
 
 
-def _flow(model: str, fixed_step, tolerance) -> Flow:
+def _flow(model: str, fixed_step, tolerance, step_tolerance) -> Flow:
     # one instantiated FMU per worker process and integrator setting, reused by every point
-    key = (model, fixed_step, tolerance)
+    key = (model, fixed_step, tolerance, step_tolerance)
     if key not in _FLOWS:
-        _FLOWS[key] = Flow(model, fixed_step=fixed_step, tolerance=tolerance)
+        _FLOWS[key] = Flow(model, fixed_step=fixed_step, tolerance=tolerance,
+                           step_tolerance=step_tolerance)
     return _FLOWS[key]
 
 
@@ -72,8 +73,10 @@ class PeriodicOrbitProblem:
     guess: Sequence[float] | None = None
     fixed_step: float | None = None
     tolerance: float = 1e-10
+    step_tolerance: float = 1e-2
     scheme: str = "central"
     newton_tol: float = 1e-11
+    max_iter: int = 15
     modes: tuple | None = None
     keep_orbit: bool = True
     subdivisions: int = 3
@@ -87,7 +90,8 @@ class PeriodicOrbitProblem:
         guess, jac = self._predict(values, seed, flow.n)
         try:
             orbit = periodic_orbit(flow, self.period, guess, symmetry=self.symmetry,
-                                   jacobian=jac, scheme=self.scheme, tol=self.newton_tol)
+                                   jacobian=jac, scheme=self.scheme, tol=self.newton_tol,
+                                   max_iter=self.max_iter)
             return orbit, values, seed
         except ConvergenceError:
             if depth == 0 or not seed:
@@ -107,7 +111,7 @@ class PeriodicOrbitProblem:
         if seed and seed.get("failures", 0) >= self.max_failures:
             raise ConvergenceError(f"continuation lost: {seed['failures']} points in a row "
                                    "failed before this one")
-        flow = _flow(self.model, self.fixed_step, self.tolerance)
+        flow = _flow(self.model, self.fixed_step, self.tolerance, self.step_tolerance)
         t = time.perf_counter()
         runs = flow.runs
         orbit, values, seed = self._solve(flow, point, seed, self.subdivisions)
@@ -327,7 +331,7 @@ def _local_sweep(problem, chains, workers, timeout, start_method):
 # ---- Dask -------------------------------------------------------------------------------
 
 def _dask_sweep(problem, chains, scheduler, timeout):
-    from distributed import Client, TimeoutError as DaskTimeout, wait as dask_wait
+    from distributed import Client, wait as dask_wait
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:

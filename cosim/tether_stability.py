@@ -20,7 +20,7 @@ from .sweep import PeriodicOrbitProblem
 __all__ = [
     "TWO_PI", "TWO_BAR_SYMMETRY", "ONE_BAR_SYMMETRY", "PROSEDS", "PROSEDS_ROUNDED",
     "uniform_tether", "two_bar_modes", "one_bar_modes", "two_bar_problem",
-    "one_bar_problem", "sigma", "TWO_BAR_STEP", "ONE_BAR_STEP", "orbit_fourier",
+    "one_bar_problem", "sigma", "TWO_BAR_STEP", "ONE_BAR_STEP", "STEP_TOLERANCE", "orbit_fourier",
     "orbit_expansion", "orbit_normal", "euler_of_normal", "normal_of_euler", "SpinPlaneMap",
 ]
 
@@ -30,10 +30,14 @@ TWO_PI = 2 * math.pi
 TWO_BAR_SYMMETRY = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
 ONE_BAR_SYMMETRY = (1.0, -1.0, 1.0, -1.0)
 
-#: internal step of the fixed-step shooting runs (π/600: discretization error of the
-#: monodromy about 1e-8 at the lateral frequencies ω ≈ 9, see tests/test_stability_two_bar)
-TWO_BAR_STEP = math.pi / 600
-ONE_BAR_STEP = math.pi / 400
+#: internal step and tolerance of the fixed-step shooting runs. The two-bar and one-bar FMUs
+#: integrate with Gragg-Bulirsch-Stoer extrapolation: steps capped at π/100 with
+#: cs_tolerance 1e-12 are all the capped one (the order adapts), and give multipliers to
+#: ~2e-10 and det M − 1 ~ 1e-10 at the lateral frequencies ω ≈ 9
+#: (tests/test_stability_two_bar.py)
+TWO_BAR_STEP = math.pi / 100
+ONE_BAR_STEP = math.pi / 100
+STEP_TOLERANCE = 1e-12
 
 #: ProSEDS (paper, Fig. 3): L1 = 5 km conductive (10 kg), L2 = 10 km inert (2 kg),
 #: m_B = 20.4 kg; ε2 = 0. The unrounded mass ratios give the paper's ω* values.
@@ -79,14 +83,15 @@ def two_bar_problem(parameters: Mapping[str, float], *, step: float = TWO_BAR_ST
     ``inclination`` [rad], ``eps1``, ``eps2`` (and any other parameter)."""
     modes = two_bar_modes(parameters) if labels else None
     return PeriodicOrbitProblem("TwoBarTether", TWO_PI, dict(parameters),
-                                symmetry=TWO_BAR_SYMMETRY, fixed_step=step, scheme=scheme,
-                                modes=modes)
+                                symmetry=TWO_BAR_SYMMETRY, fixed_step=step,
+                                step_tolerance=STEP_TOLERANCE, scheme=scheme, modes=modes)
 
 
 def one_bar_problem(*, step: float = ONE_BAR_STEP, scheme: str = "central"
                     ) -> PeriodicOrbitProblem:
     return PeriodicOrbitProblem("OneBarTether", TWO_PI, {}, symmetry=ONE_BAR_SYMMETRY,
-                                fixed_step=step, scheme=scheme, modes=one_bar_modes())
+                                fixed_step=step, step_tolerance=STEP_TOLERANCE,
+                                scheme=scheme, modes=one_bar_modes())
 
 
 def sigma(multipliers, eps: float) -> np.ndarray:
@@ -114,7 +119,7 @@ def orbit_fourier(flow: Flow, x0, names, harmonics: int = 5, samples: int = 64,
 def orbit_expansion(model: str, parameters: Mapping[str, float], current, *,
                     symmetry=TWO_BAR_SYMMETRY, names=("theta1", "phi1", "theta2", "phi2"),
                     order: int = 5, harmonics: int = 5, eps_max: float = 0.2,
-                    nodes: int = 14, step: float = math.pi / 1200) -> dict:
+                    nodes: int = 14, step: float = math.pi / 200) -> dict:
     """The ε-expansion of the exact periodic orbit: ``{(name, n, cos|sin): [a_0, …,
     a_order]}`` with each Fourier coefficient ``= Σ_k a_k ε^k``.
 
@@ -123,7 +128,8 @@ def orbit_expansion(model: str, parameters: Mapping[str, float], current, *,
     from ε = 0, and each Fourier coefficient is fitted by a polynomial of degree
     ``nodes − 1`` (exact interpolation: the error is that of the orbits, ~1e-12, divided by
     ``eps_max^k``, plus the series' tail beyond degree ``nodes − 1``)."""
-    flow = Flow(model, parameters, current(0.0), fixed_step=step)
+    flow = Flow(model, parameters, current(0.0), fixed_step=step,
+                step_tolerance=STEP_TOLERANCE)
     try:
         eps = eps_max * np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
         coeffs = []

@@ -105,6 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="*", default=None, help="only these benchmarks")
     p.set_defaults(func=_cmd_bench)
 
+    from cosim.cli_commands import add_commands   # stability, reproduce
+
+    add_commands(sub)
+
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")
     p.set_defaults(func=_cmd_demo)

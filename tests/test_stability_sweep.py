@@ -75,14 +75,15 @@ def test_a_bad_point_is_reported_and_the_sweep_continues(how, status):
 def test_continuation_gives_the_same_multipliers_as_independent_points():
     """Along an ε chain (ProSEDS, i = 30°) continuation (secant predictor, Broyden updates
     of the neighbour's Jacobian) reproduces the multipliers of independent solves from
-    zero, with fewer Co-Simulation runs."""
+    zero (to 1e-8, the accuracy of the difference monodromy), with fewer Co-Simulation
+    runs."""
     problem = two_bar_problem(PROSEDS, labels=False)
     points = [{"inclination": math.radians(30), "eps1": e} for e in (0.0, 0.3, 0.6, 0.9)]
     chained = sweep(problem, [points], workers=0)
     alone = sweep(problem, [[p] for p in points], workers=2)
     for a, b in zip(chained.records, alone.records):
         assert a["status"] == b["status"] == "ok"
-        assert np.max(np.abs(a["multipliers"] - b["multipliers"])) < 1e-9
+        assert np.max(np.abs(a["multipliers"] - b["multipliers"])) < 1e-8
     assert sum(chained.values("runs")[1:]) < sum(alone.values("runs")[1:])
 
 

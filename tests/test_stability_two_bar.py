@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from cosim.stability import Flow, monodromy, periodic_orbit
-from cosim.tether_stability import (PROSEDS, TWO_BAR_SYMMETRY, TWO_PI, orbit_expansion,
-                                    two_bar_modes, uniform_tether)
+from cosim.tether_stability import (PROSEDS, STEP_TOLERANCE, TWO_BAR_STEP, TWO_BAR_SYMMETRY,
+                                    TWO_PI, orbit_expansion, two_bar_modes, uniform_tether)
 
 
 def truncate(value: float, decimals: int) -> float:
@@ -157,12 +157,12 @@ def test_uniform_expansion_matches_appendix(delta, degrees):
 
 # ---- the monodromy matrix --------------------------------------------------------------
 
-FINE = math.pi / 1200
+FINE = math.pi / 200
 
 
-def proseds_orbit(eps1, step=FINE, degrees=45.0, **options):
+def proseds_orbit(eps1, step=FINE, degrees=45.0, tolerance=STEP_TOLERANCE, **options):
     flow = Flow("TwoBarTether", {**PROSEDS, "inclination": math.radians(degrees)},
-                {"eps1": eps1}, fixed_step=step)
+                {"eps1": eps1}, fixed_step=step, step_tolerance=tolerance)
     return periodic_orbit(flow, TWO_PI, np.zeros(8), symmetry=TWO_BAR_SYMMETRY, **options)
 
 
@@ -188,15 +188,17 @@ def test_multipliers_at_minus_eps_are_reciprocals(orbit_plus):
     assert np.max(np.abs(ours - recip)) < 1e-8
 
 
-def test_multipliers_converge_under_step_refinement(orbit_plus):
-    """Halving the internal step changes the multipliers by ~2^-5 (DOPRI5 is 5th order);
-    the finest agree with the variational equations integrated independently (SciPy
-    DOP853 with the FMU's exact Jacobian along the orbit) to 1e-9."""
-    coarse = [proseds_orbit(0.4, step=math.pi / n).multipliers for n in (300, 600)]
+def test_multipliers_converge_under_tolerance_refinement(orbit_plus):
+    """Tightening the FMU integrator's tolerance (with steps π/50 → π/100 → π/200, all
+    capped) converges the multipliers; the finest agree with the variational equations
+    integrated independently (SciPy DOP853 with the FMU's exact Jacobian along the
+    orbit) to 1e-9."""
+    coarse = [proseds_orbit(0.4, step=math.pi / n, tolerance=tol).multipliers
+              for n, tol in ((50, 1e-8), (100, 1e-10))]
     fine = orbit_plus.multipliers
     d1 = np.max(np.abs(coarse[0] - coarse[1]))
     d2 = np.max(np.abs(coarse[1] - fine))
-    assert d2 < d1 / 16
+    assert d2 < d1 / 4
     assert d2 < 1e-8
     M = monodromy("TwoBarTether", orbit_plus.x0, TWO_PI, method="variational",
                   parameters={**PROSEDS, "inclination": math.radians(45)},
@@ -208,9 +210,8 @@ def test_multipliers_converge_under_step_refinement(orbit_plus):
 
 def test_zero_current_multipliers_are_the_free_frequencies():
     """At ε = 0 the orbit is the local vertical and its multipliers are exp(±2πiω) for the
-    paper's free frequencies √3, 2, ω2, ω4 (eq. 9), ω4² = 1 + ω2² (ProSEDS). (|λ| = 1 up to
-    the amplitude error of DOPRI5 over 600 steps per half orbit, ~3e-9 at ω ≈ 8.8.)"""
-    orbit = proseds_orbit(0.0, step=math.pi / 600)
+    paper's free frequencies √3, 2, ω2, ω4 (eq. 9), ω4² = 1 + ω2² (ProSEDS)."""
+    orbit = proseds_orbit(0.0, step=TWO_BAR_STEP)
     d1, d2, L = PROSEDS["delta1"], PROSEDS["delta2"], PROSEDS["Lambda"]
     w2 = math.sqrt(3 * (6 + 2 * d2 + L * d2) * ((3 * d2 + 2 * d1) * L + 3 * d2 + 6)
                    / (L * (1 - L) * (3 * d2**2 + (12 + 4 * d1) * d2 + 12 * d1)))
@@ -227,7 +228,7 @@ def test_mode_labels_follow_the_unforced_normal_modes():
     out-of-plane pair is the one near +1 (ω = 2: exp(4πi) = 1)."""
     from cosim.stability import label_modes
 
-    orbit = proseds_orbit(0.2, step=math.pi / 600)
+    orbit = proseds_orbit(0.2, step=TWO_BAR_STEP)
     basis, names = two_bar_modes(PROSEDS)
     lam, vec = np.linalg.eig(orbit.monodromy)
     labels = label_modes(vec, basis, names)
