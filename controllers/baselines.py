@@ -1,10 +1,11 @@
-"""Simple controllers: a constant command and a saturated linear state feedback."""
+"""Simple controllers: a constant command, a saturated linear state feedback and the
+energy-rate current modulation of the electrodynamic-tether literature."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-__all__ = ["ConstantCommand", "LinearFeedback"]
+__all__ = ["ConstantCommand", "LinearFeedback", "EnergyCurrentModulation"]
 
 
 class ConstantCommand:
@@ -64,3 +65,69 @@ class LinearFeedback:
         if self.limit is not None:
             u = max(-self.limit, min(self.limit, u))
         return {self.command: u}
+
+
+class EnergyCurrentModulation:
+    """Energy-rate current modulation: lower the current while the Lorentz forces pump
+    energy into the tether's motion, raise it while they take energy out.
+
+    The baseline of the electrodynamic-tether literature (the "simple, energy-related
+    control laws" that Peláez et al. cite for the two-bar tether: Ruiz et al. 2001, Corsi &
+    Iess 2001): with the measured electrodynamic power ``P = ε p(x)`` (``p`` the power per
+    unit current parameter, at the command held over the last sample),
+
+        ε = clip(ε0 (1 − gain · p / p_ref), low, high)
+
+    so ``dE/dν = ε p`` loses ``ε0 gain p²/p_ref`` on average: a Lyapunov (energy) damping
+    that keeps the mean current near ``ε0`` (``p`` averages to zero on a bounded motion).
+
+    Parameters
+    ----------
+    nominal : float
+        Mean current parameter ``ε0`` (e.g. the drag current's ``eps1``).
+    gain : float
+        Relative modulation per unit ``p/p_ref``.
+    p_ref : float
+        Power scale (per unit ε) that normalizes the gain.
+    low, high : float
+        Bounds of the command (default 0 and 2 ε0: a drag current keeps its sign).
+    command : str
+        Name of the command (default ``"eps1"``); the measurement is ``"power"``.
+    period : float
+        Sampling period.
+    """
+
+    def __init__(self, nominal: float, gain: float = 1.0, p_ref: float = 1.0,
+                 low: float | None = None, high: float | None = None,
+                 command: str = "eps1", period: float = 0.05):
+        if not nominal > 0:
+            raise ValueError(f"nominal = {nominal!r} must be > 0 (a drag current)")
+        if not p_ref > 0:
+            raise ValueError(f"p_ref = {p_ref!r} must be > 0")
+        self.nominal, self.gain, self.p_ref = float(nominal), float(gain), float(p_ref)
+        self.low = 0.0 if low is None else float(low)
+        self.high = 2.0 * self.nominal if high is None else float(high)
+        if not self.low <= self.nominal <= self.high:
+            raise ValueError(f"nominal {nominal} must lie in [low, high] = "
+                             f"[{self.low}, {self.high}]")
+        self.command, self.period = command, float(period)
+        self.reset(0.0)
+
+    def reset(self, t0: float) -> None:
+        self._last = None
+
+    def step(self, t: float, measurements: Mapping[str, float]) -> dict[str, float]:
+        if "power" not in measurements:
+            raise KeyError("EnergyCurrentModulation needs the measurement 'power' "
+                           "(e.g. TwoBarTether's power_electrodynamic)")
+        last = self._last
+        # the power measured is at the command held over the last sample
+        p = measurements["power"] / last if last else 0.0
+        eps = self.nominal * (1.0 - self.gain * p / self.p_ref)
+        eps = min(self.high, max(self.low, eps))
+        self._last = eps
+        return {self.command: eps}
+
+    def __repr__(self) -> str:
+        return (f"EnergyCurrentModulation(nominal={self.nominal}, gain={self.gain}, "
+                f"p_ref={self.p_ref}, bounds=[{self.low}, {self.high}])")

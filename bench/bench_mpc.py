@@ -1,0 +1,194 @@
+"""Benchmark 4: the spin-plane MPC (controllers.mpc.CurrentMPC) in the loop.
+
+The 30° slew of closed loop 2 (SpinningTether, i = 50°, e = 0.2, Ω = 30, peak current
+10 A, ramp limit 15 A/rad, horizon 16 updates = half an orbit, 32 updates per orbit), run
+through the master. Reported:
+
+* the MPC's time per update (re-linearization of SpinPlaneAveraged along the predicted
+  trajectory + the OSQP solve), median and p99, against the update period — the time
+  between updates, in seconds of flight at the default semi-major axis (27 000 km);
+* the QP alone, our direct formulation (set up once, ``update()`` of the values, warm
+  start) against the same QP written in cvxpy with parameters (DPP, so cvxpy compiles it
+  once too) and solved by OSQP at the same tolerances, on the QP instances of the run.
+  cvxpy is a benchmark-only dependency (``pip install cvxpy``): without it the row is
+  skipped.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from controllers.mpc import LTVQP, CurrentMPC
+from cosim.master import Master
+
+from common import Row, median_and_p99
+
+DEG = math.pi / 180
+OPTIONS = dict(inclination=50 * DEG, eccentricity=0.2, spin_rate=30.0, theta_ref=0.0,
+               beta_ref=80 * DEG, current_limit=10.0,
+               inputs=("current_cos2phi", "current_sin2phi"), slew_rate_limit=15.0,
+               horizon=16)
+
+
+class RecordingMPC(CurrentMPC):
+    """CurrentMPC that keeps every QP instance it solves (for the cvxpy comparison)."""
+
+    def __init__(self, **options):
+        super().__init__(**options)
+        self.instances = []
+
+    def plan(self, nu, x0, u_prev, iterations=1, first_slew=None):
+        sol = super().plan(nu, x0, u_prev, iterations, first_slew)
+        Phi, Gam, d, G = self.last_instance
+        self.instances.append(dict(x0=np.array(x0), Phi=Phi, Gam=Gam, d=d, G=G,
+                                   terminal=self._terminal(nu), u_prev=np.array(u_prev),
+                                   first_slew=first_slew, u=None if sol.u is None
+                                   else sol.u.copy()))
+        return sol
+
+
+def run_slew(orbits: float) -> RecordingMPC:
+    mpc = RecordingMPC(**OPTIONS)
+    with Master() as m:
+        m.add_fmu("t", "SpinningTether", kind="CoSimulation",
+                  parameters=dict(inclination=50 * DEG, eccentricity=0.2, spin_rate0=30.0,
+                                  theta0=0.0, beta0=50 * DEG))
+        m.add_controller(mpc, *mpc.wiring("t"), name="mpc")
+        m.run(stop_time=2 * math.pi * orbits, output_interval=2 * math.pi / 64,
+              outputs=["t.kB_x"])
+        mean_motion = m.nodes["t"].inst.get("mean_motion")
+    mpc.mean_motion = mean_motion
+    return mpc
+
+
+def time_direct(mpc: RecordingMPC, instances, **settings
+                ) -> tuple[list[float], list[np.ndarray]]:
+    """Our QP: a fresh LTVQP solving the run's instances in order (update + warm start)."""
+    qp = LTVQP(4, len(mpc.inputs), mpc.horizon, mpc.Q, mpc.R, mpc.qp.G, mpc.qp.g,
+               slew=mpc.qp.slew, x_scale=mpc.qp.x_scale, u_scale=mpc.qp.u_scale,
+               **{**mpc.qp.settings, **settings})
+    times, sols = [], []
+    for ins in instances:
+        t0 = time.perf_counter()
+        sol = qp.solve(ins["x0"], ins["Phi"], ins["Gam"], ins["d"], mpc.x_ref, mpc.nominal,
+                       *ins["terminal"], ins["u_prev"], G_stages=ins["G"],
+                       first_slew=ins["first_slew"])
+        times.append(time.perf_counter() - t0)
+        sols.append(sol.u)
+    return times, sols
+
+
+def cvxpy_problem(mpc: RecordingMPC):
+    """The same QP in cvxpy, in the same scaled variables, with parameters for everything
+    that changes between updates."""
+    import cvxpy as cp
+
+    n, m, N = 4, len(mpc.inputs), mpc.horizon
+    sx, su = mpc.qp.x_scale, mpc.qp.u_scale
+    x = cp.Variable((N + 1, n))
+    u = cp.Variable((N, m))
+    par = {"x0": cp.Parameter(n), "u_prev_lo": cp.Parameter(m), "u_prev_hi": cp.Parameter(m),
+           "LN": cp.Parameter((n, n)), "sN": cp.Parameter(n)}
+    par["Phi"] = [cp.Parameter((n, n)) for _ in range(N)]
+    par["Gam"] = [cp.Parameter((n, m)) for _ in range(N)]
+    par["d"] = [cp.Parameter(n) for _ in range(N)]
+    par["G"] = [cp.Parameter(mpc.qp.G.shape) for _ in range(N)]
+    Qs = mpc.Q * np.outer(sx, sx)
+    Rs = mpc.R * np.outer(su, su)
+    r = mpc.x_ref / sx
+    ur = mpc.nominal / su
+    Lq = np.linalg.cholesky(Qs + 1e-12 * np.eye(n)).T
+    Lr = np.linalg.cholesky(Rs).T
+    ds = mpc.qp.slew / su
+    cost = 0
+    cons = [x[0] == par["x0"]]
+    for j in range(N):
+        cost += cp.sum_squares(Lq @ (x[j] - r)) + cp.sum_squares(Lr @ (u[j] - ur))
+        cons += [x[j + 1] == par["Phi"][j] @ x[j] + par["Gam"][j] @ u[j] + par["d"][j],
+                 par["G"][j] @ u[j] <= mpc.qp.g]
+        if j == 0:
+            cons += [u[0] >= par["u_prev_lo"], u[0] <= par["u_prev_hi"]]
+        else:
+            cons += [cp.abs(u[j] - u[j - 1]) <= ds]
+    cost += cp.sum_squares(par["LN"] @ (x[N] - r)) + 2 * par["sN"] @ (x[N] - r)
+    return cp.Problem(cp.Minimize(cost), cons), par, u
+
+
+def time_cvxpy(mpc: RecordingMPC, instances, eps: float | None = None):
+    import cvxpy as cp
+
+    prob, par, u = cvxpy_problem(mpc)
+    sx, su = mpc.qp.x_scale, mpc.qp.u_scale
+    eps = mpc.qp.settings["eps_abs"] if eps is None else eps
+    times, sols = [], []
+    for ins in instances:
+        t0 = time.perf_counter()
+        P_N, s_N = ins["terminal"]
+        PN = 0.5 * (P_N + P_N.T) * np.outer(sx, sx)
+        par["LN"].value = np.linalg.cholesky(PN + 1e-12 * np.eye(4)).T
+        par["sN"].value = s_N * sx
+        par["x0"].value = ins["x0"] / sx
+        step = (ins["first_slew"] if ins["first_slew"] is not None else mpc.qp.slew[0])
+        par["u_prev_lo"].value = (ins["u_prev"] - step) / su
+        par["u_prev_hi"].value = (ins["u_prev"] + step) / su
+        for j in range(mpc.horizon):
+            par["Phi"][j].value = ins["Phi"][j] * np.outer(1 / sx, sx)
+            par["Gam"][j].value = ins["Gam"][j] * np.outer(1 / sx, su)
+            par["d"][j].value = ins["d"][j] / sx
+            par["G"][j].value = (mpc.qp.G if ins["G"] is None else ins["G"][j]) * su
+        prob.solve(solver=cp.OSQP, warm_start=True, eps_abs=eps, eps_rel=eps,
+                   max_iter=200000, polishing=True)
+        times.append(time.perf_counter() - t0)
+        sols.append(None if u.value is None else u.value * su)
+    return times, sols
+
+
+def run(quick: bool = False) -> list[Row]:
+    orbits = 1.5 if quick else 5.0
+    mpc = run_slew(orbits)
+    updates = [h["update_seconds"] for h in mpc.history]
+    solves = [h["solve_seconds"] for h in mpc.history]
+    med, p99 = median_and_p99(updates)
+    # the update interval h in ν, in seconds of flight (dτ/dν = 1 on average over an orbit)
+    period = mpc.h / mpc.mean_motion
+    statuses = ", ".join(f"{k} {v}" for k, v in mpc.statuses().items())
+    rows = [Row(f"MPC update (linearize + OSQP), update period / p99 time",
+                period / p99,
+                f"median {med * 1e3:.1f} ms, p99 {p99 * 1e3:.1f} ms (OSQP alone median "
+                f"{statistics.median(solves) * 1e3:.2f} ms) vs the {period:.0f} s between "
+                f"updates; {len(updates)} updates, {statuses}", goal=">= 1000x")]
+    instances = [ins for ins in mpc.instances if ins["u"] is not None]
+    direct, ours = time_direct(mpc, instances)
+    try:
+        import cvxpy  # noqa: F401
+    except ImportError:
+        print("bench_mpc: cvxpy not installed, the cvxpy comparison row is skipped "
+              "(pip install cvxpy)", file=sys.stderr)
+        mpc.close()
+        return rows
+    cvx, _ = time_cvxpy(mpc, instances)
+    # the same QP? solved tightly by both, the first moves must agree
+    few = instances[:5]
+    _, ours = time_direct(mpc, few, eps_abs=1e-9, eps_rel=1e-9, max_iter=200000)
+    _, theirs = time_cvxpy(mpc, few, eps=1e-9)
+    agree = max(float(np.max(np.abs(a[0] - b[0]))) for a, b in zip(ours, theirs))
+    d_med, c_med = statistics.median(direct), statistics.median(cvx)
+    rows.append(Row("MPC QP: direct OSQP (setup once, update) vs the same QP in cvxpy (OSQP)",
+                    c_med / d_med,
+                    f"median {d_med * 1e3:.2f} ms vs {c_med * 1e3:.2f} ms per solve "
+                    f"(eps 1e-4) over {len(instances)} instances of the run; solved to 1e-9 "
+                    f"the first moves agree to {agree:.1e} A", goal=">= 3x"))
+    mpc.close()
+    return rows
+
+
+if __name__ == "__main__":
+    from common import machine, table
+
+    print(machine())
+    print(table(run(quick="--quick" in sys.argv)))

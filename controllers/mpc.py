@@ -1,0 +1,492 @@
+"""Model-predictive control of the tether current: a sparse QP solved by OSQP every update.
+
+:class:`LTVQP` is the QP of a linear time-varying prediction model
+
+    x_{j+1} = Φ_j x_j + Γ_j u_j + d_j,   j = 0 … N−1,   x_0 = measured state
+    min Σ_{j<N} (x_j − r)'Q(x_j − r) + (u_j − u_ref)'R(u_j − u_ref)
+        + (x_N − r)'P_N(x_N − r) + 2 s_N'(x_N − r)
+    s.t. G u_j ≤ g                       (the current-magnitude polytope)
+         |u_j − u_{j−1}| ≤ Δ (u_{−1} = the input applied now)   (the current slew rate)
+
+in the variables ``z = (x_0 … x_N, u_0 … u_{N−1})``. It is set up once with a fixed sparsity
+pattern (every entry of the Φ_j, Γ_j and P_N blocks is stored, even when zero); each solve
+only ``update()``s the values of the matrices and vectors and warm-starts OSQP from the
+previous solution shifted by one stage.
+
+:class:`CurrentMPC` uses it for the spinning tether's spin plane: the prediction model is
+``SpinPlaneAveraged`` linearized (directional derivatives) along the predicted trajectory —
+the previous plan shifted by one update, re-linearized at every stage midpoint (one
+real-time iteration per update; several at the first) — the inputs are the current
+harmonics ``(I0, I_c, I_s)``, the terminal cost is the periodic LQR's cost-to-go
+(:class:`controllers.lqr.SpinAxisLQR`, same weights), and the magnitude constraint is an
+inscribed polygon of the peak-current bound ``|I0| + sqrt(I_c² + I_s²) ≤ I_max``.
+
+Each update records the solver status (:attr:`CurrentMPC.history`). When OSQP does not
+solve (infeasible, iteration limit, …) the controller falls back to the previous plan's
+next input, then (plan used up) to the saturated LQR; whatever the source, the command is
+projected onto the magnitude and slew bounds before it is sent (where both cannot hold —
+an input already outside the magnitude bound — the magnitude bound wins).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .lqr import SPIN_INPUTS, SpinAxisLQR, SpinController, bound_command
+
+__all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
+
+#: OSQP statuses whose solution is used
+_ACCEPTED = ("solved",)
+
+
+def current_polytope(inputs: Sequence[str], limit: float, sides: int = 8,
+                     vertex: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(G, g)`` with ``G u ≤ g`` ⇒ peak current ``|I0| + sqrt(I_c² + I_s²) ≤ limit``.
+
+    The harmonic pair ``(I_c, I_s)`` is kept inside a regular ``sides``-gon inscribed in the
+    disc of radius ``limit − |I0|`` (rows ``±I0 + cos α I_c + sin α I_s ≤ limit cos(π/sides)``,
+    face normals ``α = vertex + π/sides + 2πk/sides``), a vertex pointing at the angle
+    ``vertex`` of ``(I_c, I_s)``: exact in that direction, conservative by at most
+    ``1 − cos(π/sides)`` elsewhere (7.6 % at 8 sides). Fewer sides converge faster in OSQP
+    (nearly parallel rows slow ADMM down: 16 sides take about twice the iterations of 8).
+    """
+    names = list(inputs)
+    m = len(names)
+    has0, has2 = "current" in names, "current_cos2phi" in names or "current_sin2phi" in names
+    rows = []
+    signs = (1.0, -1.0) if has0 else (0.0,)
+    angles = (vertex + math.pi / sides + 2 * math.pi * np.arange(sides) / sides) if has2 \
+        else [None]
+    for sgn in signs:
+        for a in angles:
+            row = np.zeros(m)
+            if has0:
+                row[names.index("current")] = sgn
+            if a is not None:
+                if "current_cos2phi" in names:
+                    row[names.index("current_cos2phi")] = math.cos(a)
+                if "current_sin2phi" in names:
+                    row[names.index("current_sin2phi")] = math.sin(a)
+            rows.append(row)
+    G = np.array(rows)
+    g = np.full(len(rows), limit * (math.cos(math.pi / sides) if has2 else 1.0))
+    return G, g
+
+
+@dataclass
+class QPSolution:
+    status: str
+    status_val: int
+    iterations: int
+    solve_seconds: float
+    x: np.ndarray | None          # (N+1, n) predicted states, None when not solved
+    u: np.ndarray | None          # (N, m) planned inputs
+    objective: float
+
+
+class LTVQP:
+    """The MPC QP above, set up once for OSQP (see the module docstring).
+
+    Parameters
+    ----------
+    n, m, N : int
+        State and input dimensions, horizon.
+    Q, R : arrays
+        Stage weights.
+    G, g : arrays
+        Input polytope ``G u ≤ g`` (every stage).
+    slew : array or None
+        Largest change ``Δ`` of each input per stage (None: no slew constraint).
+    x_scale, u_scale : arrays, optional
+        Typical sizes of the states and inputs: OSQP works on ``x/x_scale``, ``u/u_scale``
+        (a change of variables that leaves the solution unchanged and makes the problem
+        well conditioned for a first-order method; Bryson weights are then identities).
+    settings : dict
+        OSQP settings (defaults: eps 1e-6, polish, warm start).
+    """
+
+    def __init__(self, n: int, m: int, N: int, Q, R, G, g, slew=None, x_scale=None,
+                 u_scale=None, **settings):
+        self.n, self.m, self.N = n, m, N
+        self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
+        self.G, self.g = np.asarray(G, float), np.asarray(g, float)
+        self.slew = None if slew is None else np.broadcast_to(np.asarray(slew, float), (m,))
+        self.x_scale = np.ones(n) if x_scale is None else np.broadcast_to(
+            np.asarray(x_scale, float), (n,)).copy()
+        self.u_scale = np.ones(m) if u_scale is None else np.broadcast_to(
+            np.asarray(u_scale, float), (m,)).copy()
+        if np.any(self.x_scale <= 0) or np.any(self.u_scale <= 0):
+            raise ValueError("x_scale and u_scale must be > 0")
+        self.nx, self.nz = (N + 1) * n, (N + 1) * n + N * m
+        Dx, Du = np.diag(self.x_scale), np.diag(self.u_scale)
+        Qs, Rs = Dx @ self.Q @ Dx, Du @ self.R @ Du
+        # cost normalization: the solution does not change, OSQP's tolerances become relative
+        self.cost_scale = 1.0 / max(float(np.max(np.abs(Qs))), float(np.max(np.abs(Rs))))
+        self.settings = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polishing=True,
+                             warm_starting=True, verbose=False)
+        self.settings.update(settings)
+        self._build()
+        self._solver = None
+        self._last_z = self._last_y = None
+
+    # -- index helpers --------------------------------------------------------------------
+
+    def xi(self, j: int) -> slice:
+        return slice(j * self.n, (j + 1) * self.n)
+
+    def ui(self, j: int) -> slice:
+        return slice(self.nx + j * self.m, self.nx + (j + 1) * self.m)
+
+    # -- the fixed pattern ----------------------------------------------------------------
+
+    def _build(self) -> None:
+        n, m, N = self.n, self.m, self.N
+        rows, cols = [], []
+
+        def block(r0, c0, nr, nc):
+            rr, cc = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
+            rows.extend((r0 + rr).ravel())
+            cols.extend((c0 + cc).ravel())
+
+        r = 0
+        block(r, 0, n, n)                             # x_0 = x0 (identity: stored densely)
+        r += n
+        self._dyn_rows = r
+        for j in range(N):                            # x_{j+1} - Φ x_j - Γ u_j = d_j
+            block(r, self.xi(j).start, n, n)
+            block(r, self.xi(j + 1).start, n, n)
+            block(r, self.ui(j).start, n, m)
+            r += n
+        self._poly_rows = r
+        p = len(self.g)
+        for j in range(N):                            # G u_j <= g
+            block(r, self.ui(j).start, p, m)
+            r += p
+        self._slew_rows = r
+        if self.slew is not None:
+            for j in range(N):                        # u_j - u_{j-1}
+                block(r, self.ui(j).start, m, m)
+                if j > 0:
+                    block(r, self.ui(j - 1).start, m, m)
+                r += m
+        self.n_rows = r
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        pattern = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                                shape=(r, self.nz))
+        # entry (rows[k], cols[k]) is stored at CSC data position p where _a_entry[p] = k
+        self._a_entry = pattern.data.astype(int) - 1
+        self._a_rows, self._a_cols = rows, cols
+        self._A = pattern
+        # cost pattern: block diagonal, upper triangle
+        prow, pcol = [], []
+        for j in range(N + 1):
+            o = self.xi(j).start
+            for a in range(n):
+                for b in range(a, n):
+                    prow.append(o + a)
+                    pcol.append(o + b)
+        for j in range(N):
+            o = self.ui(j).start
+            for a in range(m):
+                for b in range(a, m):
+                    prow.append(o + a)
+                    pcol.append(o + b)
+        prow, pcol = np.asarray(prow), np.asarray(pcol)
+        Ppat = sp.csc_matrix((np.arange(1, len(prow) + 1, dtype=float), (prow, pcol)),
+                             shape=(self.nz, self.nz))
+        self._p_entry = Ppat.data.astype(int) - 1
+        self._p_rows, self._p_cols = prow, pcol
+        self._P = Ppat
+
+    # -- the numbers of one instance -------------------------------------------------------
+
+    def matrices(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages=None,
+                 first_slew=None):
+        """``(P, q, A, l, u)`` of OSQP's ``min ½z'Pz + q'z, l ≤ Az ≤ u`` for this instance,
+        in the scaled variables ``z = (x/x_scale, u/u_scale)`` (``P`` upper triangular,
+        times ``cost_scale``). ``G_stages`` (N, p, m) replaces the polytope matrix stage by
+        stage (same rows, other values: the sparsity stays); ``first_slew`` replaces ``Δ``
+        for the first move (the time since the last applied input may differ from a
+        stage)."""
+        n, m, N = self.n, self.m, self.N
+        sx, su = self.x_scale, self.u_scale
+        r = np.broadcast_to(np.asarray(r, float), (N + 1, n)) / sx
+        u_ref = np.broadcast_to(np.asarray(u_ref, float), (N, m)) / su
+        Qs = self.Q * np.outer(sx, sx)
+        Rs = self.R * np.outer(su, su)
+        PN = 0.5 * (np.asarray(P_N, float) + np.asarray(P_N, float).T) * np.outer(sx, sx)
+        sN = np.asarray(s_N, float) * sx
+        H = np.zeros((self.nz, self.nz))
+        q = np.zeros(self.nz)
+        for j in range(N):
+            H[self.xi(j), self.xi(j)] = 2 * Qs
+            q[self.xi(j)] = -2 * Qs @ r[j]
+            H[self.ui(j), self.ui(j)] = 2 * Rs
+            q[self.ui(j)] = -2 * Rs @ u_ref[j]
+        H[self.xi(N), self.xi(N)] = 2 * PN
+        q[self.xi(N)] = -2 * PN @ r[N] + 2 * sN
+        Pvals = H[self._p_rows, self._p_cols] * self.cost_scale
+        q = q * self.cost_scale
+        Adense = np.zeros((self.n_rows, self.nz))
+        l = np.full(self.n_rows, -np.inf)
+        u = np.full(self.n_rows, np.inf)
+        Adense[:n, :n] = np.eye(n)
+        l[:n] = u[:n] = np.asarray(x0, float) / sx
+        for j in range(N):
+            rr = slice(self._dyn_rows + j * n, self._dyn_rows + (j + 1) * n)
+            Adense[rr, self.xi(j)] = -Phi[j] * np.outer(1 / sx, sx)
+            Adense[rr, self.xi(j + 1)] = np.eye(n)
+            Adense[rr, self.ui(j)] = -Gam[j] * np.outer(1 / sx, su)
+            l[rr] = u[rr] = d[j] / sx
+        p = len(self.g)
+        for j in range(N):
+            rr = slice(self._poly_rows + j * p, self._poly_rows + (j + 1) * p)
+            Adense[rr, self.ui(j)] = (self.G if G_stages is None else G_stages[j]) * su
+            u[rr] = self.g
+        if self.slew is not None:
+            ds = self.slew / su
+            for j in range(N):
+                rr = slice(self._slew_rows + j * m, self._slew_rows + (j + 1) * m)
+                Adense[rr, self.ui(j)] = np.eye(m)
+                if j > 0:
+                    Adense[rr, self.ui(j - 1)] = -np.eye(m)
+                    l[rr], u[rr] = -ds, ds
+                else:
+                    d0 = ds if first_slew is None else np.asarray(first_slew, float) / su
+                    l[rr] = np.asarray(u_prev, float) / su - d0
+                    u[rr] = np.asarray(u_prev, float) / su + d0
+        Pcsc = self._P.copy()
+        Pcsc.data = Pvals[self._p_entry]
+        Acsc = self._A.copy()
+        Acsc.data = Adense[self._a_rows, self._a_cols][self._a_entry]
+        return Pcsc, q, Acsc, l, u
+
+    def solve(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, warm=None,
+              G_stages=None, first_slew=None) -> QPSolution:
+        """Solve one instance (set up OSQP at the first call, ``update()`` afterwards).
+
+        ``warm``: ``(z, y)`` to warm-start from; default: the previous solution shifted by
+        one stage."""
+        import osqp
+
+        P, q, A, l, u = self.matrices(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
+                                      G_stages, first_slew)
+        if self._solver is None:
+            self._solver = osqp.OSQP()
+            self._solver.setup(P, q, A, l, u, **self.settings)
+        else:
+            self._solver.update(q=q, l=l, u=u, Px=P.data, Ax=A.data)
+        if warm is None and self._last_z is not None:
+            warm = self.shifted(self._last_z, self._last_y)
+        if warm is not None:
+            self._solver.warm_start(x=warm[0], y=warm[1])
+        t0 = time.perf_counter()
+        res = self._solver.solve(raise_error=False)
+        seconds = time.perf_counter() - t0
+        status = str(res.info.status)
+        if status in _ACCEPTED and res.x is not None and np.all(np.isfinite(res.x)):
+            z = np.asarray(res.x)
+            self._last_z, self._last_y = z.copy(), np.asarray(res.y).copy()
+            xs = z[: self.nx].reshape(self.N + 1, self.n) * self.x_scale
+            us = z[self.nx:].reshape(self.N, self.m) * self.u_scale
+            obj = float(res.info.obj_val) / self.cost_scale
+        else:
+            xs = us = None
+            obj = math.nan
+        return QPSolution(status, int(res.info.status_val), int(res.info.iter), seconds, xs,
+                          us, obj)
+
+    def shifted(self, z, y):
+        """Primal and dual vectors moved one stage ahead (last stage repeated)."""
+        n, m, N = self.n, self.m, self.N
+        zs = z.copy()
+        xs = z[: self.nx].reshape(N + 1, n)
+        us = z[self.nx:].reshape(N, m)
+        zs[: self.nx] = np.vstack([xs[1:], xs[-1:]]).ravel()
+        zs[self.nx:] = np.vstack([us[1:], us[-1:]]).ravel()
+        ys = y.copy()
+        p = len(self.g)
+        for start, size in ((self._dyn_rows, n), (self._poly_rows, p)):
+            blk = y[start:start + N * size].reshape(N, size)
+            ys[start:start + N * size] = np.vstack([blk[1:], blk[-1:]]).ravel()
+        if self.slew is not None:
+            blk = y[self._slew_rows:self._slew_rows + N * m].reshape(N, m)
+            ys[self._slew_rows:self._slew_rows + N * m] = np.vstack([blk[1:], blk[-1:]]).ravel()
+        return zs, ys
+
+
+class CurrentMPC(SpinController):
+    """Spin-plane MPC of the spinning tether's current (see the module docstring).
+
+    Parameters (besides those of :class:`controllers.lqr.SpinController`)
+    ----------
+    horizon : int
+        Prediction horizon, in updates (``h = 2π/updates_per_orbit`` each).
+    slew_rate_limit : float or None
+        Largest rate of change of each harmonic amplitude [A per rad of ν].
+    pointing_scale, spin_rate_scale, current_scale : float
+        The weights (as :class:`controllers.lqr.SpinAxisLQR`, whose Riccati solution gives
+        the terminal cost).
+    first_iterations : int
+        Re-linearizations at the first update (no previous plan to linearize along).
+    polygon_sides : int
+        Sides of the polygon approximating the peak-current disc.
+    osqp : dict
+        OSQP settings.
+    """
+
+    def __init__(self, *, horizon: int = 16, slew_rate_limit: float | None = None,
+                 pointing_scale: float = math.radians(1.0), spin_rate_scale: float = 0.0,
+                 current_scale: float | None = None, first_iterations: int = 3,
+                 polygon_sides: int = 8, osqp: dict | None = None, **options):
+        super().__init__(**options)
+        self.horizon = int(horizon)
+        if self.horizon < 1:
+            raise ValueError(f"horizon = {horizon!r} must be >= 1")
+        self.slew_rate_limit = None if slew_rate_limit is None else float(slew_rate_limit)
+        self.lqr = SpinAxisLQR(pointing_scale=pointing_scale, spin_rate_scale=spin_rate_scale,
+                               current_scale=current_scale, **options)
+        nd = self.lqr.n_design          # the LQR leaves Ω out when it cannot steer it
+        self.Q = np.zeros((4, 4))
+        self.Q[:nd, :nd] = self.lqr.Q
+        self.R = self.lqr.R
+        self.polygon_sides = int(polygon_sides)
+        G, g = current_polytope(self.inputs, self.current_limit, self.polygon_sides)
+        slew = None if self.slew_rate_limit is None else self.slew_rate_limit * self.h
+        x_scale = [pointing_scale] * 3 + [spin_rate_scale or 1.0]
+        u_scale = self.current_limit if current_scale is None else current_scale
+        self.qp = LTVQP(4, len(self.inputs), self.horizon, self.Q, self.R, G, g, slew,
+                        x_scale=x_scale, u_scale=u_scale,
+                        **{"eps_abs": 1e-4, "eps_rel": 1e-4, **(osqp or {})})
+        self.first_iterations = int(first_iterations)
+        self.model = self.averaged_model()
+        self._cols = [SPIN_INPUTS.index(n) for n in self.inputs]
+        self.history: list[dict] = []
+        self._plan = None
+
+    def reset(self, t0: float) -> None:
+        super().reset(t0)
+        self.history = []
+        self._plan = None          # (ν of the plan, predicted x, planned u)
+        if hasattr(self, "qp"):
+            self.qp._last_z = self.qp._last_y = None
+
+    # -- the prediction model -------------------------------------------------------------
+
+    def prediction_model(self, nu: float, x_bar, u_bar):
+        """``(Φ_j, Γ_j, d_j)`` over the horizon from ``ν``, linearized at the midpoints of the
+        trajectory ``x_bar`` (N+1, n) with the inputs ``u_bar`` (N, m)."""
+        N, h, m = self.horizon, self.h, len(self.inputs)
+        Phi, Gam, d = np.zeros((N, 4, 4)), np.zeros((N, 4, m)), np.zeros((N, 4))
+        for j in range(N):
+            xm = 0.5 * (x_bar[j] + x_bar[j + 1])
+            xm[:3] /= np.linalg.norm(xm[:3])
+            u_full = self.full_input(u_bar[j])
+            F, G, c = self.model.affine(nu + j * h, h, xm, u_full)
+            Phi[j], Gam[j] = F, G[:, self._cols]
+            # inputs not controlled (a fixed program) enter the drift
+            d[j] = c + G @ u_full - G[:, self._cols] @ u_bar[j]
+        return Phi, Gam, d
+
+    def polygons(self, u_bar) -> np.ndarray | None:
+        """Each stage's current polygon, a vertex turned toward the planned direction of
+        ``(I_c, I_s)`` (the bound is then exact where the plan goes)."""
+        names = self.inputs
+        if "current_cos2phi" not in names or "current_sin2phi" not in names:
+            return None
+        ic, js = names.index("current_cos2phi"), names.index("current_sin2phi")
+        out = []
+        for u in u_bar:
+            angle = math.atan2(u[js], u[ic]) if math.hypot(u[ic], u[js]) > 1e-6 else 0.0
+            out.append(current_polytope(names, self.current_limit, self.polygon_sides,
+                                        angle)[0])
+        return np.array(out)
+
+    def _terminal(self, nu: float):
+        """The LQR's cost-to-go at the end of the horizon (padded with zeros for Ω when the
+        LQR leaves it out)."""
+        j = self.lqr.gain.index(nu + self.horizon * self.h)
+        P, s = np.zeros((4, 4)), np.zeros(4)
+        nd = self.lqr.n_design
+        P[:nd, :nd], s[:nd] = self.lqr.gain.P[j], self.lqr.gain.s[j]
+        return P, s
+
+    def plan(self, nu: float, x0, u_prev, iterations: int = 1, first_slew=None):
+        """Solve the QP at ``ν`` from ``x0`` (``iterations`` re-linearizations along the
+        new prediction); returns the last :class:`QPSolution`."""
+        N = self.horizon
+        if self._plan is not None:
+            nu_plan, xp, up = self._plan
+            k = min(N, max(1, int(round((nu - nu_plan) / self.h))))   # stages since the plan
+            x_bar = np.vstack([x0, xp[k + 1:], np.repeat(xp[-1:], k, axis=0)])
+            u_bar = np.vstack([up[k:], np.repeat(up[-1:], k, axis=0)])
+        else:
+            x_bar = np.tile(x0, (N + 1, 1))
+            u_bar = np.tile(u_prev, (N, 1))
+        P_N, s_N = self._terminal(nu)
+        sol = None
+        for _ in range(max(1, iterations)):
+            Phi, Gam, d = self.prediction_model(nu, x_bar, u_bar)
+            G = self.polygons(u_bar)
+            self.last_instance = (Phi, Gam, d, G)
+            sol = self.qp.solve(x0, Phi, Gam, d, self.x_ref, self.nominal, P_N, s_N, u_prev,
+                                G_stages=G, first_slew=first_slew)
+            if sol.x is None:
+                break
+            x_bar, u_bar = sol.x.copy(), sol.u.copy()
+        return sol
+
+    # -- run time -------------------------------------------------------------------------
+
+    def _bounded(self, nu: float, u) -> np.ndarray:
+        return bound_command(u, self._u, self.current_limit, self.slew_step(nu), self.inputs)
+
+    def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        iterations = self.first_iterations if self._plan is None else 1
+        sol = self.plan(nu, x, self._u, iterations, self.slew_step(nu))
+        if sol.u is not None:
+            self._plan = (nu, sol.x, sol.u)
+            u, source = sol.u[0], "qp"
+        elif self._plan is not None and (nu - self._plan[0]) / self.h < self.horizon - 0.5:
+            k = int(round((nu - self._plan[0]) / self.h))
+            u, source = self._plan[2][k], "previous plan"
+        else:
+            self._plan = None
+            u, source = self.lqr.lqr_command(nu, x), "saturated LQR"
+        sent = self._bounded(nu, u)
+        self.history.append({"nu": nu, "status": sol.status, "iterations": sol.iterations,
+                             "solve_seconds": sol.solve_seconds,
+                             "update_seconds": time.perf_counter() - t0, "source": source,
+                             "clipped": float(np.max(np.abs(sent - u)))})
+        return sent
+
+    def set_current_limit(self, limit: float) -> None:
+        """Change the peak-current bound during a run (e.g. a power cut); the QP's polygon
+        follows at the next update."""
+        if not limit > 0:
+            raise ValueError(f"current limit {limit!r} A must be > 0")
+        self.current_limit = float(limit)
+        self.qp.g = current_polytope(self.inputs, self.current_limit, self.polygon_sides)[1]
+
+    def statuses(self) -> dict[str, int]:
+        """How many updates ended with each OSQP status."""
+        out: dict[str, int] = {}
+        for h in self.history:
+            out[h["status"]] = out.get(h["status"], 0) + 1
+        return out
+
+    def close(self) -> None:
+        self.model.close()
+
+    def __repr__(self) -> str:
+        return (f"CurrentMPC(normal={np.round(self.normal, 6).tolist()}, horizon="
+                f"{self.horizon}, slew_rate_limit={self.slew_rate_limit}, current_limit="
+                f"{self.current_limit}, inputs={self.inputs}, plant={self.plant!r})")
