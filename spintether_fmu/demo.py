@@ -1,34 +1,67 @@
-"""The main demo: build every FMU, then simulate the two-bar tether and plot it."""
+"""The flagship demo: an electrodynamic tether driven into its lateral instability by a
+constant drag current, and the same mean current modulated by a controller.
+
+``spintether demo`` builds every FMU, then co-simulates three ProSEDS two-bar tethers
+(i = 45°, mean ε1 = 0.5, 0 <= ε1 <= 1) for 50 orbits with Python controllers in the loop:
+
+* ``constant``: ε1 = 0.5 held: the periodic orbit is unstable (largest Floquet multiplier
+  ~1.07 per orbit, the out-of-plane skip-rope mode), the lateral motion grows;
+* ``energy``: the energy-rate modulation baseline (``controllers.baselines``);
+* ``lqr``: a periodic LQR about the exact periodic orbit (``controllers.lqr``), designed
+  from the FMU's own directional derivatives.
+
+It writes ``lateral_motion.png`` (lateral deviation per orbit, log scale, and the commanded
+currents), ``two_bar_<law>.csv`` results, and prints the figures.
+"""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+PROSEDS = {"Lambda": 1 / 3, "delta1": 10 / 20.4, "delta2": 2 / 20.4,
+           "inclination": math.radians(45.0)}
+MEAN_EPS = 0.5
+ORBIT = 2 * math.pi
 
-def run_demo(out: Path, orbits: float = 10.0, eps: float = 0.3) -> dict[str, Path]:
-    """Build all FMUs and simulate the ProSEDS two-bar tether under a constant current.
+
+def _lateral_deviation(result, states, x_orbit) -> np.ndarray:
+    """Relative bend of the bars (θ2 − θ1, φ2 − φ1) away from its value on the periodic
+    orbit at the same phase [rad]: the free lateral (skip-rope) motion."""
+    X = np.column_stack([result[f"t.{s}"] for s in states])
+    P = np.resize(x_orbit, X.shape)
+    return np.hypot((X[:, 2] - X[:, 0]) - (P[:, 2] - P[:, 0]),
+                    (X[:, 3] - X[:, 1]) - (P[:, 3] - P[:, 1]))
+
+
+def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, object]:
+    """Build all FMUs and run the comparison.
 
     Parameters
     ----------
     out : path
-        Folder for ``two_bar.png`` and ``two_bar.csv``.
-    orbits : float
-        Simulated time in orbits (FMU time ν = 2π per orbit).
-    eps : float
-        The current parameter ε1 of the conductive inner bar (ε2 = 0, ProSEDS).
+        Folder for the plot and the CSV results.
+    orbits : int
+        Simulated orbits (FMU time ν = 2π per orbit).
+    kick : float
+        Initial lateral offset of φ2 from the periodic orbit [rad].
 
     Returns
     -------
     dict
-        Paths of what was written.
+        ``{"plot": path, "growth": {law: last/first orbit's peak deviation},
+        "mean_eps": {law: mean command}}``.
     """
-    import fmpy
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from controllers.baselines import ConstantCommand, EnergyCurrentModulation
+    from controllers.lqr import PeriodicOrbitLQR
+    from cosim.master import Master
 
     from .registry import fmu_path, models
 
@@ -36,29 +69,61 @@ def run_demo(out: Path, orbits: float = 10.0, eps: float = 0.3) -> dict[str, Pat
     out.mkdir(parents=True, exist_ok=True)
     for name in models():
         print(f"built {fmu_path(name)}")
-    fmu = fmu_path("TwoBarTether")
-    stop = 2 * np.pi * orbits
-    inputs = np.array([(0.0, eps, 0.0), (stop, eps, 0.0)],
-                      dtype=[("time", float), ("eps1", float), ("eps2", float)])
-    names = ["theta1", "phi1", "theta2", "phi2", "jacobi"]
-    result = fmpy.simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop,
-                               output_interval=stop / 2000, input=inputs, output=names)
-    orbit = result["time"] / (2 * np.pi)
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
-    for k, (name, label) in enumerate((("theta", "in-plane angle θ [deg]"),
-                                        ("phi", "out-of-plane angle φ [deg]"))):
-        for bar in (1, 2):
-            axes[k].plot(orbit, np.degrees(result[f"{name}{bar}"]), label=f"bar {bar}")
-        axes[k].set_ylabel(label)
-        axes[k].grid(True, alpha=0.3)
-        axes[k].legend()
-    axes[1].set_xlabel("orbits")
-    fig.suptitle(f"ProSEDS two-bar tether, constant current ε1 = {eps}")
+    lqr = PeriodicOrbitLQR("TwoBarTether", PROSEDS, nominal={"eps1": MEAN_EPS},
+                           bounds={"eps1": [0.0, 2 * MEAN_EPS]},
+                           symmetry=[1, -1, 1, -1, 1, -1, 1, -1], samples=128)
+    print(f"periodic orbit at eps1 = {MEAN_EPS}: largest Floquet multiplier "
+          f"{np.max(np.abs(lqr.open_loop_multipliers)):.4f} per orbit (open loop), "
+          f"{np.max(np.abs(lqr.gain.closed_loop_multipliers)):.3f} with the LQR")
+    x0 = lqr.orbit.x0.copy()
+    x0[3] += kick
+    laws = {
+        "constant current": (ConstantCommand({"eps1": MEAN_EPS}, period=lqr.h), {}),
+        "energy-rate law": (EnergyCurrentModulation(MEAN_EPS, gain=1.0, period=lqr.h),
+                            {"power": "t.power_electrodynamic"}),
+        "periodic LQR": (lqr, {s: f"t.{s}" for s in lqr.states}),
+    }
+    per_orbit, commands, growth, mean_eps = {}, {}, {}, {}
+    for label, (ctrl, measurements) in laws.items():
+        with Master() as m:
+            m.add_fmu("t", "TwoBarTether", kind="CoSimulation",
+                      parameters={**PROSEDS, **dict(zip(lqr.states, x0))})
+            m.add_controller(ctrl, measurements, {"eps1": "t.eps1"}, period=lqr.h,
+                             name="ctrl")
+            r = m.run(stop_time=orbits * ORBIT, output_interval=lqr.h,
+                      outputs=[f"t.{s}" for s in lqr.states] + ["t.eps1", "t.bend_angle"])
+        dev = _lateral_deviation(r, lqr.states, lqr.x_orbit)
+        per_orbit[label] = dev[: orbits * 128].reshape(orbits, 128).max(axis=1)
+        commands[label] = (r.time, r["t.eps1"])
+        growth[label] = float(per_orbit[label][-1] / per_orbit[label][0])
+        mean_eps[label] = float(np.mean(r.controllers["ctrl"].commands["eps1"]))
+        r.to_csv(out / f"two_bar_{label.split()[0]}.csv")
+        print(f"{label:17s}: lateral deviation {np.degrees(per_orbit[label][0]):.3f} deg "
+              f"(orbit 1) -> {np.degrees(per_orbit[label][-1]):.3g} deg (orbit {orbits}), "
+              f"x{growth[label]:.3g}; mean eps1 {mean_eps[label]:.4f}; "
+              f"wall {r.metadata['wall_seconds']:.2f} s")
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7),
+                                   gridspec_kw={"height_ratios": [2, 1]})
+    n = np.arange(1, orbits + 1)
+    for label, dev in per_orbit.items():
+        ax1.semilogy(n, np.degrees(dev), marker="o", ms=3, label=label)
+    ax1.set_ylabel("peak lateral deviation [deg]")
+    ax1.set_xlabel("orbit")
+    ax1.grid(True, which="both", alpha=0.3)
+    ax1.legend()
+    for label, (t, eps) in commands.items():
+        ax2.plot(t / ORBIT, eps, lw=0.8, label=label)
+    ax2.set_ylabel("commanded ε1")
+    ax2.set_xlabel("orbits (the first six)")
+    ax2.set_xlim(0, 6)
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle("ProSEDS two-bar tether, i = 45°, mean drag current ε1 = 0.5:\n"
+                 "constant current vs current modulation (co-simulated FMUs + Python "
+                 "controllers)")
     fig.tight_layout()
-    png = out / "two_bar.png"
+    png = out / "lateral_motion.png"
     fig.savefig(png, dpi=120)
     plt.close(fig)
-    csv = out / "two_bar.csv"
-    fmpy.util.write_csv(str(csv), result)
-    print(f"wrote {png} and {csv}")
-    return {"plot": png, "csv": csv}
+    print(f"wrote {png}")
+    return {"plot": png, "growth": growth, "mean_eps": mean_eps}
