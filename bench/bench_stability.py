@@ -1,0 +1,66 @@
+"""Benchmark 2: periodic orbit + monodromy + Floquet multipliers of the two-bar tether
+(ProSEDS, 8 states), one point and the paper's Fig. 5 grid (8 inclinations x 61 values of
+eps with continuation), on 1 process and on 2 worker processes."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from cosim.report import PROSEDS
+from cosim.sweep import sweep
+from cosim.tether_stability import two_bar_problem
+
+from common import Row
+
+INCLINATIONS = (7.5, 10, 15, 20, 30, 45, 60, 75)
+
+
+def one_point(scheme: str, repeat: int = 10) -> tuple[float, int]:
+    problem = two_bar_problem(PROSEDS, labels=False, scheme=scheme)
+    i45 = math.radians(45)
+    _, seed = problem({"inclination": i45, "eps1": 0.29}, None)   # warm instance + seed
+    _, seed = problem({"inclination": i45, "eps1": 0.295}, seed)
+    best, runs = math.inf, 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        rec, _ = problem({"inclination": i45, "eps1": 0.3}, seed)
+        best = min(best, time.perf_counter() - t0)
+        runs = rec["runs"]
+    return best, runs
+
+
+def grid(n_eps: int, workers: int) -> float:
+    # the paper's range: eps sin i from 0 to 0.6 along each inclination
+    chains = [[{"inclination": math.radians(d), "eps1": float(e)}
+               for e in np.linspace(0.0, 0.6 / math.sin(math.radians(d)), n_eps)]
+              for d in INCLINATIONS]
+    return sweep(two_bar_problem(PROSEDS, labels=False), chains, workers=workers).wall_seconds
+
+
+def run(quick: bool = False) -> list[Row]:
+    central, runs_c = one_point("central")
+    forward, runs_f = one_point("forward")
+    n_eps = 16 if quick else 61
+    serial = grid(n_eps, 0)
+    parallel = grid(n_eps, 2)
+    points = len(INCLINATIONS) * n_eps
+    return [
+        Row("one two-bar point: central vs forward differences (time ratio)",
+            central / forward,
+            f"central {central * 1e3:.1f} ms ({runs_c} runs), forward {forward * 1e3:.1f} ms "
+            f"({runs_f} runs)", goal="<= 10 ms per point"),
+        Row(f"Fig. 5 grid ({len(INCLINATIONS)} x {n_eps}, continuation): 1 process vs 2 "
+            "workers", serial / parallel,
+            f"1 process {serial:.2f} s ({serial / points * 1e3:.1f} ms/point), 2 workers "
+            f"{parallel:.2f} s", goal=">= 1.7x; grid <= 10 s"),
+    ]
+
+
+if __name__ == "__main__":
+    from common import machine, table
+
+    print(machine())
+    print(table(run(quick=True)))
