@@ -27,12 +27,16 @@ from typing import Any
 import numpy as np
 
 from controllers.base import Controller, as_controller
-from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUInstance
+from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance
 
 from .cvode import CVodeIntegrator, IntegratorError
 from .results import ControllerLog, Event, Result
 
 __all__ = ["Master", "SimulationError", "ConfigurationError", "ControllerError"]
+
+
+#: the most communication points a run may have (output grid, samples, exchange steps)
+_MAX_POINTS = 10**8
 
 
 class ConfigurationError(ValueError):
@@ -64,7 +68,12 @@ def _load(fmu: str | Path | ExtractedFMU) -> ExtractedFMU:
             raise ConfigurationError(
                 f"{fmu!r} is neither an FMU file nor one of our models "
                 f"({', '.join(spintether_fmu.models())})")
-    return ExtractedFMU(path)
+    try:
+        return ExtractedFMU(path)
+    except (FileNotFoundError, FMUArchiveError) as exc:
+        raise ConfigurationError(str(exc)) from None
+    except Exception as exc:     # FMPy's reader: a missing or invalid modelDescription.xml
+        raise ConfigurationError(f"{path} is not a readable FMU: {exc}") from None
 
 
 @dataclass
@@ -448,6 +457,11 @@ class Master:
         node = self.nodes.get(source)
         if node is not None and node.integrator is not None:
             reached = node.integrator.t
+        elif node is not None and node.kind == "CoSimulation" and node.inst is not None:
+            try:   # a discarded step keeps the FMU at its last accepted time
+                reached = float(node.inst.getRealStatus(2))   # fmi2LastSuccessfulTime
+            except Exception:
+                pass
         result.status = "failed"
         result.failure = {"time": reached, "source": source, "reason": str(exc)}
         result.events.append(Event(reached, source, "failure", str(exc)))
@@ -558,8 +572,11 @@ class Master:
     def _grid(self, t0, t1, dt_out, comm_step) -> list[float]:
         """Communication points: outputs, controller samples, connection steps, t1."""
         def ticks(step):
-            n = int(math.floor((t1 - t0) / step + 1e-9))
-            return t0 + step * np.arange(n + 1)
+            n = math.floor((t1 - t0) / step + 1e-9)
+            if n > _MAX_POINTS:    # refuse at once rather than exhaust memory
+                raise ConfigurationError(f"a step of {step:g} from t = {t0:g} to {t1:g} gives "
+                                         f"{n:.3g} communication points (at most {_MAX_POINTS})")
+            return t0 + step * np.arange(int(n) + 1)
 
         parts = [ticks(dt_out)] + [ticks(slot.period) for slot in self.slots]
         if self.connections:

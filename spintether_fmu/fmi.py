@@ -8,22 +8,28 @@ FMI 2.0 FMU, ours or not.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import shutil
 import tempfile
+import threading
+import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
+from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
 
-__all__ = ["FMIError", "LogMessage", "ExtractedFMU", "FMUInstance"]
+__all__ = ["FMIError", "LogMessage", "ExtractedFMU", "FMUInstance", "FMUArchiveError",
+           "check_archive"]
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+#: FMPy's constructors chdir into the binaries folder and back: one thread at a time
+_LOAD_LOCK = threading.Lock()
 
 
 class FMIError(RuntimeError):
@@ -53,6 +59,54 @@ class LogMessage:
     text: str
 
 
+class FMUArchiveError(ValueError):
+    """An ``.fmu`` that is not a ZIP archive, or whose entries are unsafe to extract."""
+
+
+#: the largest total unpacked size accepted (a guard against ZIP bombs)
+MAX_UNPACKED_BYTES = 4 * 2**30
+
+
+def check_archive(path: str | Path) -> None:
+    """Refuse, before anything is extracted, an archive with an entry that could land
+    outside the extraction folder or is not a plain file: an absolute path, a drive or
+    device name, a backslash, a ``..`` component, a NUL character, a symbolic link; or a
+    total unpacked size above :data:`MAX_UNPACKED_BYTES`. (FMPy's ``extract`` refuses
+    absolute paths and drive letters; ``zipfile`` silently rewrites ``..`` entries.)
+
+    Raises
+    ------
+    FMUArchiveError
+    """
+    import stat
+    import zipfile
+
+    try:
+        zf = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FMUArchiveError(f"{path} is not an FMU (a ZIP archive): {exc}") from None
+    with zf:
+        total = 0
+        for info in zf.infolist():
+            name = info.filename
+            why = None
+            if name.startswith("/") or "\\" in name or ":" in name:
+                why = "an absolute path, a drive or device name, or a backslash"
+            elif ".." in name.split("/"):
+                why = "a '..' component"
+            elif "\0" in name:
+                why = "a NUL character"
+            elif stat.S_ISLNK(info.external_attr >> 16):
+                why = "a symbolic link"
+            if why:
+                raise FMUArchiveError(f"{path}: the entry {name!r} has {why}; the FMU is "
+                                      "refused (nothing was extracted)")
+            total += info.file_size
+        if total > MAX_UNPACKED_BYTES:
+            raise FMUArchiveError(f"{path} would unpack to {total} bytes (more than "
+                                  f"{MAX_UNPACKED_BYTES}); the FMU is refused")
+
+
 class ExtractedFMU:
     """An FMU unpacked once, whose instances can be created many times.
 
@@ -70,6 +124,7 @@ class ExtractedFMU:
         if self.path.is_dir():
             self.unzipdir = self.path
         else:
+            check_archive(self.path)
             self._owned = tempfile.mkdtemp(prefix="spintether-fmu-")
             self.unzipdir = Path(extract(str(self.path), unzipdir=self._owned))
         self.model_description = read_model_description(str(self.unzipdir))
@@ -114,12 +169,16 @@ class FMUInstance:
         self.messages: list[LogMessage] = []
         self._mark = 0
         cls = FMU2Model if kind == "ModelExchange" else FMU2Slave
-        self._fmu = cls(guid=md.guid, unzipDirectory=str(fmu.unzipdir),
-                        modelIdentifier=impl.modelIdentifier,
-                        instanceName=name or impl.modelIdentifier)
+        with _LOAD_LOCK:     # FMPy changes the process's working directory while loading
+            self._fmu = cls(guid=md.guid, unzipDirectory=str(fmu.unzipdir),
+                            modelIdentifier=impl.modelIdentifier,
+                            instanceName=name or impl.modelIdentifier)
         self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.logger = self._logger
+        # one process-wide logger that routes by componentEnvironment (see _dispatch_log)
+        self._env_id = next(_ENV_IDS)
+        _INSTANCES[self._env_id] = weakref.ref(self)
+        self._callbacks.logger = _DISPATCH
+        self._callbacks.componentEnvironment = self._env_id
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
         try:
@@ -320,6 +379,7 @@ class FMUInstance:
         if not self._freed:
             self._freed = True
             self._fmu.freeInstance()
+            _INSTANCES.pop(self._env_id, None)
 
     def __enter__(self) -> "FMUInstance":
         return self
@@ -327,6 +387,26 @@ class FMUInstance:
     def __exit__(self, *exc) -> None:
         self.free()
 
+
+# FMPy's logger proxy (it formats the variadic message) keeps ONE target logger for the
+# whole process: the last one registered, FMPy's own default included. A logger per
+# instance would then receive every instance's messages, and crash the process once its
+# instance is gone. So every instance registers the same permanent dispatcher, which
+# routes each message by componentEnvironment to its instance (else FMPy's printing).
+_INSTANCES: dict[int, "weakref.ref[FMUInstance]"] = {}
+_ENV_IDS = itertools.count(1)
+
+
+def _dispatch_log(env, instance, status, category, message):
+    ref = _INSTANCES.get(env or 0)
+    target = ref() if ref is not None else None
+    if target is not None:
+        target._log(env, instance, status, category, message)
+    else:
+        printLogMessage(env, instance, status, category, message)
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch_log)
 
 _libc = ctypes.CDLL(None)
 _libc.calloc.restype = ctypes.c_void_p

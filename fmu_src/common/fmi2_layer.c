@@ -40,7 +40,10 @@ typedef enum {
 
 enum { LOG_WARNING, LOG_DISCARD, LOG_ERROR, LOG_EVENTS, LOG_CALLS, LOG_INTEGRATOR };
 
-#define SNAPSHOT_MAGIC 0x53544631u    /* "STF1" */
+#define SNAPSHOT_MAGIC 0x53544631u    /* "STF1", combined with the model's GUID: */
+#define SNAPSHOT_MAGIC_OF_MODEL (SNAPSHOT_MAGIC ^ (uint32_t)model_hash())
+/* an FMU state of another model (or build) has another size and is refused by its magic */
+static uint64_t model_hash(void);
 #define SERIAL_MAGIC 0x5354464d55535431ull /* "STFMUST1" */
 #define SERIAL_VERSION 1u
 
@@ -372,7 +375,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->ode_work = ode_work;
     inst->logging_on = loggingOn ? 1 : 0;
     inst->log_mask = ~0u;
-    inst->s.magic = SNAPSHOT_MAGIC;
+    inst->s.magic = SNAPSHOT_MAGIC_OF_MODEL;
     inst->s.type = (int32_t)fmuType;
     inst->s.machine = S_INSTANTIATED;
     set_start_values(inst);
@@ -487,7 +490,7 @@ fmi2Status fmi2Reset(fmi2Component c)
     GUARD(c, "fmi2Reset", S_ANY_LIVE);
     const int32_t type = inst->s.type;
     memset(&inst->s, 0, sizeof inst->s);
-    inst->s.magic = SNAPSHOT_MAGIC;
+    inst->s.magic = SNAPSHOT_MAGIC_OF_MODEL;
     inst->s.type = type;
     inst->s.machine = S_INSTANTIATED;
     inst->start_time = 0.0;
@@ -538,6 +541,13 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     const fmi2Status status = nvr > 0 ? refresh_for_get(inst, "fmi2GetReal") : fmi2OK;
     if (status == fmi2Error) return status;
     for (size_t k = 0; k < nvr; k++) value[k] = inst->s.v[vr[k]];
+    /* in the Error state values are not re-evaluated: never pass on a failed evaluation */
+    for (size_t k = 0; k < nvr && status == fmi2OK; k++)
+        if (!isfinite(value[k])) {
+            log_message(inst, fmi2Discard, LOG_DISCARD, "fmi2GetReal: %s is not finite (its "
+                        "last evaluation failed)", vr_name(vr[k]));
+            return fmi2Discard;
+        }
     return status;
 }
 
@@ -664,7 +674,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 static int snapshot_valid(const Snapshot *s, char *why, size_t size)
 {
-    if (s->magic != SNAPSHOT_MAGIC) {
+    if (s->magic != SNAPSHOT_MAGIC_OF_MODEL) {
         snprintf(why, size, "not an FMU state of this model");
         return 0;
     }
@@ -680,6 +690,12 @@ static int snapshot_valid(const Snapshot *s, char *why, size_t size)
         snprintf(why, size, "invalid FMU type %d", (int)s->type);
         return 0;
     }
+    if (s->machine & (s->type == fmi2ModelExchange ? (S_STEP_COMPLETE | S_STEP_FAILED)
+                                                   : (S_EVENT | S_CONTINUOUS))) {
+        snprintf(why, size, "machine state %s does not exist for this FMU type",
+                 state_name(s->machine));
+        return 0;
+    }
     if (!isfinite(s->time) || !isfinite(s->last_successful_time)) {
         snprintf(why, size, "time is not finite");
         return 0;
@@ -689,6 +705,11 @@ static int snapshot_valid(const Snapshot *s, char *why, size_t size)
         if ((kind == KIND_PARAMETER || kind == KIND_INPUT || kind == KIND_STATE) &&
             !isfinite(s->v[k])) {
             snprintf(why, size, "%s is not finite", VAR_INFO[k].name);
+            return 0;
+        }
+        /* the setters keep these in range: a state that says otherwise was forged */
+        if ((kind == KIND_PARAMETER || kind == KIND_INPUT) && !value_in_range(k, s->v[k])) {
+            snprintf(why, size, "%s = %g is outside its range", VAR_INFO[k].name, s->v[k]);
             return 0;
         }
     }
@@ -708,7 +729,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     if (!snap) {
         snap = (Snapshot *)calloc(1, sizeof(Snapshot));
         if (!snap) return FAIL(inst, "fmi2GetFMUstate: out of memory");
-    } else if (snap->magic != SNAPSHOT_MAGIC) {
+    } else if (snap->magic != SNAPSHOT_MAGIC_OF_MODEL) {
         return FAIL(inst, "fmi2GetFMUstate: *FMUstate is not an FMU state of this model");
     }
     memcpy(snap, &inst->s, sizeof(Snapshot));
@@ -728,6 +749,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
         return FAIL(inst, "fmi2SetFMUstate: the state was taken from a %s instance",
                     snap->type == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation");
     memcpy(&inst->s, snap, sizeof(Snapshot));
+    inst->s.values_valid = 0;     /* re-evaluated, never taken on trust from outside */
     return fmi2OK;
 }
 
@@ -781,7 +803,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
         return FAIL(inst, "fmi2SerializeFMUstate: buffer of %zu bytes is too small (%zu needed)",
                     size, sizeof(SerialHeader) + sizeof(Snapshot));
     const Snapshot *snap = (const Snapshot *)FMUstate;
-    if (snap->magic != SNAPSHOT_MAGIC)
+    if (snap->magic != SNAPSHOT_MAGIC_OF_MODEL)
         return FAIL(inst, "fmi2SerializeFMUstate: not an FMU state of this model");
     SerialHeader h;
     memset(&h, 0, sizeof h);
@@ -1067,29 +1089,43 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     set.rtol = inst->s.v[VR_cs_tolerance];
     set.h_max = inst->s.v[VR_cs_max_step];
     set.h_min = 1e-14 * fmax(1.0, fabs(t1));
-    set.max_steps = 100000000L;
+    set.max_steps = 1000000L;     /* bounds the work of one call (seconds, not hours) */
+    if (set.h_max > 0 && communicationStepSize / set.h_max > (double)set.max_steps) {
+        inst->s.machine = S_STEP_FAILED;
+        log_message(inst, fmi2Discard, LOG_DISCARD, "fmi2DoStep: a step of %g with cs_max_step"
+                    " = %g needs more than %ld internal steps: use smaller communication steps"
+                    " or a larger cs_max_step (state kept at t = %.17g)", communicationStepSize,
+                    set.h_max, set.max_steps, t0);
+        return fmi2Discard;
+    }
     double *x = inst->scratch_x;
     for (int i = 0; i < N_STATES; i++) x[i] = inst->s.v[STATE_VR[i]];
     double t_reached = t0;
     char message[400] = "";
     const long steps_before = inst->s.ode.n_steps;
+    inst->diag.status = MODEL_OK;
+    inst->diag.message[0] = '\0';
     const int status = N_STATES > 0
         ? ode_integrate(&sys, &set, &inst->s.ode, t0, t1, x, inst->ode_work, &t_reached,
                         message, sizeof message)
         : ODE_OK;
     if (N_STATES == 0) t_reached = t1;
+    /* why the model refused a point, kept before the state is evaluated again */
+    const ModelDiag why = inst->diag;
+    const char *said = why.message[0] ? why.message : "no reason given";
     for (int i = 0; i < N_STATES; i++) inst->s.v[STATE_VR[i]] = x[i];
     inst->s.time = status == ODE_OK ? t1 : t_reached;
     inst->s.values_valid = 0;     /* outputs are evaluated when a getter asks for them */
     const fmi2Status st = evaluate_derivatives(inst, "fmi2DoStep");
     if (status != ODE_OK) {
         inst->s.last_successful_time = t_reached;
-        if (status == ODE_ERROR && inst->diag.status == MODEL_ERROR)
-            return FAIL(inst, "fmi2DoStep: %s (state kept at t = %.17g)", message, t_reached);
+        if (status == ODE_ERROR && why.status == MODEL_ERROR)
+            return FAIL(inst, "fmi2DoStep: %s: %s (state kept at t = %.17g)", message, said,
+                        t_reached);
         inst->s.machine = S_STEP_FAILED;
         log_message(inst, fmi2Discard, LOG_DISCARD,
-                    "fmi2DoStep: %s; the state is kept at the last accepted time t = %.17g",
-                    message, t_reached);
+                    "fmi2DoStep: %s%s%s; the state is kept at the last accepted time t = %.17g",
+                    message, why.message[0] ? "; the model: " : "", why.message, t_reached);
         return fmi2Discard;
     }
     if (st != fmi2OK) {
