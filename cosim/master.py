@@ -166,6 +166,8 @@ class Master:
             raise ConfigurationError(f"an FMU named {name!r} was already added")
         if kind not in ("ModelExchange", "CoSimulation"):
             raise ConfigurationError(f"kind = {kind!r}: use 'ModelExchange' or 'CoSimulation'")
+        if solver not in ("bdf", "adams"):
+            raise ConfigurationError(f"solver = {solver!r}: use 'bdf' or 'adams'")
         node = _Node(name, _load(fmu), kind, dict(parameters or {}),
                      {"method": solver, "jacobian": jacobian, "max_step": max_step})
         md = node.fmu.model_description

@@ -128,6 +128,9 @@ class Scenario:
                 _check_keys(here, spec, _FMU)
                 if ("model" in spec) == ("path" in spec):
                     raise ScenarioError(f"{here}: give exactly one of 'model' or 'path'")
+                for key in ("model", "path", "kind", "solver"):
+                    if key in spec and not isinstance(spec[key], str):
+                        raise ScenarioError(f"{here}: {key} = {spec[key]!r} must be a string")
                 source = spec.get("model")
                 if "path" in spec:
                     source = Path(spec["path"])
@@ -143,11 +146,19 @@ class Scenario:
                                     jacobian=bool(spec.get("jacobian", True)),
                                     max_step=_number(f"{here} max_step",
                                                      spec.get("max_step", float("inf"))))
-            for k, conn in enumerate(data.get("connection", [])):
+            connections = data.get("connection", [])
+            if not isinstance(connections, list):
+                raise ScenarioError(f"{where}: 'connection' must be an array of tables "
+                                    "([[connection]] entries)")
+            for k, conn in enumerate(connections):
                 here = f"{where}: [[connection]] #{k + 1}"
                 _check_keys(here, conn, _CONNECTION, _CONNECTION)
                 self.master.connect(conn["from"], conn["to"])
-            for name, spec in data.get("controller", {}).items():
+            controllers = data.get("controller", {})
+            if not isinstance(controllers, dict):
+                raise ScenarioError(f"{where}: 'controller' must be a table of "
+                                    "[controller.<name>] tables")
+            for name, spec in controllers.items():
                 here = f"{where}: [controller.{name}]"
                 _check_keys(here, spec, _CONTROLLER, {"class", "measurements", "commands"})
                 cls = _import(f"{here} class", spec["class"])

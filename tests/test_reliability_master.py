@@ -246,7 +246,8 @@ def test_fmu_with_an_unsafe_archive_path_is_refused_before_extraction(tmp_path, 
     with pytest.raises(FMUArchiveError) as info:
         ExtractedFMU(evil)
     assert repr(entry) in str(info.value) and why in str(info.value)
-    assert set(Path(os.environ.get("TMPDIR", "/tmp")).glob("spintether-fmu-*")) == before
+    # nothing new (folders of other tests' FMUs may vanish meanwhile, when collected)
+    assert set(Path(os.environ.get("TMPDIR", "/tmp")).glob("spintether-fmu-*")) <= before
     assert not (tmp_path.parent / "escaped.txt").exists()
     assert not Path("/tmp/spintether_absolute_escape.txt").exists()
     with Master() as m:
