@@ -96,6 +96,7 @@ class ModelDeclaration:
     n_event_indicators: int
     default_experiment: dict[str, float]
     test_stop_time: float | None = None
+    test_parameters: dict[str, float] = field(default_factory=dict)
     variables: list[Variable] = field(default_factory=list)
 
     def by_kind(self, *kinds: str) -> list[Variable]:
@@ -219,7 +220,8 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         cs_integrator=model.get("cs_integrator", "dopri5"),
         n_event_indicators=int(model.get("event_indicators", 0)),
         default_experiment=experiment,
-        test_stop_time=model.get("test_stop_time"))
+        test_stop_time=model.get("test_stop_time"),
+        test_parameters=dict(model.get("test_parameters", {})))
     if decl.cs_integrator not in ("dopri5", "gbs", "rosenbrock"):
         raise DeclarationError(f"{path}: cs_integrator must be 'dopri5', 'gbs' or "
                                "'rosenbrock'")

@@ -49,3 +49,21 @@ def horizon(case: str) -> tuple[float, float]:
     stop = float(exp.stopTime) if exp and exp.stopTime is not None else 1.0
     limit = declaration(case).test_stop_time
     return start, (min(stop, float(limit)) if limit is not None else stop)
+
+
+def output_sensitivity(case: str, states: dict[str, float], outputs: list[str],
+                       parameters: dict[str, float] | None = None):
+    """|d outputs / d states| at a state (exact, from the FMU's directional derivatives):
+    how far a state difference moves each output. Used to judge output agreement where an
+    output amplifies state differences (e.g. a stiff tether's tension)."""
+    import numpy as np
+
+    from spintether_fmu.fmi import ExtractedFMU
+
+    decl = declaration(case)
+    names = [s.name for s in decl.states]
+    fmu = ExtractedFMU(fmu_file(case))
+    with fmu.instantiate("ModelExchange") as inst:
+        inst.initialize(parameters or {})
+        inst.set_states([states[n] for n in names])
+        return names, np.abs(inst.jacobian(outputs, names))

@@ -16,7 +16,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from spintether_fmu.fmi import ExtractedFMU, FMIError
-from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon
+from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon, output_sensitivity
 
 pytestmark = pytest.mark.parametrize("case", ALL_FMUS)
 
@@ -83,30 +83,39 @@ def test_value_references_in_c_match_xml(case):
 
 
 def test_model_exchange_and_co_simulation_agree(case):
-    """fmpy.simulate_fmu as ME (CVode, rtol 1e-10) and as CS (internal DOPRI5, 1e-10)
-    agree on every state and output to 1e-6 of (|value| + nominal) over the default
-    experiment."""
+    """fmpy.simulate_fmu as ME (CVode, rtol 1e-10) and as CS (the FMU's own integrator at
+    cs_tolerance 1e-10) agree on every state to 1e-6 of (|value| + nominal) over the test
+    horizon, and on every output to 1e-6 of (|value| + 1) plus what the state difference
+    explains (|dy/dx| |dx|: a stiff tether's tension amplifies position differences)."""
     md, start, stop = _experiment(case)
+    decl = declaration(case)
     n_out = 50
     common = dict(start_time=start, stop_time=stop, output_interval=(stop - start) / n_out)
+    states = [s.name for s in decl.states]
+    outputs = [v.name for v in md.modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    common["start_values"] = dict(decl.test_parameters)
     me = fmpy.simulate_fmu(str(fmu_file(case)), fmi_type="ModelExchange",
-                           relative_tolerance=1e-10, **common)
-    cs = fmpy.simulate_fmu(str(fmu_file(case)), fmi_type="CoSimulation", **common)
+                           relative_tolerance=1e-10, output=states + outputs, **common)
+    cs = fmpy.simulate_fmu(str(fmu_file(case)), fmi_type="CoSimulation",
+                           output=states + outputs, **common)
     assert me["time"][-1] == pytest.approx(stop) and cs["time"][-1] == pytest.approx(stop)
-    names = [v.name for v in md.modelVariables
-             if v.causality == "output" and v.type == "Real"]
+    dx = np.array([np.abs(np.interp(cs["time"], me["time"], me[s]) - cs[s]) for s in states])
+    for k, var in enumerate(decl.states):
+        bound = 1e-6 * (np.abs(cs[var.name]) + var.nominal)
+        assert np.all(dx[k] <= bound), (var.name, float(np.max(dx[k])))
+    _, sens = output_sensitivity(case, {s: float(cs[s][-1]) for s in states}, outputs,
+                                 decl.test_parameters)
     worst = 0.0
-    for name in names:
-        a = np.interp(cs["time"], me["time"], me[name])
-        b = cs[name]
-        diff = np.abs(a - b)
+    for i, name in enumerate(outputs):
+        diff = np.abs(np.interp(cs["time"], me["time"], me[name]) - cs[name])
         unit = next(v.unit for v in md.modelVariables if v.name == name)
         if unit == "rad":        # angles in canonical ranges may wrap
             diff = np.minimum(diff, np.abs(diff - 2 * np.pi))
-        scale = np.abs(b) + 1.0
-        worst = max(worst, float(np.max(diff / scale)))
-        assert np.all(diff <= 1e-6 * scale), (name, float(np.max(diff)))
-    print(f"{case}: worst ME/CS relative difference {worst:.2e}")
+        bound = 1e-6 * (np.abs(cs[name]) + 1.0) + 2.0 * sens[i] @ dx
+        worst = max(worst, float(np.max(diff / bound)))
+        assert np.all(diff <= bound), (name, float(np.max(diff)))
+    print(f"{case}: worst output difference {worst:.2f} of its bound")
 
 
 def test_directional_derivatives_match_central_differences(case):
@@ -148,7 +157,10 @@ def test_directional_derivatives_match_central_differences(case):
             d1 = (g(h) - g(-h)) / (2 * h)
             d2 = (g(h / 2) - g(-h / 2)) / h
             fd[:, j] = (4 * d2 - d1) / 3          # Richardson: error O(h^4)
-            rounding[:, j] = 10 * np.finfo(float).eps * (np.abs(y0) + 1.0) / h
+            # rounding of the quotients, and their observed spread (an output that is a
+            # small difference of large terms has a rounding floor above eps |y|)
+            rounding[:, j] = 10 * np.finfo(float).eps * (np.abs(y0) + 1.0) / h \
+                + 2.0 * np.abs(d1 - d2)
         f(x0, u0)
     tol = 1e-6 * (np.abs(fd) + 1e-3 * np.max(np.abs(fd), axis=1, keepdims=True)) + rounding
     bad = np.argwhere(np.abs(jac - fd) > tol)

@@ -145,7 +145,8 @@ def test_minimum_spin_from_statics_is_stricter_than_thesis_estimate():
     assert fm.minimum_tension(*geometry(REF), 1.0001 * lo) > 0.0
     assert fm.minimum_tension(*geometry(REF), 0.9999 * lo) < 0.0
     # the spin sign does not matter (Phi -> 180 deg - Phi mirrors the formation)
-    assert fm.minimum_spin_ratio(*geometry(REF), sign=+1.0) == pytest.approx(-lo, rel=1e-9)
+    assert fm.minimum_tension(*geometry(REF), -1.0001 * lo) > 0.0
+    assert fm.minimum_tension(*geometry(REF), -0.9999 * lo) < 0.0
 
 
 def test_static_tensions_balance_every_body():
@@ -326,6 +327,20 @@ def test_damping_dissipates_and_never_pushes():
     assert min(r[t].min() for t in TENSIONS) >= 0.0
 
 
+def test_energy_conserved_through_slack_events():
+    """The thesis's unstretched start rings the undamped tethers slack and taut (some
+    tether slack at most samples); over 1000 s at cs_tolerance 1e-10 energy and angular
+    momentum are still conserved to 2e-5 J and 0.05 kg m^2/s (6e-10 and 1.4e-9 of the
+    spin's)."""
+    r = fm.simulate({}, 1000.0, 10.0, ["energy", "n_slack", "angular_momentum_1",
+                                       "angular_momentum_2", "angular_momentum_3"],
+                    tolerance=1e-10)
+    assert np.mean(r["n_slack"] > 0) > 0.5
+    assert np.ptp(r["energy"]) < 2e-5
+    for k in (1, 2, 3):
+        assert np.ptp(r[f"angular_momentum_{k}"]) < 0.05
+
+
 # ---- long runs --------------------------------------------------------------------------
 
 def _lp_checks(r: dict, orbits: float):
@@ -374,8 +389,8 @@ def test_lp_run_is_converged(lp_run_6):
 
 @pytest.mark.slow
 def test_stays_at_lp_axis_and_conserves_60_orbits():
-    """60 orbits (the thesis's reference-case horizon, L3239-3241) from the LP
-    equilibrium: the same claims as the 6-orbit test (about 3 min)."""
+    """60 orbits (the thesis's reference-case horizon, L3242-3244) from the LP
+    equilibrium: the same claims as the 6-orbit test (about 1.5 min)."""
     r = fm.simulate({"pretension_fraction": 1.0}, 60 * ORBIT, ORBIT / 120, LP_OUTPUTS,
                     tolerance=1e-8)
     _lp_checks(r, 60)

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from cosim.master import ConfigurationError, Master, SimulationError
 from cosim.results import Result
 from cosim.scenario import ScenarioError, load_scenario, run_scenario
-from fmu_cases import ALL_FMUS, fmu_file, horizon
+from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon, output_sensitivity
 
 
 @pytest.fixture(scope="module")
@@ -29,36 +29,54 @@ def harmonic():
 @pytest.mark.parametrize("case", ALL_FMUS)
 def test_master_model_exchange_matches_fmpy_cvode_and_co_simulation(case):
     """The master's ME run (CVode, FMU Jacobian), fmpy.simulate_fmu (CVode) and the
-    master's CS run agree on every output and state to 1e-6 of (|value| + 1)."""
+    master's CS run agree on every state to 1e-6 of (|value| + nominal), and on every output
+    to 1e-6 of (|value| + 1) plus what the state difference explains (|dy/dx| |dx|)."""
     path = fmu_file(case)
     md = fmpy.read_model_description(str(path))
     stop = horizon(case)[1]
     dt = stop / 40
+    params = declaration(case).test_parameters
+    recorded = [d.variable.derivative.name for d in md.derivatives] + \
+        [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     ref = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop,
-                            output_interval=dt, relative_tolerance=1e-10)
+                            output_interval=dt, relative_tolerance=1e-10, start_values=params,
+                            output=recorded)
     runs = {}
     for kind in ("ModelExchange", "CoSimulation"):
         with Master() as m:
-            m.add_fmu("m", path, kind=kind)
+            m.add_fmu("m", path, kind=kind, parameters=params)
             runs[kind] = m.run(stop_time=stop, output_interval=dt, rtol=1e-10)
-    worst = 0.0
-    for name in runs["ModelExchange"].names:
-        var = name.split(".", 1)[1]
-        if var not in ref.dtype.names:
-            continue
-        unit = runs["ModelExchange"].units[name]
-        for other in (np.interp(runs["ModelExchange"].time, ref["time"], ref[var]),
-                      runs["CoSimulation"][name]):
-            diff = np.abs(runs["ModelExchange"][name] - other)
-            if unit == "rad":
+    decl = declaration(case)
+    states = [v.name for v in decl.states]
+    me_run = runs["ModelExchange"]
+    dx = {}
+    for other_name, other in (("fmpy", lambda v: np.interp(me_run.time, ref["time"], ref[v])),
+                              ("CS", lambda v: runs["CoSimulation"][f"m.{v}"])):
+        dx[other_name] = np.array([np.abs(me_run[f"m.{s}"] - other(s)) for s in states])
+        for k, var in enumerate(decl.states):
+            bound = 1e-6 * (np.abs(me_run[f"m.{var.name}"]) + var.nominal)
+            assert np.all(dx[other_name][k] <= bound), (other_name, var.name)
+    outputs = [n.split(".", 1)[1] for n in me_run.names
+               if n.split(".", 1)[1] not in states and n.split(".", 1)[1] in ref.dtype.names
+               and me_run.units[n] is not None]
+    outputs = [o for o in outputs if fmpy_var(md, o).causality == "output"]
+    _, sens = output_sensitivity(case, {s: me_run.final(f"m.{s}") for s in states}, outputs,
+                                 params)
+    for i, var in enumerate(outputs):
+        for other_name, other in (("fmpy", np.interp(me_run.time, ref["time"], ref[var])),
+                                  ("CS", runs["CoSimulation"][f"m.{var}"])):
+            diff = np.abs(me_run[f"m.{var}"] - other)
+            if me_run.units[f"m.{var}"] == "rad":
                 diff = np.minimum(diff, np.abs(diff - 2 * np.pi))
-            scale = np.abs(other) + 1.0
-            worst = max(worst, float(np.max(diff / scale)))
-            assert np.all(diff <= 1e-6 * scale), (name, float(np.max(diff)))
-    print(f"{case}: worst relative difference {worst:.2e}")
+            bound = 1e-6 * (np.abs(other) + 1.0) + 2.0 * sens[i] @ dx[other_name]
+            assert np.all(diff <= bound), (other_name, var, float(np.max(diff)))
 
 
 # -- controllers: sampling, zero-order hold, delay -----------------------------------------
+
+def fmpy_var(md, name):
+    return next(v for v in md.modelVariables if v.name == name)
+
 
 def _discrete_closed_loop(omega, gain, period, n, delay):
     """Exact sampled-data solution of x'' = -omega^2 x + u, u = -gain x(kT) (ZOH),

@@ -27,6 +27,7 @@ def test_cheap_sections_write_their_tables_and_figure(tmp_path):
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
+    """The whole report on the reduced (CI) grid: `spintether reproduce` as CI runs it."""
     from cosim.report import reproduce
 
     out = tmp_path_factory.mktemp("reproduce")
@@ -34,7 +35,6 @@ def report(tmp_path_factory):
     return out, path.read_text(encoding="utf-8")
 
 
-@pytest.mark.slow
 def test_report_has_every_section_and_figure(report):
     out, text = report
     assert "failed:**" not in text
@@ -46,7 +46,6 @@ def test_report_has_every_section_and_figure(report):
         assert f"({figure}.png)" in text
 
 
-@pytest.mark.slow
 def test_report_printed_coefficients_match_except_the_two_misprints(report):
     """Eqs. (12)-(15): all printed coefficients but the misprinted −5.92 equal ours cut
     to their digits."""
@@ -57,7 +56,6 @@ def test_report_printed_coefficients_match_except_the_two_misprints(report):
     assert [r[1].strip() for r in bad] == ["-5.92"]
 
 
-@pytest.mark.slow
 def test_report_classifies_the_slides_cases(report):
     _, text = report
     assert re.search(r"\| I \|.*stable equilibrium \| fixed point of the one-orbit map.*"

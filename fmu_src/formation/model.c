@@ -1,0 +1,517 @@
+/* TetheredFormation: three satellites and two end bodies (point masses) joined by nine
+ * tension-only tethers, in inverse-square gravity on a circular orbit (see README.md).
+ *
+ * States are positions and velocities relative to the reference orbit point R = -r c3, in
+ * the reference orbit frame (c1 along-track, c2 = -orbit normal, c3 = nadir) that rotates
+ * at orbit_rate w about -c2. Relative coordinates keep km-scale motion at full precision;
+ * gravity enters as the exact difference g(R + rho) - g(R). */
+#include "model_api.h"
+#include "linalg.h"
+
+#define N_BODIES 5
+#define N_TETHERS 9
+
+enum { E1, E2, S1, S2, S3 };                 /* declaration order of the states */
+static const int TETHER[N_TETHERS][2] = {    /* declaration order of the tensions */
+    {S1, S2}, {S2, S3}, {S3, S1}, {E1, S1}, {E1, S2}, {E1, S3}, {E2, S1}, {E2, S2}, {E2, S3}};
+static const char *const BODY_NAME[N_BODIES] = {"e1", "e2", "s1", "s2", "s3"};
+static const double MU_EARTH = 3.986004418e14;   /* m^3/s^2 */
+
+/* the loops below rely on consecutive value references */
+_Static_assert(VR_r_s3_3 == VR_r_e1_1 + 14, "positions are declared e1, e2, s1, s2, s3");
+_Static_assert(VR_v_e1_1 == VR_r_e1_1 + 15 && VR_v_s3_3 == VR_v_e1_1 + 14,
+               "velocities follow the positions");
+_Static_assert(VR_der_v_s3_3 == VR_der_r_e1_1 + 29, "derivatives in state order");
+_Static_assert(VR_tension_e2_s3 == VR_tension_s1_s2 + 8, "tensions in TETHER order");
+
+static real_t mass_of(const real_t *v, int body)
+{
+    return body <= E2 ? v[VR_mass_end] : v[VR_mass_sat];
+}
+
+/* Unstretched length: the nominal distance of the tether's ends. */
+static real_t rest_length(const real_t *v, int k)
+{
+    const real_t L = v[VR_length_L], D = v[VR_side_D];
+    return k < 3 ? D : sqrt(L * L / 4.0 + D * D / 3.0);
+}
+
+static void load_states(const real_t *v, real_t rho[N_BODIES][3], real_t vel[N_BODIES][3])
+{
+    for (int i = 0; i < N_BODIES; i++)
+        for (int c = 0; c < 3; c++) {
+            rho[i][c] = v[VR_r_e1_1 + 3 * i + c];
+            vel[i][c] = v[VR_v_e1_1 + 3 * i + c];
+        }
+}
+
+/* Exact gravity difference g(R + rho) - g(R) with R = -r c3, without cancellation:
+ * |R + rho|^2 = r^2 (1 + q), g diff = -mu/|R + rho|^3 (rho - f(q) R),
+ * f(q) = (1 + q)^(3/2) - 1 = q (3 + 3q + q^2) / (1 + (1 + q)^(3/2)). */
+static int gravity_difference(const real_t rho[3], real_t r, real_t out[3], real_t *q_out)
+{
+    const real_t q = (rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2] - 2.0 * r * rho[2])
+                     / (r * r);
+    if (!(RE(q) > -0.99)) return MODEL_DISCARD;      /* at the Earth's centre */
+    const real_t s3 = (1.0 + q) * sqrt(1.0 + q);
+    const real_t f = q * (3.0 + 3.0 * q + q * q) / (1.0 + s3);
+    const real_t g = MU_EARTH / (r * r * r * s3);
+    out[0] = -g * rho[0];
+    out[1] = -g * rho[1];
+    out[2] = -g * (rho[2] + f * r);
+    if (q_out) *q_out = q;
+    return MODEL_OK;
+}
+
+/* Acceleration of a free body relative to the rotating frame: gravity difference,
+ * centrifugal, Coriolis, and (w^2 - omega_c^2) R because the frame rate w is not exactly
+ * the Keplerian rate of R. */
+static int free_acceleration(const real_t *v, const real_t rho[3], const real_t vel[3],
+                             real_t acc[3])
+{
+    const real_t w = v[VR_orbit_rate], wc = v[VR_omega_c], r = v[VR_orbit_radius];
+    real_t g[3];
+    if (gravity_difference(rho, r, g, NULL) != MODEL_OK) return MODEL_DISCARD;
+    acc[0] = g[0] + w * w * rho[0] + 2.0 * w * vel[2];
+    acc[1] = g[1];
+    acc[2] = g[2] + w * w * rho[2] - 2.0 * w * vel[0] - (w - wc) * (w + wc) * r;
+    return MODEL_OK;
+}
+
+/* Tension (>= 0), unit vector from the first end to the second, and stretch l - l0. */
+static int tethers(const real_t *v, real_t rho[N_BODIES][3],
+                   real_t vel[N_BODIES][3], real_t T[N_TETHERS],
+                   real_t e[N_TETHERS][3], real_t stretch[N_TETHERS], ModelDiag *diag)
+{
+    const real_t E = v[VR_stiffness], c = v[VR_damping];
+    const real_t rest[2] = {rest_length(v, 0), rest_length(v, 3)};   /* side, end */
+    for (int k = 0; k < N_TETHERS; k++) {
+        const int i = TETHER[k][0], j = TETHER[k][1];
+        const real_t l0 = rest[k < 3 ? 0 : 1];
+        real_t d[3], dv[3];
+        for (int a = 0; a < 3; a++) {
+            d[a] = rho[j][a] - rho[i][a];
+            dv[a] = vel[j][a] - vel[i][a];
+        }
+        const real_t len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (!(RE(len) > 1e-9 * RE(l0)))
+            return model_fail(diag, MODEL_DISCARD, "bodies %s and %s coincide",
+                              BODY_NAME[i], BODY_NAME[j]);
+        const real_t inv = 1.0 / len;
+        for (int a = 0; a < 3; a++) e[k][a] = d[a] * inv;
+        stretch[k] = len - l0;
+        T[k] = 0.0;
+        if (RE(stretch[k]) > 0.0) {           /* taut: spring plus taut-only dashpot */
+            const real_t rate = e[k][0] * dv[0] + e[k][1] * dv[1] + e[k][2] * dv[2];
+            T[k] = E * stretch[k] + c * rate;
+            if (RE(T[k]) < 0.0) T[k] = 0.0;   /* a tether cannot push */
+        }
+    }
+    return MODEL_OK;
+}
+
+int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
+{
+    (void)time;
+    real_t rho[N_BODIES][3], vel[N_BODIES][3], acc[N_BODIES][3];
+    real_t T[N_TETHERS], e[N_TETHERS][3], stretch[N_TETHERS];
+    load_states(v, rho, vel);
+    for (int i = 0; i < N_BODIES; i++)
+        if (free_acceleration(v, rho[i], vel[i], acc[i]) != MODEL_OK)
+            return model_fail(diag, MODEL_DISCARD, "body %s reached the Earth's centre",
+                              BODY_NAME[i]);
+    const int st = tethers(v, rho, vel, T, e, stretch, diag);
+    if (st != MODEL_OK) return st;
+    const real_t inv_mass[2] = {1.0 / v[VR_mass_end], 1.0 / v[VR_mass_sat]};
+    for (int k = 0; k < N_TETHERS; k++) {
+        const int i = TETHER[k][0], j = TETHER[k][1];
+        const real_t ai = T[k] * inv_mass[i <= E2 ? 0 : 1], aj = T[k] * inv_mass[j <= E2 ? 0 : 1];
+        for (int a = 0; a < 3; a++) {
+            acc[i][a] += ai * e[k][a];
+            acc[j][a] -= aj * e[k][a];
+        }
+    }
+    for (int i = 0; i < N_BODIES; i++)
+        for (int a = 0; a < 3; a++) {
+            v[VR_der_r_e1_1 + 3 * i + a] = vel[i][a];
+            v[VR_der_v_e1_1 + 3 * i + a] = acc[i][a];
+        }
+    return MODEL_OK;
+}
+
+static void cross(const real_t a[3], const real_t b[3], real_t out[3])
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static real_t dot(const real_t a[3], const real_t b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void normalize(real_t a[3])
+{
+    const real_t n = sqrt(dot(a, a));
+    for (int c = 0; c < 3; c++) a[c] /= n;
+}
+
+/* angle between two unit vectors, accurate near 0 and pi */
+static real_t angle_between(const real_t a[3], const real_t b[3])
+{
+    real_t c[3];
+    cross(a, b, c);
+    return atan2_s(sqrt(dot(c, c)), dot(a, b));
+}
+
+int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
+{
+    real_t rho[N_BODIES][3], vel[N_BODIES][3];
+    real_t T[N_TETHERS], e[N_TETHERS][3], stretch[N_TETHERS];
+    load_states(v, rho, vel);
+    const int st = tethers(v, rho, vel, T, e, stretch, diag);
+    if (st != MODEL_OK) return st;
+    const real_t w = v[VR_orbit_rate], r = v[VR_orbit_radius], E = v[VR_stiffness];
+
+    /* the centre of mass's own orbit frame, from its inertial position and velocity */
+    real_t M = 0.0, p[3] = {0.0, 0.0, 0.0}, pd[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < N_BODIES; i++) {
+        const real_t m = mass_of(v, i);
+        M += m;
+        for (int a = 0; a < 3; a++) {
+            p[a] += m * rho[i][a];
+            pd[a] += m * vel[i][a];
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        p[a] /= M;
+        pd[a] /= M;
+    }
+    const real_t r_cm[3] = {p[0], p[1], p[2] - r};
+    const real_t v_cm[3] = {pd[0] - w * r_cm[2], pd[1], pd[2] + w * r_cm[0]};
+    real_t c1[3], c2[3], c3[3] = {-r_cm[0], -r_cm[1], -r_cm[2]};
+    normalize(c3);
+    cross(r_cm, v_cm, c2);
+    for (int a = 0; a < 3; a++) c2[a] = -c2[a];
+    normalize(c2);
+    cross(c2, c3, c1);
+
+    const real_t phi = v[VR_half_cone_angle];
+    real_t lp[3];
+    for (int a = 0; a < 3; a++) lp[a] = cos(phi) * c2[a] + sin(phi) * c3[a];
+
+    real_t axis[3], n[3], d31[3], d21[3];
+    for (int a = 0; a < 3; a++) {
+        axis[a] = rho[E2][a] - rho[E1][a];
+        d31[a] = rho[S3][a] - rho[S1][a];
+        d21[a] = rho[S2][a] - rho[S1][a];
+    }
+    normalize(axis);
+    cross(d31, d21, n);                      /* toward e2 for the nominal layout */
+    normalize(n);
+    v[VR_axis_1] = dot(axis, c1);
+    v[VR_axis_2] = dot(axis, c2);
+    v[VR_axis_3] = dot(axis, c3);
+    v[VR_normal_1] = dot(n, c1);
+    v[VR_normal_2] = dot(n, c2);
+    v[VR_normal_3] = dot(n, c3);
+    v[VR_off_nadir_angle] = angle_between(axis, c3);
+    v[VR_lp_axis_error] = angle_between(axis, lp);
+    v[VR_triangle_normal_error] = angle_between(n, lp);
+    v[VR_axis_normal_angle] = angle_between(axis, n);
+
+    int slack = 0;
+    real_t energy = 0.0;
+    for (int k = 0; k < N_TETHERS; k++) {
+        v[VR_tension_s1_s2 + k] = T[k];
+        if (RE(stretch[k]) <= 0.0) slack++;
+        else energy += 0.5 * E * stretch[k] * stretch[k];
+    }
+    v[VR_n_slack] = (real_t)slack;
+
+    /* energy and angular momentum about the Earth's centre, less those of the whole mass
+     * at R; u = inertial velocity - (Omega x R), Omega x R = w r c1 */
+    real_t H[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < N_BODIES; i++) {
+        const real_t m = mass_of(v, i);
+        const real_t *x = rho[i];
+        const real_t u[3] = {vel[i][0] - w * x[2], vel[i][1], vel[i][2] + w * x[0]};
+        real_t g[3], q;
+        if (gravity_difference(x, r, g, &q) != MODEL_OK)
+            return model_fail(diag, MODEL_DISCARD, "body %s reached the Earth's centre",
+                              BODY_NAME[i]);
+        const real_t s = sqrt(1.0 + q);
+        energy += m * (0.5 * dot(u, u) + w * r * u[0] + MU_EARTH / r * q / (s * (1.0 + s)));
+        real_t xu[3];
+        cross(x, u, xu);
+        /* R x u + rho x (Omega x R) + rho x u */
+        H[0] += m * (r * u[1] + xu[0]);
+        H[1] += m * (-r * u[0] + w * r * x[2] + xu[1]);
+        H[2] += m * (-w * r * x[1] + xu[2]);
+    }
+    v[VR_energy] = energy;
+    /* to the inertial axes that coincide with c1, c2, c3 at t = 0 */
+    const double wt = RE(w) * time;
+    v[VR_angular_momentum_1] = cos(wt) * H[0] - sin(wt) * H[2];
+    v[VR_angular_momentum_2] = H[1];
+    v[VR_angular_momentum_3] = sin(wt) * H[0] + cos(wt) * H[2];
+    return MODEL_OK;
+}
+
+#ifndef MODEL_COMPLEX_STEP
+
+/* Nominal body-frame positions (b2 from e1 toward e2), spec formation.md. */
+static void body_frame_positions(double L, double D, double b[N_BODIES][3])
+{
+    const double s3 = sqrt(3.0);
+    const double pos[N_BODIES][3] = {{0.0, -L / 2, 0.0}, {0.0, L / 2, 0.0},
+                                     {-D / 2, 0.0, D / (2 * s3)}, {0.0, 0.0, -D / s3},
+                                     {D / 2, 0.0, D / (2 * s3)}};
+    for (int i = 0; i < N_BODIES; i++)
+        for (int a = 0; a < 3; a++) b[i][a] = pos[i][a];
+}
+
+/* The 15 x 9 equilibrium matrix A of the tethers (column k: +e_k on the tether's first
+ * body, -e_k on its second: A T is the tether force on every body; -A^T u is the stretch
+ * of every tether for small displacements u). Solves (A^T A) z = y in place. */
+static void equilibrium_matrix(double e[N_TETHERS][3], double A[3 * N_BODIES][N_TETHERS])
+{
+    for (int row = 0; row < 3 * N_BODIES; row++)
+        for (int k = 0; k < N_TETHERS; k++) A[row][k] = 0.0;
+    for (int k = 0; k < N_TETHERS; k++)
+        for (int a = 0; a < 3; a++) {
+            A[3 * TETHER[k][0] + a][k] = e[k][a];
+            A[3 * TETHER[k][1] + a][k] = -e[k][a];
+        }
+}
+
+static int solve_gram(double A[3 * N_BODIES][N_TETHERS], double y[N_TETHERS])
+{
+    double N[N_TETHERS * N_TETHERS];
+    for (int k = 0; k < N_TETHERS; k++)
+        for (int l = 0; l < N_TETHERS; l++) {
+            double s = 0.0;
+            for (int row = 0; row < 3 * N_BODIES; row++) s += A[row][k] * A[row][l];
+            N[k * N_TETHERS + l] = s;
+        }
+    return lu_solve_s(N_TETHERS, N, y, 1e-12);
+}
+
+/* Tensions that keep the rigid motion rigid: formation at CM-relative positions d, centre
+ * of mass at p2 c2, spinning at `spin` relative to the frame. Its rigid-body accelerations
+ * follow from the total force and the torque about the centre of mass; the tethers supply
+ * the rest (least squares on the 15 x 9 statically determinate system). */
+static int rigid_motion_tensions(double *v, double d[N_BODIES][3], double p2,
+                                 const double spin[3], double A[3 * N_BODIES][N_TETHERS],
+                                 double T[N_TETHERS])
+{
+    double rho[N_BODIES][3], vel[N_BODIES][3], f[N_BODIES][3], m[N_BODIES], M = 0.0;
+    double F[3] = {0.0, 0.0, 0.0}, tau[3] = {0.0, 0.0, 0.0}, Icm[9] = {0.0};
+    for (int i = 0; i < N_BODIES; i++) {
+        m[i] = mass_of(v, i);
+        M += m[i];
+        for (int a = 0; a < 3; a++) rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
+        cross(spin, d[i], vel[i]);
+        if (free_acceleration(v, rho[i], vel[i], f[i]) != MODEL_OK) return -1;
+    }
+    for (int i = 0; i < N_BODIES; i++) {
+        double t[3];
+        cross(d[i], f[i], t);
+        const double dd = dot(d[i], d[i]);
+        for (int a = 0; a < 3; a++) {
+            F[a] += m[i] * f[i][a] / M;
+            tau[a] += m[i] * t[a];
+            for (int c = 0; c < 3; c++)
+                Icm[3 * a + c] += m[i] * ((a == c ? dd : 0.0) - d[i][a] * d[i][c]);
+        }
+    }
+    double Iw[3], gyro[3], alpha[3];
+    for (int a = 0; a < 3; a++)
+        Iw[a] = Icm[3 * a] * spin[0] + Icm[3 * a + 1] * spin[1] + Icm[3 * a + 2] * spin[2];
+    cross(spin, Iw, gyro);
+    for (int a = 0; a < 3; a++) alpha[a] = tau[a] - gyro[a];
+    if (lu_solve_s(3, Icm, alpha, 1e-12) != 0) return -1;
+    double need[3 * N_BODIES], e[N_TETHERS][3];
+    for (int i = 0; i < N_BODIES; i++) {
+        double ad[3], wd[3], wwd[3];
+        cross(alpha, d[i], ad);
+        cross(spin, d[i], wd);
+        cross(spin, wd, wwd);
+        for (int a = 0; a < 3; a++)          /* tether force = m (acceleration - free) */
+            need[3 * i + a] = m[i] * (F[a] + ad[a] + wwd[a] - f[i][a]);
+    }
+    for (int k = 0; k < N_TETHERS; k++) {
+        for (int a = 0; a < 3; a++) e[k][a] = d[TETHER[k][1]][a] - d[TETHER[k][0]][a];
+        normalize(e[k]);
+    }
+    equilibrium_matrix(e, A);
+    for (int k = 0; k < N_TETHERS; k++) {
+        T[k] = 0.0;
+        for (int row = 0; row < 3 * N_BODIES; row++) T[k] += A[row][k] * need[row];
+    }
+    return solve_gram(A, T);
+}
+
+/* d turned by angle about the unit vector k (Rodrigues) */
+static void rotate_about(double d[N_BODIES][3], const double k[3], double angle,
+                         double out[N_BODIES][3])
+{
+    const double c = cos(angle), s = sin(angle);
+    for (int i = 0; i < N_BODIES; i++) {
+        double kd[3];
+        cross(k, d[i], kd);
+        const double kk = dot(k, d[i]);
+        for (int a = 0; a < 3; a++)
+            out[i][a] = c * d[i][a] + s * kd[a] + (1.0 - c) * kk * k[a];
+    }
+}
+
+int model_initialize(double time, double *v, ModelDiag *diag)
+{
+    (void)time;
+    const double ms = v[VR_mass_sat], me = v[VR_mass_end], L = v[VR_length_L];
+    const double D = v[VR_side_D], r = v[VR_orbit_radius], nu_hat = v[VR_spin_ratio];
+    if (!(L < 0.1 * r && D < 0.1 * r))
+        return model_fail(diag, MODEL_ERROR, "length_L = %g m and side_D = %g m must be "
+                          "below orbit_radius/10 = %g m (a formation small against its orbit)",
+                          L, D, 0.1 * r);
+
+    /* rigid-body theory (spec formation.md) */
+    const double wc = sqrt(MU_EARTH / (r * r * r));
+    const double It = (me * L * L + ms * D * D) / 2.0, Ia = ms * D * D;
+    const double kt = (Ia - It) / It;
+    if (!(fabs(kt) > 1e-12))
+        return model_fail(diag, MODEL_ERROR, "mass_sat, mass_end, length_L, side_D give "
+                          "I_a = I_t (k_t = 0): the Likins-Pringle equilibrium is undefined");
+    const double cos_phi = (1.0 + kt) * nu_hat / (4.0 * kt);
+    if (!(fabs(cos_phi) <= 1.0))
+        return model_fail(diag, MODEL_ERROR, "spin_ratio = %g has no Likins-Pringle "
+                          "equilibrium for k_t = %g: (1 + k_t) spin_ratio / (4 k_t) = %g is "
+                          "outside [-1, 1]", nu_hat, kt, cos_phi);
+    const double phi = acos(cos_phi), sin2 = sin(phi) * sin(phi);
+    const double b1 = 1.0 + 3.0 * kt + 9.0 * kt * kt - 9.0 * kt * (1.0 + kt) * sin2;
+    const double b2 = -3.0 * kt * (1.0 - 3.0 * kt) * sin2;
+    const double disc = b1 * b1 - 4.0 * b2;
+    const int stable = b1 > 0.0 && b2 > 0.0 && disc > 0.0;
+    v[VR_omega_c] = wc;
+    v[VR_spin_rate] = nu_hat * wc;
+    v[VR_inertia_transverse] = It;
+    v[VR_inertia_axial] = Ia;
+    v[VR_k_t] = kt;
+    v[VR_half_cone_angle] = phi;
+    v[VR_stability_b1] = b1;
+    v[VR_stability_b2] = b2;
+    v[VR_axis_mode_freq_low] = stable ? sqrt((b1 - sqrt(disc)) / 2.0) : 0.0;
+    v[VR_axis_mode_freq_high] = stable ? sqrt((b1 + sqrt(disc)) / 2.0) : 0.0;
+
+    /* rigid formation at half-cone angle Phi0: b1 = c1, b2 = cos c2 + sin c3 */
+    const double phi0 = phi + v[VR_tilt0];
+    const double axes[3][3] = {{1.0, 0.0, 0.0}, {0.0, cos(phi0), sin(phi0)},
+                               {0.0, -sin(phi0), cos(phi0)}};     /* b1, b2, b3 in c */
+    double b[N_BODIES][3], d[N_BODIES][3], m[N_BODIES], M = 0.0;
+    body_frame_positions(L, D, b);
+    for (int i = 0; i < N_BODIES; i++) {
+        m[i] = mass_of(v, i);
+        M += m[i];
+        for (int a = 0; a < 3; a++)
+            d[i][a] = b[i][0] * axes[0][a] + b[i][1] * axes[1][a] + b[i][2] * axes[2][a];
+    }
+    double spin[3];                                /* relative to the orbit frame */
+    for (int a = 0; a < 3; a++) spin[a] = nu_hat * wc * axes[1][a];
+
+    /* centre of mass on a circle of radius r: choose the frame rate w so that the radial
+     * gravity balances, and a cross-track offset p2 for the small cross-track force */
+    double p2 = 0.0, w = wc;
+    for (int iter = 0; iter < 4; iter++) {
+        double F2 = 0.0, F3 = 0.0;
+        for (int i = 0; i < N_BODIES; i++) {
+            const double x[3] = {d[i][0], p2 + d[i][1], d[i][2]};
+            double g[3];
+            gravity_difference(x, r, g, NULL);
+            F2 += m[i] * g[1];
+            F3 += m[i] * g[2];
+        }
+        p2 += F2 / (M * wc * wc);
+        w = sqrt(wc * wc + F3 / (M * r));
+    }
+    v[VR_orbit_rate] = w;
+
+    double rho[N_BODIES][3], vel[N_BODIES][3];
+    for (int i = 0; i < N_BODIES; i++) {
+        for (int a = 0; a < 3; a++) rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
+        cross(spin, d[i], vel[i]);
+    }
+
+    /* Pre-tension: stretch delta = frac T/E and its rate frac T'/E (T' from the motion a
+     * moment before and after, so that no axial oscillation starts), none where the motion
+     * would need a push; displacements u = -A (A^T A)^-1 delta of least norm, moved back
+     * to the centre of mass. */
+    const double frac = v[VR_pretension_fraction];
+    if (frac > 0.0) {
+        double A[3 * N_BODIES][N_TETHERS], T[N_TETHERS], Tp[N_TETHERS], Tm[N_TETHERS];
+        double dp[N_BODIES][3], dm[N_BODIES][3], Ap[3 * N_BODIES][N_TETHERS];
+        const double dt = 1e-3 / (fabs(nu_hat * wc) + wc);
+        rotate_about(d, axes[1], nu_hat * wc * dt, dp);
+        rotate_about(d, axes[1], -nu_hat * wc * dt, dm);
+        if (rigid_motion_tensions(v, dp, p2, spin, Ap, Tp) != 0 ||
+            rigid_motion_tensions(v, dm, p2, spin, Ap, Tm) != 0 ||
+            rigid_motion_tensions(v, d, p2, spin, A, T) != 0)
+            return model_fail(diag, MODEL_ERROR, "the tether statics are singular for this "
+                              "geometry (length_L = %g m, side_D = %g m)", L, D);
+        double z[N_TETHERS], zd[N_TETHERS];
+        for (int k = 0; k < N_TETHERS; k++) {
+            const int taut = T[k] > 0.0;
+            z[k] = taut ? frac * T[k] / v[VR_stiffness] : 0.0;
+            zd[k] = taut ? frac * (Tp[k] - Tm[k]) / (2.0 * dt * v[VR_stiffness]) : 0.0;
+        }
+        if (solve_gram(A, z) != 0 || solve_gram(A, zd) != 0)
+            return model_fail(diag, MODEL_ERROR, "singular tether compatibility matrix");
+        double u[3 * N_BODIES], ud[3 * N_BODIES], shift[3] = {0.0}, shiftd[3] = {0.0};
+        for (int row = 0; row < 3 * N_BODIES; row++) {
+            u[row] = ud[row] = 0.0;
+            for (int k = 0; k < N_TETHERS; k++) {
+                u[row] -= A[row][k] * z[k];
+                ud[row] -= A[row][k] * zd[k];
+            }
+        }
+        for (int i = 0; i < N_BODIES; i++)
+            for (int a = 0; a < 3; a++) {
+                shift[a] += m[i] * u[3 * i + a] / M;
+                shiftd[a] += m[i] * ud[3 * i + a] / M;
+            }
+        for (int i = 0; i < N_BODIES; i++) {
+            for (int a = 0; a < 3; a++) {
+                d[i][a] += u[3 * i + a] - shift[a];
+                rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
+            }
+            cross(spin, d[i], vel[i]);
+            for (int a = 0; a < 3; a++) vel[i][a] += ud[3 * i + a] - shiftd[a];
+        }
+    }
+    for (int i = 0; i < N_BODIES; i++)
+        for (int a = 0; a < 3; a++) {
+            v[VR_r_e1_1 + 3 * i + a] = rho[i][a];
+            v[VR_v_e1_1 + 3 * i + a] = vel[i][a];
+        }
+    return MODEL_OK;
+}
+
+/* l_ij - l0_ij: negative while the tether is slack (the kink of the force law) */
+int model_event_indicators(double time, const double *v, double *z, ModelDiag *diag)
+{
+    (void)time;
+    (void)diag;
+    for (int k = 0; k < N_TETHERS; k++) {
+        const int i = TETHER[k][0], j = TETHER[k][1];
+        double s = 0.0;
+        for (int a = 0; a < 3; a++) {
+            const double dx = v[VR_r_e1_1 + 3 * j + a] - v[VR_r_e1_1 + 3 * i + a];
+            s += dx * dx;
+        }
+        z[k] = sqrt(s) - rest_length(v, k);
+    }
+    return MODEL_OK;
+}
+
+#endif
