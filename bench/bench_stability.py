@@ -18,8 +18,10 @@ from common import Row
 INCLINATIONS = (7.5, 10, 15, 20, 30, 45, 60, 75)
 
 
-def one_point(scheme: str, repeat: int = 10) -> tuple[float, int]:
-    problem = two_bar_problem(PROSEDS, labels=False, scheme=scheme)
+def one_point(scheme: str, repeat: int = 10, step: float | None = None
+              ) -> tuple[float, int, float]:
+    kwargs = {"step": step} if step else {}
+    problem = two_bar_problem(PROSEDS, labels=False, scheme=scheme, **kwargs)
     i45 = math.radians(45)
     _, seed = problem({"inclination": i45, "eps1": 0.29}, None)   # warm instance + seed
     _, seed = problem({"inclination": i45, "eps1": 0.295}, seed)
@@ -29,7 +31,7 @@ def one_point(scheme: str, repeat: int = 10) -> tuple[float, int]:
         rec, _ = problem({"inclination": i45, "eps1": 0.3}, seed)
         best = min(best, time.perf_counter() - t0)
         runs = rec["runs"]
-    return best, runs
+    return best, runs, abs(rec["determinant"] - 1.0)
 
 
 def grid(n_eps: int, workers: int) -> float:
@@ -41,17 +43,23 @@ def grid(n_eps: int, workers: int) -> float:
 
 
 def run(quick: bool = False) -> list[Row]:
-    central, runs_c = one_point("central")
-    forward, runs_f = one_point("forward")
+    central, runs_c, det_c = one_point("central")
+    forward, runs_f, det_f = one_point("forward")
+    coarse, runs_s, det_s = one_point("central", step=math.pi / 50)
     n_eps = 16 if quick else 61
     serial = grid(n_eps, 0)
     parallel = grid(n_eps, 2)
     points = len(INCLINATIONS) * n_eps
     return [
-        Row("one two-bar point: central vs forward differences (time ratio)",
-            central / forward,
-            f"central {central * 1e3:.1f} ms ({runs_c} runs), forward {forward * 1e3:.1f} ms "
-            f"({runs_f} runs)", goal="<= 10 ms per point"),
+        Row("one two-bar point: default (central differences, steps pi/100) vs forward "
+            "differences", central / forward,
+            f"default {central * 1e3:.1f} ms ({runs_c} runs, |det M - 1| {det_c:.0e}), "
+            f"forward {forward * 1e3:.1f} ms ({runs_f} runs, {det_f:.0e})",
+            goal="<= 10 ms per point"),
+        Row("one two-bar point: default vs central differences with steps pi/50",
+            central / coarse,
+            f"steps pi/50: {coarse * 1e3:.1f} ms ({runs_s} runs, |det M - 1| {det_s:.0e})",
+            goal="<= 10 ms per point"),
         Row(f"Fig. 5 grid ({len(INCLINATIONS)} x {n_eps}, continuation): 1 process vs 2 "
             "workers", serial / parallel,
             f"1 process {serial:.2f} s ({serial / points * 1e3:.1f} ms/point), 2 workers "

@@ -105,8 +105,12 @@ def run(quick: bool = False, target: float = 1e-6) -> list[Row]:
     }
     results = {}
     for name, fn in paths.items():
+        err = math.nan
         for tol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
-            seconds, x = _timed(fn, tol)
+            try:
+                seconds, x = _timed(fn, tol)
+            except Exception:          # e.g. a solver's step limit at a loose tolerance
+                continue
             err = float(np.max(np.abs(x - reference)))
             if err <= target:
                 seconds = min(seconds, _timed(fn, tol)[0])     # best of two
@@ -117,10 +121,15 @@ def run(quick: bool = False, target: float = 1e-6) -> list[Row]:
     base = results["scipy solve_ivp DOP853, numpy RHS"][0]
     rows = []
     for name, (seconds, tol, err) in results.items():
+        if seconds == seconds:
+            detail = (f"{seconds * 1e3:.1f} ms at tol {tol:g}, end-state error {err:.1e} "
+                      f"(scipy {base * 1e3:.0f} ms)")
+        else:
+            detail = (f"did not reach the end-state error {target:g} at any tolerance "
+                      f"1e-5..1e-12 (last {err:.1e}; tighter runs stop at the solver's "
+                      "step limit)")
         rows.append(Row(f"two-bar {orbits} orbits: {name} vs scipy solve_ivp",
-                        base / seconds if seconds == seconds else math.nan,
-                        f"{seconds * 1e3:.1f} ms at tol {tol:g}, end-state error {err:.1e} "
-                        f"(scipy {base * 1e3:.0f} ms)",
+                        base / seconds if seconds == seconds else math.nan, detail,
                         goal=">= 50x (best path)" if name.startswith("CS") else ""))
     return rows
 
