@@ -219,7 +219,7 @@ def _section_periodic_solutions(rep: _Report) -> None:
     d, deg = 1.0, 45.0
     exu = orbit_expansion("TwoBarTether", {**uniform_tether(d), "inclination": radians(deg)},
                           lambda e: {"eps1": e, "eps2": e}, order=3)
-    ap = _appendix(d, radians(deg))
+    ap = paper_appendix(d, radians(deg))
     where = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
                  A2=("theta1", 2, "cos", 3), B0=("phi1", 1, "sin", 2),
                  B1=("phi1", 1, "cos", 3), B2=("phi1", 3, "cos", 3),
@@ -273,8 +273,10 @@ def _section_periodic_solutions(rep: _Report) -> None:
             "deviations are larger and φ2 is no longer small.\n")
 
 
-def _appendix(d, i):
-    # the paper's Appendix, as in tests/test_stability_two_bar.py
+def paper_appendix(d: float, i: float) -> dict:
+    """Paper, Appendix: the coefficients A0…D2 of the uniform tether's second- and
+    third-order periodic solution (eqs. 16-19), transcribed from the paper (the published
+    formulas our computed orbit is compared with, here and in the tests)."""
     ci, si = math.cos(i), math.sin(i)
     s2, s3, ct2 = si**2, si**3, (ci / si) ** 2
     P137, P109 = 137 * d**2 + 960 * d + 1728, 109 * d**2 + 768 * d + 1728

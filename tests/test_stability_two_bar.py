@@ -10,6 +10,8 @@ import math
 import numpy as np
 import pytest
 
+from cosim.report import paper_appendix
+
 from cosim.stability import Flow, monodromy, periodic_orbit
 from cosim.tether_stability import (PROSEDS, STEP_TOLERANCE, TWO_BAR_STEP, TWO_BAR_SYMMETRY,
                                     TWO_PI, orbit_expansion, two_bar_modes, uniform_tether)
@@ -92,43 +94,7 @@ def test_proseds_third_order_constant_in_theta1(proseds_expansion):
     assert b == pytest.approx(-59.24, abs=0.01)
 
 
-def appendix(d: float, i: float) -> dict:
-    """Paper, Appendix: coefficients A0…D2 of the uniform tether's solution (16)-(19)."""
-    ci, si = math.cos(i), math.sin(i)
-    s2, s3, ct2 = si**2, si**3, (ci / si) ** 2
-    P137, P109 = 137 * d**2 + 960 * d + 1728, 109 * d**2 + 768 * d + 1728
-    a5, a11, d3 = 5 * d + 24, 11 * d + 24, d + 3
-    poly = lambda *c: sum(k * d**j for j, k in enumerate(reversed(c)))
-    return dict(
-        A0=64 / 3 * poly(1511, 13872, 41760, 41472) * d3**2 / (a5 * a11**2 * P137) * s2,
-        B0=-32 / 9 * (37 * d + 120) * d3**2 / (a5 * a11**2) * ci * si,
-        C0=64 / 9 * poly(2317, 29400, 122400, 165888) * d3**2 / (a5**2 * a11 * P137) * s2,
-        D0=-32 / 9 * d3**2 / a5**2 * ci * si,
-        A1=-32 / 27 * ci * s2 * d3**3 / (a5**2 * a11**4) * (
-            (8612 * ct2 - 12007) * d**3 - (79272 - 88992 * ct2) * d**2
-            - (179712 - 266112 * ct2) * d + 221184 * ct2 - 152064),
-        A2=32 / 9 * ci * s2 * d3**3 * poly(2227927, 39149688, 271889856, 933064704,
-                                           1581907968, 1059028992) / (P137 * a5**3 * a11**3),
-        B1=32 / 27 * s3 * d3**3 / (P137 * a5**2 * a11**4) * (
-            (3536950 + 840769 * ct2) * d**5 + (14088504 * ct2 + 61305888) * d**4
-            + (409167072 + 89586432 * ct2) * d**3 + (267604992 * ct2 + 1309754880) * d**2
-            + (364621824 * ct2 + 2005420032) * d + 167215104 * ct2 + 1170505728),
-        B2=64 / 15 * s3 * d3**3 / (P109 * P137 * a5**3 * a11**3) * poly(
-            62302171, 1436038464, 13860763824, 72461809152, 221103820800, 392932933632,
-            375819927552, 149060321280),
-        C1=-32 / 81 * ci * s2 * d3**3 / (a11**2 * a5**4) * (
-            (3356 * ct2 - 4977) * d**3 + (40608 * ct2 - 40680) * d**2
-            + (162432 * ct2 - 89856) * d + 221184 * ct2 - 41472),
-        C2=32 / 27 * ci * s2 * d3**3 * poly(6545537, 112897464, 760497984, 2494844928,
-                                            3979984896, 2460450816) / (P137 * a5**3 * a11**3),
-        D1=32 / 27 * s3 * d3**3 / (P137 * a11**2 * a5**4) * (
-            (541798 + 125629 * ct2) * d**5 + (2481576 * ct2 + 10882848) * d**4
-            + (19512576 * ct2 + 85685472) * d**3 + (329937408 + 76667904 * ct2) * d**2
-            + (619923456 + 150958080 * ct2) * d + 119439360 * ct2 + 453869568),
-        D2=64 / 405 * s3 * d3**3 / (P109 * P137 * a5**3 * a11**3) * poly(
-            3039872257, 84514957728, 989147994768, 6309146294784, 23649621995520,
-            52023154950144, 62123325456384, 31061877719040),
-    )
+appendix = paper_appendix   # the paper's formulas, transcribed once (cosim.report)
 
 
 @pytest.mark.parametrize("delta, degrees", [(1.0, 45.0), (0.4, 30.0)])
