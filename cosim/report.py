@@ -23,7 +23,8 @@ from .sweep import sweep
 from .tether_stability import (PROSEDS, PROSEDS_ROUNDED, STEP_TOLERANCE, TWO_BAR_STEP,
                                TWO_BAR_SYMMETRY,
                                TWO_PI, SpinPlaneMap, euler_of_normal, normal_of_euler,
-                               one_bar_problem, orbit_expansion, orbit_normal, sigma,
+                               inclination_parts, one_bar_problem, orbit_expansion,
+                               orbit_normal, sigma,
                                two_bar_problem, uniform_tether)
 
 __all__ = ["reproduce"]
@@ -148,17 +149,6 @@ PROSEDS_PRINTED = [
 ]
 
 
-def _separate(expansions, comp, n, kind, power, factors, scale):
-    rows, rhs = [], []
-    for deg, ex in expansions.items():
-        ci, si = math.cos(math.radians(deg)), math.sin(math.radians(deg))
-        rows.append([ci**p * si**q for p, q in factors])
-        rhs.append(ex[(comp, n, kind)][power] / scale)
-    if len(factors) == 1:
-        return [rhs[0] / rows[0][0]]
-    return list(np.linalg.solve(np.array(rows[: len(factors)]), np.array(rhs[: len(factors)])))
-
-
 def _continued_orbit(flow, current, eps, steps=5):
     """The orbit at ``eps`` by continuation from ε = 0 in ``steps`` steps (secant
     predictor, the previous half-period Jacobian as Broyden's start)."""
@@ -193,7 +183,7 @@ def _section_periodic_solutions(rep: _Report) -> None:
     rep.timings["ProSEDS ε-expansion (2 inclinations × 14 orbits)"] = time.perf_counter() - t
     rows, bad = [], []
     for label, comp, n, kind, power, factors, printed, scale in PROSEDS_PRINTED:
-        ours = _separate(ex, comp, n, kind, power, factors, scale)
+        ours = inclination_parts(ex, comp, n, kind, power, factors, scale)
         for v, p in zip(ours, printed):
             dec = max(0, len(str(p).split(".")[1]) if "." in str(p) else 0)
             cut = math.trunc(v * 10**dec + math.copysign(1e-9, v)) / 10**dec

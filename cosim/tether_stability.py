@@ -20,7 +20,7 @@ from .sweep import PeriodicOrbitProblem
 __all__ = [
     "TWO_PI", "TWO_BAR_SYMMETRY", "ONE_BAR_SYMMETRY", "PROSEDS", "PROSEDS_ROUNDED",
     "uniform_tether", "two_bar_modes", "one_bar_modes", "two_bar_problem",
-    "one_bar_problem", "sigma", "TWO_BAR_STEP", "ONE_BAR_STEP", "STEP_TOLERANCE", "orbit_fourier",
+    "one_bar_problem", "sigma", "inclination_parts", "TWO_BAR_STEP", "ONE_BAR_STEP", "STEP_TOLERANCE", "orbit_fourier",
     "orbit_expansion", "orbit_normal", "euler_of_normal", "normal_of_euler", "SpinPlaneMap",
 ]
 
@@ -151,6 +151,26 @@ def orbit_expansion(model: str, parameters: Mapping[str, float], current, *,
 
 
 # ---- spinning tether: the averaged model's one-orbit map on the sphere ---------------------
+
+def inclination_parts(expansions, comp: str, n: int, kind: str, power: int, factors,
+                      scale: float) -> list[float]:
+    """Split an ε-expansion coefficient into the paper's inclination terms.
+
+    ``expansions`` maps inclinations [deg] to :func:`orbit_expansion` results; the
+    coefficient of ``ε^power`` in harmonic ``n`` (``kind`` "cos"/"sin") of ``comp`` is
+    written as ``scale · Σ_k c_k cos^p_k i sin^q_k i`` with ``factors = [(p_k, q_k)]``.
+    Returns the ``c_k`` (one equation per inclination); with a single factor, its value
+    from each inclination separately (they agree if the form is right)."""
+    rows, rhs = [], []
+    for deg, ex in expansions.items():
+        ci, si = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        rows.append([ci**p * si**q for p, q in factors])
+        rhs.append(ex[(comp, n, kind)][power] / scale)
+    if len(factors) == 1:
+        return [b / row[0] for b, row in zip(rhs, rows)]
+    k = len(factors)
+    return list(np.linalg.solve(np.array(rows[:k]), np.array(rhs[:k])))
+
 
 def orbit_normal(inclination: float) -> np.ndarray:
     """``k_O = (0, −sin i, cos i)`` in the inertial frame (RAAN = 0, spec)."""

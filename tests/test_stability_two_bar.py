@@ -14,7 +14,8 @@ from cosim.report import paper_appendix
 
 from cosim.stability import Flow, monodromy, periodic_orbit
 from cosim.tether_stability import (PROSEDS, STEP_TOLERANCE, TWO_BAR_STEP, TWO_BAR_SYMMETRY,
-                                    TWO_PI, orbit_expansion, two_bar_modes, uniform_tether)
+                                    TWO_PI, inclination_parts, orbit_expansion, two_bar_modes,
+                                    uniform_tether)
 
 
 def truncate(value: float, decimals: int) -> float:
@@ -56,18 +57,6 @@ PROSEDS_TERMS = [
 ]
 
 
-def _separate(expansions, comp, n, kind, power, factors, scale):
-    """Solve for the printed numbers from the coefficient at two inclinations."""
-    rows, rhs = [], []
-    for deg, ex in expansions.items():
-        ci, si = math.cos(math.radians(deg)), math.sin(math.radians(deg))
-        rows.append([ci**p * si**q for p, q in factors])
-        rhs.append(ex[(comp, n, kind)][power] / scale)
-    if len(factors) == 1:
-        return [rhs[0] / rows[0][0], rhs[1] / rows[1][0]]
-    return list(np.linalg.solve(np.array(rows), np.array(rhs)))
-
-
 @pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[0]}-{t[2]}{t[1]}-eps{t[3]}")
 def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, term):
     """Paper eqs. (12)-(15): every printed coefficient of the ProSEDS perturbation solution
@@ -75,7 +64,7 @@ def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, term):
     are truncated, not rounded, and computed with the unrounded δ1 = 10/20.4,
     δ2 = 2/20.4). For single-term coefficients both inclinations must give it."""
     comp, n, kind, power, printed, scale = term
-    ours = _separate(proseds_expansion, comp, n, kind, power, [p[2] for p in printed], scale)
+    ours = inclination_parts(proseds_expansion, comp, n, kind, power, [p[2] for p in printed], scale)
     if len(printed) == 1:
         value, decimals, _ = printed[0]
         for v in ours:
@@ -89,7 +78,7 @@ def test_proseds_third_order_constant_in_theta1(proseds_expansion):
     """Eq. (12), ε³ term of θ1: [(…) s²i + 276.8 s²i − 5.92 c²i] ci. The s²i part is the
     printed 276.8; the c²i part is −59.23 (the printed "5.92" lost a digit: no value near
     −5.92 fits both inclinations)."""
-    a, b = _separate(proseds_expansion, "theta1", 0, "cos", 3, [(1, 2), (3, 0)], 1e-5)
+    a, b = inclination_parts(proseds_expansion, "theta1", 0, "cos", 3, [(1, 2), (3, 0)], 1e-5)
     assert truncate(a, 1) == 276.8
     assert b == pytest.approx(-59.24, abs=0.01)
 
