@@ -35,6 +35,7 @@ current (closed loop 1 of tests/test_controllers_closed_loop.py: peak 5.9 A vs 4
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -272,7 +273,7 @@ def _peak_current(u, inputs) -> float:
     return i0 + math.hypot(c, s)
 
 
-class SpinController:
+class SpinController(abc.ABC):
     """What every spin-axis controller shares: the plant interface and the two rates.
 
     The harmonic amplitudes ``u = (I0, I_c, I_s)`` (of ``I = I0 + I_c cos 2φ + I_s sin 2φ``)
@@ -371,8 +372,10 @@ class SpinController:
     def measured_state(self, y: Mapping[str, float]) -> np.ndarray:
         return np.array([y["kB_x"], y["kB_y"], y["kB_z"], y["spin_rate"]])
 
-    def update(self, nu: float, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        """The harmonic amplitudes ``u`` for the measured state ``x`` at true anomaly ``nu``
+        (each controller's own law: LQR, MPC)."""
 
     def slew_step(self, nu: float) -> float | None:
         """Largest change of an amplitude allowed at this update: the slew-rate limit
