@@ -41,6 +41,31 @@ static double error_norm(int n, const double *v, const double *x, const double *
     return sqrt(sum / (n > 0 ? n : 1));
 }
 
+/* Before each attempt: the step budget, the last step shortened to land on t1 (which
+ * also takes a remainder of up to 1% of h), and the smallest step. Returns ODE_OK or
+ * ODE_DISCARD with the reason in message. */
+static int begin_step(const OdeSettings *set, long *steps, double t, double t1, double *h,
+                      int *truncated, char *message, size_t message_size)
+{
+    if ((*steps)++ >= set->max_steps) {
+        snprintf(message, message_size, "more than %ld integrator steps in one call",
+                 set->max_steps);
+        return ODE_DISCARD;
+    }
+    *truncated = 0;
+    if (t + 1.01 * *h >= t1) {
+        *h = t1 - t;
+        *truncated = 1;
+    }
+    if (*h < set->h_min) {
+        snprintf(message, message_size,
+                 "step size %g below the minimum %g at t = %.17g (the solution may be "
+                 "leaving the model's domain)", *h, set->h_min, t);
+        return ODE_DISCARD;
+    }
+    return ODE_OK;
+}
+
 /* Dormand & Prince (1980) coefficients */
 static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
 static const double A21 = 1.0 / 5;
@@ -108,23 +133,11 @@ static int dopri5(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
     int last_rejected = 0;
     double h_proposal = h;
     while (t < t1) {
-        if (steps++ >= set->max_steps) {
-            snprintf(message, message_size, "more than %ld integrator steps in one call",
-                     set->max_steps);
+        const double h_natural = h;
+        int truncated;
+        if (begin_step(set, &steps, t, t1, &h, &truncated, message, message_size) != ODE_OK)
             return ODE_DISCARD;
-        }
-        int truncated = 0;
-        if (t + h >= t1 || t + 1.01 * h >= t1) {
-            h_proposal = h;
-            h = t1 - t;
-            truncated = 1;
-        }
-        if (h < set->h_min) {
-            snprintf(message, message_size,
-                     "step size %g below the minimum %g at t = %.17g (the solution may be "
-                     "leaving the model's domain)", h, set->h_min, t);
-            return ODE_DISCARD;
-        }
+        if (truncated) h_proposal = h_natural;
         /* the six stages; a stage outside the domain rejects the step */
         int stage = MODEL_OK_;
 #define STAGE(kout, tc, EXPR)                                         \
@@ -258,24 +271,11 @@ static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, do
     long steps = 0;
     int last_rejected = 0;
     while (t < t1) {
-        if (steps++ >= set->max_steps) {
-            snprintf(message, message_size, "more than %ld integrator steps in one call",
-                     set->max_steps);
-            return ODE_DISCARD;
-        }
         if (set->h_max > 0 && H > set->h_max) H = set->h_max;
-        double H_natural = H;
-        int truncated = 0;
-        if (t + 1.01 * H >= t1) {
-            H = t1 - t;
-            truncated = 1;
-        }
-        if (H < set->h_min) {
-            snprintf(message, message_size,
-                     "step size %g below the minimum %g at t = %.17g (the solution may be "
-                     "leaving the model's domain)", H, set->h_min, t);
+        const double H_natural = H;
+        int truncated;
+        if (begin_step(set, &steps, t, t1, &H, &truncated, message, message_size) != ODE_OK)
             return ODE_DISCARD;
-        }
         int accepted = 0, used = 0, failed = 0;
         for (int j = 0; j <= GBS_KMAX; j++) h_opt[j] = err[j] = 0.0;
         const int jmax = k + 1 < GBS_KMAX ? k + 1 : GBS_KMAX;
