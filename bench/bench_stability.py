@@ -11,20 +11,27 @@ import numpy as np
 
 from cosim.report import PROSEDS
 from cosim.sweep import sweep
-from cosim.tether_stability import two_bar_problem
+from cosim.tether_stability import TWO_BAR_ORDER, TWO_BAR_STEP, two_bar_problem
 
 from common import Row
 
 INCLINATIONS = (7.5, 10, 15, 20, 30, 45, 60, 75)
 
 
-def one_point(scheme: str, repeat: int = 10, step: float | None = None
+def one_point(scheme: str = "central", repeat: int = 10, adaptive: bool = False
               ) -> tuple[float, int, float]:
-    kwargs = {"step": step} if step else {}
-    problem = two_bar_problem(PROSEDS, labels=False, scheme=scheme, **kwargs)
+    """Best of ``repeat`` timings of one continuation point (ProSEDS, i = 45°, ε1 = 0.3,
+    seeded like a point inside a chain by its predecessors 0.285, 0.29 and 0.295), its
+    number of FMU runs and |det M − 1|.
+    ``adaptive``: the runs use the FMU's adaptive steps (cs_tolerance 1e-12) instead of
+    the fixed steps of the default."""
+    problem = two_bar_problem(PROSEDS, labels=False, scheme=scheme)
+    if adaptive:
+        problem.fixed_step, problem.order, problem.tolerance = None, None, 1e-12
     i45 = math.radians(45)
-    _, seed = problem({"inclination": i45, "eps1": 0.29}, None)   # warm instance + seed
-    _, seed = problem({"inclination": i45, "eps1": 0.295}, seed)
+    seed = None                                         # warm instance + seed
+    for eps in (0.285, 0.29, 0.295):
+        _, seed = problem({"inclination": i45, "eps1": eps}, seed)
     best, runs = math.inf, 0
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -43,23 +50,22 @@ def grid(n_eps: int, workers: int) -> float:
 
 
 def run(quick: bool = False) -> list[Row]:
-    central, runs_c, det_c = one_point("central")
+    central, runs_c, det_c = one_point()
     forward, runs_f, det_f = one_point("forward")
-    coarse, runs_s, det_s = one_point("central", step=math.pi / 50)
+    adaptive, runs_a, det_a = one_point(adaptive=True)
     n_eps = 16 if quick else 61
     serial = grid(n_eps, 0)
     parallel = grid(n_eps, 2)
     points = len(INCLINATIONS) * n_eps
+    default = (f"default (fixed steps pi/{math.pi / TWO_BAR_STEP:.0f}, GBS order "
+               f"{TWO_BAR_ORDER}, central differences) {central * 1e3:.1f} ms ({runs_c} runs, "
+               f"|det M - 1| {det_c:.0e})")
     return [
-        Row("one two-bar point: default (central differences, steps pi/100) vs forward "
-            "differences", central / forward,
-            f"default {central * 1e3:.1f} ms ({runs_c} runs, |det M - 1| {det_c:.0e}), "
-            f"forward {forward * 1e3:.1f} ms ({runs_f} runs, {det_f:.0e})",
-            goal="<= 10 ms per point"),
-        Row("one two-bar point: default vs central differences with steps pi/50",
-            central / coarse,
-            f"steps pi/50: {coarse * 1e3:.1f} ms ({runs_s} runs, |det M - 1| {det_s:.0e})",
-            goal="<= 10 ms per point"),
+        Row("one two-bar point: adaptive steps (cs_tolerance 1e-12) vs default",
+            adaptive / central, f"{default}; adaptive {adaptive * 1e3:.1f} ms ({runs_a} runs, "
+            f"|det M - 1| {det_a:.0e})", goal="<= 10 ms per point"),
+        Row("one two-bar point: default vs forward differences", central / forward,
+            f"forward {forward * 1e3:.1f} ms ({runs_f} runs, |det M - 1| {det_f:.0e})"),
         Row(f"Fig. 5 grid ({len(INCLINATIONS)} x {n_eps}, continuation): 1 process vs 2 "
             "workers", serial / parallel,
             f"1 process {serial:.2f} s ({serial / points * 1e3:.1f} ms/point), 2 workers "

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 @dataclass
 class Row:
-    """One line of the table: ``comparison | ratio | detail``."""
+    """One line of the table: ``comparison | ratio | detail`` (a NaN ratio: the
+    comparison could not be made, the detail says why)."""
 
     comparison: str
     ratio: float
@@ -24,7 +25,8 @@ class Row:
     goal: str = ""
 
     def markdown(self) -> str:
-        return f"| {self.comparison} | {self.ratio:.1f}x | {self.goal} | {self.detail} |"
+        ratio = "n/a" if self.ratio != self.ratio else f"{self.ratio:.1f}x"
+        return f"| {self.comparison} | {ratio} | {self.goal} | {self.detail} |"
 
 
 def best_time(fn: Callable[[], object], repeat: int = 3, number: int = 1) -> float:

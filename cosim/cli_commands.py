@@ -74,8 +74,9 @@ def _print_json(data, out: str | None) -> None:
 
 def _periodic(args, model: str, values: dict) -> int:
     from .sweep import PeriodicOrbitProblem, sweep
-    from .tether_stability import (ONE_BAR_STEP, ONE_BAR_SYMMETRY, STEP_TOLERANCE, TWO_BAR_STEP,
-                                   TWO_BAR_SYMMETRY, TWO_PI, one_bar_modes, two_bar_modes)
+    from .tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
+                                   TWO_BAR_ORDER, TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI,
+                                   one_bar_modes, two_bar_modes)
 
     two = model == "TwoBarTether"
     inputs = ("eps1", "eps2") if two else ("eps",)
@@ -87,8 +88,8 @@ def _periodic(args, model: str, values: dict) -> int:
     problem = PeriodicOrbitProblem(model, TWO_PI, params,
                                    symmetry=TWO_BAR_SYMMETRY if two else ONE_BAR_SYMMETRY,
                                    fixed_step=args.step or (TWO_BAR_STEP if two else ONE_BAR_STEP),
-                                   step_tolerance=STEP_TOLERANCE,
-                                   scheme=args.scheme, modes=modes)
+                                   order=TWO_BAR_ORDER if two else ONE_BAR_ORDER,
+                                   fd_step=FD_STEP, scheme=args.scheme, modes=modes)
     if axes:
         along = args.along or list(axes)[-1]
         from .sweep import grid_chains
@@ -194,7 +195,8 @@ def add_commands(subparsers) -> None:
     p.add_argument("--timeout", type=float, default=None, help="seconds per point")
     p.add_argument("--scheme", default="central", choices=["central", "forward"],
                    help="finite differences of the monodromy")
-    p.add_argument("--step", type=float, default=None, help="fixed internal step")
+    p.add_argument("--step", type=float, default=None,
+                   help="fixed internal step (cs_fixed_step) of the shooting runs")
     p.add_argument("--orbits", type=int, default=1, help="SpinPlaneAveraged: map over N orbits")
     p.add_argument("--starts", type=int, default=60,
                    help="SpinPlaneAveraged: Newton starting points on the sphere")

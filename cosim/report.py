@@ -20,11 +20,10 @@ import numpy as np
 
 from .stability import Flow, linearize, periodic_orbit
 from .sweep import sweep
-from .tether_stability import (PROSEDS, PROSEDS_ROUNDED, STEP_TOLERANCE, TWO_BAR_STEP,
-                               TWO_BAR_SYMMETRY,
-                               TWO_PI, SpinPlaneMap, euler_of_normal, normal_of_euler,
-                               inclination_parts, one_bar_problem, orbit_expansion,
-                               orbit_normal, sigma,
+from .tether_stability import (FD_STEP, PROSEDS, PROSEDS_ROUNDED, TWO_BAR_ORDER,
+                               TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI, SpinPlaneMap,
+                               euler_of_normal, inclination_parts, normal_of_euler,
+                               one_bar_problem, orbit_expansion, orbit_normal, sigma,
                                two_bar_problem, uniform_tether)
 
 __all__ = ["reproduce"]
@@ -149,6 +148,21 @@ PROSEDS_PRINTED = [
 ]
 
 
+def truncation_agrees(ours: float, uncertainty: float, printed: float,
+                      decimals: int) -> bool:
+    """Whether ``printed`` is ``ours`` cut (not rounded) to ``decimals`` decimals, for
+    some value within ``uncertainty`` of ours: the cut interval [printed, printed +
+    10^-d) (mirrored for negative numbers) meets [ours − u, ours + u]."""
+    q = 10.0**-decimals
+    low, high = (printed, printed + q) if printed > 0 else (printed - q, printed)
+    return ours + uncertainty >= low and ours - uncertainty < high
+
+
+def _decimals(printed: float) -> int:
+    text = str(printed)
+    return len(text.split(".")[1]) if "." in text else 0
+
+
 def _continued_orbit(flow, current, eps, steps=5):
     """The orbit at ``eps`` by continuation from ε = 0 in ``steps`` steps (secant
     predictor, the previous half-period Jacobian as Broyden's start)."""
@@ -178,21 +192,26 @@ def _section_periodic_solutions(rep: _Report) -> None:
             "ε. The s²i and c²i parts of a printed coefficient are separated with the "
             "orbits at i = 30° and 60°.\n")
     t = time.perf_counter()
-    ex = {deg: orbit_expansion("TwoBarTether", {**PROSEDS, "inclination": math.radians(deg)},
-                               lambda e: {"eps1": e}) for deg in (30, 60)}
-    rep.timings["ProSEDS ε-expansion (2 inclinations × 14 orbits)"] = time.perf_counter() - t
+    ex, check = ({deg: orbit_expansion("TwoBarTether",
+                                       {**PROSEDS, "inclination": math.radians(deg)},
+                                       lambda e: {"eps1": e}, nodes=nodes)
+                  for deg in (30, 60)} for nodes in (14, 12))
+    rep.timings["ProSEDS ε-expansion (2 inclinations × (14 + 12) orbits)"] = \
+        time.perf_counter() - t
     rows, bad = [], []
     for label, comp, n, kind, power, factors, printed, scale in PROSEDS_PRINTED:
         ours = inclination_parts(ex, comp, n, kind, power, factors, scale)
-        for v, p in zip(ours, printed):
-            dec = max(0, len(str(p).split(".")[1]) if "." in str(p) else 0)
-            cut = math.trunc(v * 10**dec + math.copysign(1e-9, v)) / 10**dec
-            ok = abs(cut - p) < 1e-9
-            rows.append([label, f"{p}", f"{v:.6g}", "yes" if ok else "**no**"])
+        other = inclination_parts(check, comp, n, kind, power, factors, scale)
+        for v, w, p in zip(ours, other, printed):
+            ok = truncation_agrees(v, abs(v - w), p, _decimals(p))
+            rows.append([label, f"{p}", f"{v:.6g} ± {abs(v - w):.1g}",
+                         "yes" if ok else "**no**"])
             if not ok:
                 bad.append((label, p, v))
     rep.add("**ProSEDS, eqs. (12)-(15)** (δ1 = 10/20.4, δ2 = 2/20.4, ε2 = 0): printed value, "
-            "ours, and whether ours *truncated* to the printed digits equals it.\n")
+            "ours (± the spread between the fits through 14 and 12 orbits: our "
+            "uncertainty), and whether ours *truncated* to the printed digits equals it "
+            "(for some value within the uncertainty).\n")
     rep.table(["term", "paper", "ours", "= printed (truncated)"], rows)
     rep.add("Findings: (i) with the unrounded ProSEDS masses every printed coefficient is "
             "our exact value cut (not rounded) to the printed digits — e.g. 11867.70 → "
@@ -237,8 +256,8 @@ def _section_periodic_solutions(rep: _Report) -> None:
                                (axes[1], [(45, e) for e in epss], "ε")):
             for deg, e in cases:
                 flow = Flow("TwoBarTether", {**params, "inclination": math.radians(deg)},
-                            current(0.0), fixed_step=TWO_BAR_STEP,
-                            step_tolerance=STEP_TOLERANCE)
+                            current(0.0), fixed_step=TWO_BAR_STEP, order=TWO_BAR_ORDER,
+                            fd_step=FD_STEP)
                 orbit = _continued_orbit(flow, current, e, steps=5 if rep.full else 3)
                 p = _horizontal_projection(flow, orbit.x0)
                 lab = f"i = {deg}°" if key == "i" else f"ε = {e}"
@@ -343,8 +362,9 @@ def _section_multipliers(rep: _Report) -> dict:
     beyond = 1.2 if rep.full else 0.9
     rep.add("## 3. Floquet multipliers of the two-bar tether (paper Figs. 5, 6, 8-10)\n")
     rep.add("Monodromy matrices by central differences of the FMU's fixed-step "
-            f"Co-Simulation runs over half an orbit (steps π/100, GBS extrapolation at "
-            f"tolerance 1e-12), at every grid point of "
+            f"Co-Simulation runs over half an orbit (fixed steps "
+            f"π/{math.pi / TWO_BAR_STEP:.0f}, GBS extrapolation of order {TWO_BAR_ORDER}), "
+            f"at every grid point of "
             f"a continuation in ε (grid: {n} values of ε up to ε sin i = 0.6, the paper's "
             f"range, and on to ε sin i = {beyond} with our exact orbits). Multipliers are "
             "named after the unforced normal mode their eigenvector continues.\n")
@@ -471,7 +491,8 @@ def _section_uniform(rep: _Report) -> None:
     t = time.perf_counter()
     results = {}
     for d in sorted({c[0] for c in cases}):
-        problem = two_bar_problem(uniform_tether(d), step=math.pi / 150)
+        # lateral frequencies up to ω2 ≈ 10.4 (δ = 0.4) against ProSEDS's 8.8: shorter steps
+        problem = two_bar_problem(uniform_tether(d), step=TWO_BAR_STEP / 1.5)
         ch = [[{"inclination": math.radians(deg), "eps1": float(e), "eps2": float(e)}
                for e in _chain_eps(0.6, n, deg)] for dd, deg in cases if dd == d]
         res = sweep(problem, ch, workers=2)

@@ -18,13 +18,12 @@ Co-Simulation (ours, or another tool's):
 Accuracy of finite differences. With adaptive steps the map ``x ↦ φ(x)`` computed by the
 integrator is only piecewise smooth (the step sequence depends on ``x``), which puts noise of
 the order of the tolerance divided by the difference step into a difference quotient.
-``Flow(fixed_step=h)`` instead makes the FMU's integrator take equal steps
-(``cs_max_step`` = the step that divides the interval; with DOPRI5 the error control is
-relaxed so that every step is the capped one; with the GBS extrapolation integrator the
-tolerance stays tight and only the order adapts): the computed map is then a smooth
-function of the start point, central differences are accurate to ``O(δ²)`` plus rounding,
-and the discretization error is measured by refining ``h`` (see ``converged_step``). This
-is the default of the tether analyses.
+``Flow(fixed_step=h)`` instead sets the FMU's ``cs_fixed_step``: every ``fmi2DoStep`` takes
+equal internal steps of at most ``h`` that divide it, with no error control (DOPRI5, or GBS
+extrapolation of a fixed order, ``cs_extrapolation_order``). The same arithmetic then runs
+for every start point, so the computed map is a smooth function of it: central differences
+are accurate to ``O(δ²)`` plus rounding, and the discretization error is measured by
+refining ``h`` (see ``converged_step``). This is the default of the tether analyses.
 """
 
 from __future__ import annotations
@@ -117,12 +116,13 @@ class Flow:
     tolerance : float
         ``cs_tolerance`` of the FMU's adaptive integrator (when ``fixed_step`` is None).
     fixed_step : float, optional
-        Cap the internal steps at the largest step of at most this size that divides the
-        interval (``cs_max_step``), with ``cs_tolerance = step_tolerance``: loose for a
-        fixed-order method (DOPRI5: every step is the capped one), tight for the
-        extrapolation integrator (GBS: every step is the capped one, at the order that
-        meets the tolerance). Either way the step sequence does not depend on the start
-        point, so the map is smooth (see the module docstring).
+        The FMU's ``cs_fixed_step``: equal internal steps of at most this size (FMU time
+        units) that divide each ``fmi2DoStep``, no error control. The step sequence then
+        does not depend on the start point, so the map is smooth (see the module
+        docstring).
+    order : int, optional
+        With ``fixed_step``: the FMU's ``cs_extrapolation_order`` (even, for FMUs that
+        integrate by GBS extrapolation; default: the FMU's own, 12 in ours).
     fd_step : float, optional
         Relative finite-difference step: start variable ``j`` is perturbed by ``fd_step``
         times its nominal value (default 1e-5 for central differences, about the cube root
@@ -133,7 +133,7 @@ class Flow:
                  inputs: Mapping[str, float] | None = None, *,
                  start: Sequence[str] | None = None, observe: Sequence[str] | None = None,
                  tolerance: float = 1e-10, fixed_step: float | None = None,
-                 step_tolerance: float = 1e-2, fd_step: float | None = None):
+                 order: int | None = None, fd_step: float | None = None):
         self.fmu = open_fmu(fmu)
         self.inst: FMUInstance = self.fmu.instantiate("CoSimulation")
         states = state_names(self.fmu)
@@ -145,7 +145,12 @@ class Flow:
         self.fd_step = fd_step
         self.tolerance = float(tolerance)
         self.fixed_step = fixed_step
-        self.step_tolerance = float(step_tolerance)
+        self.order = order
+        if order is not None and not any(v.name == "cs_extrapolation_order" for v in
+                                         self.fmu.model_description.modelVariables):
+            raise ValueError(f"order = {order}: {self.fmu.model_description.modelName} "
+                             "does not integrate by extrapolation (no "
+                             "cs_extrapolation_order)")
         self.runs = 0                    # trajectories computed (for cost accounting)
         I = self.inst
         self._c = I.component
@@ -174,16 +179,24 @@ class Flow:
             if name in self.start:
                 raise ValueError(f"{name} is a start variable of this flow")
             self._values[name] = float(value)
-        names = [k for k in self._values if k not in ("cs_tolerance", "cs_max_step")]
-        names += ["cs_tolerance", "cs_max_step"] + self.start
+        settings = self.settings()
+        names = [k for k in self._values if k not in settings] + list(settings) + self.start
         self._names = names
         self._nfix = len(names) - self.n
         self._vr = (ctypes.c_uint * len(names))(*self.inst.vr(names))
         self._vals = np.zeros(len(names))
-        self._vals[: self._nfix - 2] = [self._values[k] for k in names[: self._nfix - 2]]
-        self._vals[self._nfix - 2] = self._values.get(
-            "cs_tolerance", self.step_tolerance if self.fixed_step else self.tolerance)
-        self._vals[self._nfix - 1] = self._values.get("cs_max_step", 0.0)
+        self._vals[: self._nfix] = [self._values[k] if k in self._values else settings[k]
+                                    for k in names[: self._nfix]]
+
+    def settings(self) -> dict[str, float]:
+        """The integrator settings of every run: ``cs_tolerance``, ``cs_max_step``,
+        ``cs_fixed_step`` (and ``cs_extrapolation_order``), from ``tolerance``,
+        ``fixed_step`` and ``order`` unless set explicitly as parameters."""
+        out = {"cs_tolerance": self.tolerance, "cs_max_step": 0.0,
+               "cs_fixed_step": float(self.fixed_step or 0.0)}
+        if self.order is not None:
+            out["cs_extrapolation_order"] = float(self.order)
+        return {k: self._values.get(k, v) for k, v in out.items()}
 
     @property
     def values(self) -> dict[str, float]:
@@ -194,16 +207,9 @@ class Flow:
         return FlowError(f"{self.fmu.model_description.modelName}: {function} failed"
                          + (f": {text}" if text else ""))
 
-    def _max_step(self, span: float) -> float:
-        # equal steps that divide the interval (fixed-step mode), else the user's limit
-        if self.fixed_step and "cs_max_step" not in self._values and span > 0:
-            return span / max(1, math.ceil(span / self.fixed_step - 1e-9))
-        return self._values.get("cs_max_step", 0.0)
-
-    def _start(self, x, t0: float, span: float, mark: int) -> None:
+    def _start(self, x, t0: float, mark: int) -> None:
         c, vals = self._c, self._vals
         vals[self._nfix:] = x
-        vals[self._nfix - 1] = self._max_step(span)
         if self._reset(c) > 1 or self._setup(c, 0, 0.0, t0, 0, 0.0) > 1 or \
                 self._enter(c) > 1:
             raise self._fail("fmi2Reset/SetupExperiment/EnterInitializationMode", mark)
@@ -217,7 +223,7 @@ class Flow:
     def __call__(self, x: Sequence[float], t0: float, t1: float) -> np.ndarray:
         """``y`` after advancing from ``t0`` to ``t1`` (a new array)."""
         mark = len(self.inst.messages)
-        self._start(x, t0, t1 - t0, mark)
+        self._start(x, t0, mark)
         self.runs += 1
         if t1 > t0 and self._do_step(self._c, t0, t1 - t0, 1) != 0:
             raise self._fail(f"fmi2DoStep from {t0:g} to {t1:g}", mark)
@@ -228,13 +234,12 @@ class Flow:
     def trajectory(self, x, times: Sequence[float], names: Sequence[str] | None = None
                    ) -> np.ndarray:
         """Values of ``names`` (default: ``observe``) at ``times`` (increasing, the first
-        being the start time), by successive ``fmi2DoStep`` calls from ``x``. In
-        fixed-step mode the step is chosen for the whole span (communication points then
-        shorten a step where they fall inside one)."""
+        being the start time), by successive ``fmi2DoStep`` calls from ``x`` (in
+        fixed-step mode each call divides its interval into equal steps)."""
         times = np.asarray(times, float)
         names = list(names or self.observe)
         mark = len(self.inst.messages)
-        self._start(x, times[0], times[-1] - times[0], mark)
+        self._start(x, times[0], mark)
         read = self.inst.real_reader(names)
         out = np.empty((len(times), len(names)))
         out[0] = read()

@@ -43,12 +43,12 @@ __all__ = ["PeriodicOrbitProblem", "SweepResult", "grid_chains", "sweep"]
 _FLOWS: dict[tuple, Flow] = {}
 
 
-def _flow(model: str, fixed_step, tolerance, step_tolerance) -> Flow:
+def _flow(model: str, fixed_step, order, tolerance, fd_step) -> Flow:
     # one instantiated FMU per worker process and integrator setting, reused by every point
-    key = (model, fixed_step, tolerance, step_tolerance)
+    key = (model, fixed_step, order, tolerance, fd_step)
     if key not in _FLOWS:
-        _FLOWS[key] = Flow(model, fixed_step=fixed_step, tolerance=tolerance,
-                           step_tolerance=step_tolerance)
+        _FLOWS[key] = Flow(model, fixed_step=fixed_step, order=order, tolerance=tolerance,
+                           fd_step=fd_step)
     return _FLOWS[key]
 
 
@@ -63,8 +63,10 @@ class PeriodicOrbitProblem:
 
     A point where Newton fails is approached in halves from the chain's last point
     (``subdivisions`` levels); after ``max_failures`` failed points in a row the rest of
-    the chain is reported as failed without trying. ``modes`` = (basis, names) labels each multiplier by the unforced normal mode its
-    eigenvector continues (:func:`cosim.stability.label_modes`).
+    the chain is reported as failed without trying. ``modes`` = (basis, names) labels each
+    multiplier by the unforced normal mode its eigenvector continues
+    (:func:`cosim.stability.label_modes`). ``fixed_step``, ``order``, ``tolerance`` and
+    ``fd_step`` are those of :class:`cosim.stability.Flow`.
     """
     model: str
     period: float
@@ -72,8 +74,9 @@ class PeriodicOrbitProblem:
     symmetry: Sequence[float] | None = None
     guess: Sequence[float] | None = None
     fixed_step: float | None = None
+    order: int | None = None
     tolerance: float = 1e-10
-    step_tolerance: float = 1e-2
+    fd_step: float | None = None
     scheme: str = "central"
     newton_tol: float = 1e-11
     max_iter: int = 15
@@ -103,15 +106,15 @@ class PeriodicOrbitProblem:
         return self._solve(flow, point, seed, depth - 1)
 
     def _next_seed(self, seed, values, orbit):
-        history = ((seed or {}).get("history", []) + [(values, orbit.x0)])[-2:]
         jacobian = orbit.half_map if orbit.half_map is not None else orbit.monodromy
-        return {"history": history, "jacobian": jacobian}
+        history = ((seed or {}).get("history", []) + [(values, orbit.x0, jacobian)])[-3:]
+        return {"history": history}
 
     def __call__(self, point: Mapping[str, float], seed: dict | None):
         if seed and seed.get("failures", 0) >= self.max_failures:
             raise ConvergenceError(f"continuation lost: {seed['failures']} points in a row "
                                    "failed before this one")
-        flow = _flow(self.model, self.fixed_step, self.tolerance, self.step_tolerance)
+        flow = _flow(self.model, self.fixed_step, self.order, self.tolerance, self.fd_step)
         t = time.perf_counter()
         runs = flow.runs
         orbit, values, seed = self._solve(flow, point, seed, self.subdivisions)
@@ -131,16 +134,29 @@ class PeriodicOrbitProblem:
         return record, self._next_seed(seed, values, orbit)
 
     def _predict(self, values, seed, n):
+        """Guess and Newton Jacobian at ``values``: the chain's last (up to three) orbits
+        and shooting Jacobians extrapolated by the Lagrange polynomial through them, in
+        the coordinate along the chain's last step (quadratic: the guess is off by
+        O(Δ³) and Newton's first Jacobian by O(Δ³), so a point costs one or two Newton
+        runs before the final differences)."""
         default = np.zeros(n) if self.guess is None else np.asarray(self.guess, float)
         if not seed:
             return default, None
         hist = seed["history"]
         if len(hist) == 1:
-            return hist[-1][1], seed["jacobian"]
-        (p0, x0), (p1, x1) = hist
-        d = p1 - p0
-        s = float((values - p1) @ d / (d @ d)) if d @ d > 0 else 0.0
-        return x1 + s * (x1 - x0), seed["jacobian"]
+            return hist[-1][1], hist[-1][2]
+        d = hist[-1][0] - hist[-2][0]
+        if not d @ d > 0:
+            return hist[-1][1], hist[-1][2]
+        tau = [float((h[0] - hist[-1][0]) @ d) / float(d @ d) for h in hist]
+        target = float((values - hist[-1][0]) @ d) / float(d @ d)
+        if len(set(np.round(tau, 12))) < len(tau):   # repeated points: use the last two
+            hist, tau = hist[-2:], tau[-2:]
+        weights = [math.prod((target - tau[m]) / (tau[k] - tau[m])
+                             for m in range(len(tau)) if m != k) for k in range(len(tau))]
+        guess = sum(w * h[1] for w, h in zip(weights, hist))
+        jacobian = sum(w * h[2] for w, h in zip(weights, hist))
+        return guess, jacobian
 
 
 def _evaluate(problem: Callable, point: dict, seed):

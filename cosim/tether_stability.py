@@ -20,7 +20,8 @@ from .sweep import PeriodicOrbitProblem
 __all__ = [
     "TWO_PI", "TWO_BAR_SYMMETRY", "ONE_BAR_SYMMETRY", "PROSEDS", "PROSEDS_ROUNDED",
     "uniform_tether", "two_bar_modes", "one_bar_modes", "two_bar_problem",
-    "one_bar_problem", "sigma", "inclination_parts", "TWO_BAR_STEP", "ONE_BAR_STEP", "STEP_TOLERANCE", "orbit_fourier",
+    "one_bar_problem", "sigma", "inclination_parts", "TWO_BAR_STEP", "TWO_BAR_ORDER",
+    "ONE_BAR_STEP", "ONE_BAR_ORDER", "FD_STEP", "orbit_fourier",
     "orbit_expansion", "orbit_normal", "euler_of_normal", "normal_of_euler", "SpinPlaneMap",
 ]
 
@@ -30,14 +31,20 @@ TWO_PI = 2 * math.pi
 TWO_BAR_SYMMETRY = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
 ONE_BAR_SYMMETRY = (1.0, -1.0, 1.0, -1.0)
 
-#: internal step and tolerance of the fixed-step shooting runs. The two-bar and one-bar FMUs
-#: integrate with Gragg-Bulirsch-Stoer extrapolation: steps capped at π/100 with
-#: cs_tolerance 1e-12 are all the capped one (the order adapts), and give multipliers to
-#: ~2e-10 and det M − 1 ~ 1e-10 at the lateral frequencies ω ≈ 9
-#: (tests/test_stability_two_bar.py)
-TWO_BAR_STEP = math.pi / 100
-ONE_BAR_STEP = math.pi / 100
-STEP_TOLERANCE = 1e-12
+#: The fixed-step shooting runs (``cs_fixed_step``): the two-bar and one-bar FMUs
+#: integrate by Gragg-Bulirsch-Stoer extrapolation of a fixed order in equal steps, and the
+#: monodromy is differenced with relative step FD_STEP (about the cube root of the runs'
+#: rounding noise, ~1e-15: the differences' truncation and rounding errors balance).
+#: Two-bar (lateral frequencies ω ≈ 9): order 12 in steps of π/40 (1480 right-hand sides
+#: per half orbit); multipliers within 1.7e-9 (relative) of the variational equations and
+#: |det M − 1| ≤ 3.4e-9 at seven points of the Fig. 5 range (three of them in
+#: tests/test_stability_two_bar.py). One-bar (ω ≤ 2): order 10 in steps of π/20,
+#: multipliers within 1.1e-10.
+TWO_BAR_STEP = math.pi / 40
+TWO_BAR_ORDER = 12
+ONE_BAR_STEP = math.pi / 20
+ONE_BAR_ORDER = 10
+FD_STEP = 3e-5
 
 #: ProSEDS (paper, Fig. 3): L1 = 5 km conductive (10 kg), L2 = 10 km inert (2 kg),
 #: m_B = 20.4 kg; ε2 = 0. The unrounded mass ratios give the paper's ω* values.
@@ -84,13 +91,14 @@ def two_bar_problem(parameters: Mapping[str, float], *, step: float = TWO_BAR_ST
     modes = two_bar_modes(parameters) if labels else None
     return PeriodicOrbitProblem("TwoBarTether", TWO_PI, dict(parameters),
                                 symmetry=TWO_BAR_SYMMETRY, fixed_step=step,
-                                step_tolerance=STEP_TOLERANCE, scheme=scheme, modes=modes)
+                                order=TWO_BAR_ORDER, fd_step=FD_STEP, scheme=scheme,
+                                modes=modes)
 
 
 def one_bar_problem(*, step: float = ONE_BAR_STEP, scheme: str = "central"
                     ) -> PeriodicOrbitProblem:
     return PeriodicOrbitProblem("OneBarTether", TWO_PI, {}, symmetry=ONE_BAR_SYMMETRY,
-                                fixed_step=step, step_tolerance=STEP_TOLERANCE,
+                                fixed_step=step, order=ONE_BAR_ORDER, fd_step=FD_STEP,
                                 scheme=scheme, modes=one_bar_modes())
 
 
@@ -119,7 +127,7 @@ def orbit_fourier(flow: Flow, x0, names, harmonics: int = 5, samples: int = 64,
 def orbit_expansion(model: str, parameters: Mapping[str, float], current, *,
                     symmetry=TWO_BAR_SYMMETRY, names=("theta1", "phi1", "theta2", "phi2"),
                     order: int = 5, harmonics: int = 5, eps_max: float = 0.2,
-                    nodes: int = 14, step: float = math.pi / 200) -> dict:
+                    nodes: int = 14, step: float = math.pi / 80) -> dict:
     """The ε-expansion of the exact periodic orbit: ``{(name, n, cos|sin): [a_0, …,
     a_order]}`` with each Fourier coefficient ``= Σ_k a_k ε^k``.
 
@@ -128,8 +136,7 @@ def orbit_expansion(model: str, parameters: Mapping[str, float], current, *,
     from ε = 0, and each Fourier coefficient is fitted by a polynomial of degree
     ``nodes − 1`` (exact interpolation: the error is that of the orbits, ~1e-12, divided by
     ``eps_max^k``, plus the series' tail beyond degree ``nodes − 1``)."""
-    flow = Flow(model, parameters, current(0.0), fixed_step=step,
-                step_tolerance=STEP_TOLERANCE)
+    flow = Flow(model, parameters, current(0.0), fixed_step=step, order=TWO_BAR_ORDER)
     try:
         eps = eps_max * np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
         coeffs = []

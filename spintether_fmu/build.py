@@ -26,8 +26,11 @@ __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "
            "COMPILE_FLAGS", "fmi_headers_dir", "common_dir"]
 
 #: Flags every FMU is compiled with (warnings are errors: the sources must stay clean).
-COMPILE_FLAGS = ["-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
-                 "-Wall", "-Wextra", "-Werror", "-Wpedantic"]
+#: -fno-math-errno: the models never read errno (a domain error is caught as a non-finite
+#: value), and without errno sin/cos are pure, so repeated calls are shared and sin, cos
+#: of one angle become one sincos call.
+COMPILE_FLAGS = ["-std=c11", "-O2", "-fno-math-errno", "-fPIC", "-shared",
+                 "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wpedantic"]
 _BUILD_FORMAT = "3"   # bump when the build itself changes what it produces
 
 
@@ -72,6 +75,7 @@ def source_digest(decl: ModelDeclaration, src_root: Path) -> str:
     """SHA-256 over the declaration, the C sources and the build format."""
     h = hashlib.sha256()
     h.update(_BUILD_FORMAT.encode())
+    h.update(" ".join(COMPILE_FLAGS).encode())
     from . import codegen, declaration
 
     for path in [decl.folder / "variables.toml", *_source_files(decl, src_root),

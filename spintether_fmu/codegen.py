@@ -26,7 +26,7 @@ LOG_CATEGORIES = [
     ("logIntegrator", "Co-Simulation integrator statistics per step"),
 ]
 
-_CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS", "rosenbrock": "ODE_ROSENBROCK"}
+_CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS"}
 _CAUSALITY_C = {"parameter": "CAUS_PARAMETER", "calculatedParameter": "CAUS_CALCULATED",
                 "input": "CAUS_INPUT", "output": "CAUS_OUTPUT", "local": "CAUS_LOCAL"}
 _KIND_C = {"parameter": "KIND_PARAMETER", "calculated_parameter": "KIND_CALCULATED",
@@ -58,6 +58,7 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         f"#define N_STATES {len(decl.states)}",
         f"#define N_EVENT_INDICATORS {decl.n_event_indicators}",
         f"#define CS_METHOD {_CS_METHOD[decl.cs_integrator]}",
+        f"#define CS_EXTRAPOLATION {int(decl.cs_integrator == 'gbs')}",
         f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}",
         "",
         "enum {",

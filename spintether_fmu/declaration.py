@@ -39,6 +39,21 @@ _COMMON_PARAMETERS = [
     dict(name="cs_max_step", start=0.0, unit="1", min=0.0,
          description="Co-Simulation only: largest internal step in FMU time units "
                      "(0: no limit)"),
+    dict(name="cs_fixed_step", start=0.0, unit="1", min=0.0,
+         description="Co-Simulation only: > 0 makes each fmi2DoStep take equal internal "
+                     "steps of at most this size (FMU time units) that divide the "
+                     "communication step, with no error control (cs_tolerance and "
+                     "cs_max_step unused): the result is then a smooth function of the "
+                     "start state and the parameters, for finite-difference sensitivities; "
+                     "0: adaptive steps"),
+]
+
+#: Appended to models integrated by extrapolation (cs_integrator = "gbs").
+_EXTRAPOLATION_PARAMETERS = [
+    dict(name="cs_extrapolation_order", start=12.0, unit="1", min=2.0, max=18.0,
+         description="Co-Simulation only, with cs_fixed_step > 0: order of the "
+                     "Gragg-Bulirsch-Stoer extrapolation (an even integer 2k: k columns, "
+                     "1 + k^2 right-hand-side evaluations per step)"),
 ]
 
 
@@ -222,12 +237,13 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         default_experiment=experiment,
         test_stop_time=model.get("test_stop_time"),
         test_parameters=dict(model.get("test_parameters", {})))
-    if decl.cs_integrator not in ("dopri5", "gbs", "rosenbrock"):
-        raise DeclarationError(f"{path}: cs_integrator must be 'dopri5', 'gbs' or "
-                               "'rosenbrock'")
+    if decl.cs_integrator not in ("dopri5", "gbs"):
+        raise DeclarationError(f"{path}: cs_integrator must be 'dopri5' or 'gbs'")
 
     entries: dict[str, list[dict]] = {k: list(data.get(k, [])) for k in _KINDS}
     entries["parameter"] += _COMMON_PARAMETERS
+    if decl.cs_integrator == "gbs":
+        entries["parameter"] += _EXTRAPOLATION_PARAMETERS
     vr = 0
     variables: list[Variable] = []
     for kind in ("parameter", "calculated_parameter", "input", "state"):

@@ -12,8 +12,8 @@ import pytest
 
 from cosim.stability import (Flow, equilibrium, linearize, monodromy, periodic_orbit,
                              poincare_map)
-from cosim.tether_stability import (ONE_BAR_STEP, ONE_BAR_SYMMETRY, STEP_TOLERANCE, TWO_PI,
-                                    sigma)
+from cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
+                                    TWO_PI, sigma)
 
 
 def ref8(i):
@@ -22,7 +22,7 @@ def ref8(i):
 
 def one_bar_orbit(eps, degrees, step=ONE_BAR_STEP, symmetry=ONE_BAR_SYMMETRY):
     flow = Flow("OneBarTether", {"inclination": math.radians(degrees)}, {"eps": eps},
-                fixed_step=step, step_tolerance=STEP_TOLERANCE)
+                fixed_step=step, order=ONE_BAR_ORDER, fd_step=FD_STEP)
     guess = [-eps / 3 * math.cos(math.radians(degrees)), 0, 0, 0]   # first order: θ = −(ε/3) ci
     return periodic_orbit(flow, TWO_PI, guess, symmetry=symmetry)
 
@@ -96,7 +96,7 @@ def test_stroboscopic_map_fixed_point_is_the_periodic_orbit():
     map from it stays there."""
     pmap = poincare_map("OneBarTether", TWO_PI, parameters={"inclination": 0.6},
                         inputs={"eps": 0.2}, fixed_step=ONE_BAR_STEP,
-                        step_tolerance=STEP_TOLERANCE)
+                        order=ONE_BAR_ORDER)
     fp = pmap.fixed_point([-0.05, 0, 0, 0])
     assert np.max(np.abs(pmap(fp.x) - fp.x)) < 1e-10
     assert np.max(np.abs(pmap.iterate(fp.x, 3)[-1] - fp.x)) < 1e-9

@@ -258,6 +258,9 @@ static int value_in_range(int vr, double x)
     if (!isfinite(x)) return 0;
     if (x < vi->min || ((vi->flags & VAR_MIN_EXCLUSIVE) && x == vi->min)) return 0;
     if (x > vi->max || ((vi->flags & VAR_MAX_EXCLUSIVE) && x == vi->max)) return 0;
+#if CS_EXTRAPOLATION
+    if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;  /* 2k */
+#endif
     return 1;
 }
 
@@ -276,8 +279,13 @@ static fmi2Status reject_value(Instance *inst, const char *function, int vr, dou
 {
     char range[80];
     range_text(vr, range, sizeof range);
-    return fail_call(inst, "%s: %s = %.17g is invalid: it must be finite and in %s %s",
-                     function, VAR_INFO[vr].name, x, range, VAR_INFO[vr].unit);
+#if CS_EXTRAPOLATION
+    const char *kind = vr == VR_cs_extrapolation_order ? "an even integer" : "finite";
+#else
+    const char *kind = "finite";
+#endif
+    return fail_call(inst, "%s: %s = %.17g is invalid: it must be %s and in %s %s",
+                     function, VAR_INFO[vr].name, x, kind, range, VAR_INFO[vr].unit);
 }
 
 static void set_start_values(Instance *inst)
@@ -306,24 +314,8 @@ static int cs_rhs(void *context, double t, const double *x, double *dxdt)
     return MODEL_OK;
 }
 
-/* Exact Jacobian of the derivatives by complex step, column by column. */
+/* Directional derivatives by complex step (exact to rounding). */
 static const double COMPLEX_STEP = 1e-30;
-
-static int cs_jacobian(void *context, double t, const double *x, double *jac)
-{
-    Instance *inst = (Instance *)context;
-    for (int i = 0; i < N_STATES; i++) inst->s.v[STATE_VR[i]] = x[i];
-    for (int j = 0; j < N_STATES; j++) {
-        for (int k = 0; k < N_VARS; k++) inst->cv[k] = inst->s.v[k];
-        inst->cv[STATE_VR[j]] += COMPLEX_STEP * I;
-        inst->diag.status = MODEL_OK;
-        const int status = derivatives_cplx(t, inst->cv, &inst->diag);
-        if (status != MODEL_OK) return status;
-        for (int i = 0; i < N_STATES; i++)
-            jac[i * N_STATES + j] = cimag(inst->cv[DERIVATIVE_VR[i]]) / COMPLEX_STEP;
-    }
-    return MODEL_OK;
-}
 
 /* ---- instantiation ---------------------------------------------------------------------- */
 
@@ -1083,14 +1075,21 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return FAIL(inst, "fmi2DoStep: step to t = %.17g passes stopTime = %.17g", t1,
                     inst->stop_time);
 
-    OdeSystem sys = {N_STATES, cs_rhs, cs_jacobian, inst, NOMINAL};
+    OdeSystem sys = {N_STATES, cs_rhs, inst, NOMINAL};
     OdeSettings set;
     set.method = CS_METHOD;
     set.rtol = inst->s.v[VR_cs_tolerance];
     set.h_max = inst->s.v[VR_cs_max_step];
+    set.h_fixed = inst->s.v[VR_cs_fixed_step];
+#if CS_EXTRAPOLATION
+    set.columns = (int)(0.5 * inst->s.v[VR_cs_extrapolation_order]);
+#else
+    set.columns = 0;
+#endif
     set.h_min = 1e-14 * fmax(1.0, fabs(t1));
     set.max_steps = 1000000L;     /* bounds the work of one call (seconds, not hours) */
-    if (set.h_max > 0 && communicationStepSize / set.h_max > (double)set.max_steps) {
+    if (!(set.h_fixed > 0) && set.h_max > 0 &&
+        communicationStepSize / set.h_max > (double)set.max_steps) {
         inst->s.machine = S_STEP_FAILED;
         log_message(inst, fmi2Discard, LOG_DISCARD, "fmi2DoStep: a step of %g with cs_max_step"
                     " = %g needs more than %ld internal steps: use smaller communication steps"

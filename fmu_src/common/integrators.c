@@ -1,6 +1,6 @@
 /* Co-Simulation integrators: Dormand-Prince 5(4) with Hairer's PI step-size control, and
  * Gragg-Bulirsch-Stoer extrapolation with order control (high order for smooth, non-stiff
- * problems at tight tolerances); the stiff Rosenbrock method lives in rosenbrock.c. */
+ * problems at tight tolerances); either one also with fixed steps and no error control. */
 
 #include <math.h>
 #include <stdio.h>
@@ -10,21 +10,14 @@
 
 enum { MODEL_OK_ = 0, MODEL_DISCARD_ = 1, MODEL_ERROR_ = 2 };   /* as in model_api.h */
 
-#define GBS_KMAX 9       /* most rows (columns) of the extrapolation tableau */
-
-/* Provided by rosenbrock.c when a model is built with it. */
-int ode_rosenbrock_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
-                             double t0, double t1, double *x, double *work, double *t_reached,
-                             char *message, size_t message_size) __attribute__((weak));
+#define GBS_KMAX ODE_GBS_MAX_COLUMNS     /* most rows (columns) of the tableau */
 
 size_t ode_work_size(int n)
 {
     const size_t nn = (size_t)(n > 0 ? n : 1);
     const size_t dopri = 10 * nn;
     const size_t extrapolation = (GBS_KMAX + 6) * nn;
-    const size_t rosenbrock = 2 * nn * nn + 16 * nn;
-    size_t size = dopri > rosenbrock ? dopri : rosenbrock;
-    return size > extrapolation ? size : extrapolation;
+    return dopri > extrapolation ? dopri : extrapolation;
 }
 
 /* RMS norm of v_i / (rtol (max(|x_i|, |y_i|) + scale_i)) */
@@ -102,13 +95,44 @@ static int initial_step(const OdeSystem *sys, const OdeSettings *set, double t0,
     return MODEL_OK_;
 }
 
+/* One Dormand-Prince step of size h from (t, x) with k1 = f(t, x) in work (layout of
+ * dopri5()): the stages k2..k6, the 5th-order solution y and k7 = f(t + h, y). Returns the
+ * model status of the first stage that failed (MODEL_OK_ if none). */
+static int dopri5_step(const OdeSystem *sys, OdeStats *stats, double t, double h,
+                       const double *x, double *work)
+{
+    const int n = sys->n;
+    const double *k1 = work;
+    double *k2 = work + n, *k3 = k2 + n, *k4 = k3 + n, *k5 = k4 + n, *k6 = k5 + n,
+           *k7 = k6 + n, *y = k7 + n, *xs = y + 2 * n;
+    int stage = MODEL_OK_;
+#define STAGE(kout, tc, EXPR)                                         \
+    if (stage == MODEL_OK_) {                                         \
+        for (int i = 0; i < n; i++) xs[i] = x[i] + h * (EXPR);        \
+        stage = sys->rhs(sys->context, t + (tc) * h, xs, kout);       \
+        stats->n_rhs++;                                               \
+    }
+    STAGE(k2, C2, A21 * k1[i])
+    STAGE(k3, C3, A31 * k1[i] + A32 * k2[i])
+    STAGE(k4, C4, A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+    STAGE(k5, C5, A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+    STAGE(k6, 1.0, A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
+#undef STAGE
+    if (stage != MODEL_OK_) return stage;
+    for (int i = 0; i < n; i++)
+        y[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+    stage = sys->rhs(sys->context, t + h, y, k7);
+    stats->n_rhs++;
+    return stage;
+}
+
 static int dopri5(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                   double t1, double *x, double *work, double *t_reached, char *message,
                   size_t message_size)
 {
     const int n = sys->n;
     double *k1 = work, *k2 = k1 + n, *k3 = k2 + n, *k4 = k3 + n, *k5 = k4 + n, *k6 = k5 + n,
-           *k7 = k6 + n, *y = k7 + n, *err = y + n, *xs = err + n;
+           *k7 = k6 + n, *y = k7 + n, *err = y + n;
     double t = t0;
     *t_reached = t0;
     int st = sys->rhs(sys->context, t, x, k1);
@@ -139,26 +163,7 @@ static int dopri5(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
             return ODE_DISCARD;
         if (truncated) h_proposal = h_natural;
         /* the six stages; a stage outside the domain rejects the step */
-        int stage = MODEL_OK_;
-#define STAGE(kout, tc, EXPR)                                         \
-        if (stage == MODEL_OK_) {                                     \
-            for (int i = 0; i < n; i++) xs[i] = x[i] + h * (EXPR);    \
-            stage = sys->rhs(sys->context, t + (tc) * h, xs, kout);   \
-            stats->n_rhs++;                                           \
-        }
-        STAGE(k2, C2, A21 * k1[i])
-        STAGE(k3, C3, A31 * k1[i] + A32 * k2[i])
-        STAGE(k4, C4, A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        STAGE(k5, C5, A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        STAGE(k6, 1.0, A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-#undef STAGE
-        if (stage == MODEL_OK_) {
-            for (int i = 0; i < n; i++)
-                y[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] +
-                                   A76 * k6[i]);
-            stage = sys->rhs(sys->context, t + h, y, k7);
-            stats->n_rhs++;
-        }
+        const int stage = dopri5_step(sys, stats, t, h, x, work);
         if (stage == MODEL_ERROR_) {
             snprintf(message, message_size, "the right-hand side failed at t = %.17g", t);
             return ODE_ERROR;
@@ -235,6 +240,24 @@ static int gbs_row(const OdeSystem *sys, OdeStats *stats, double t, double H, in
     return MODEL_OK_;
 }
 
+/* Row j of the tableau from y = T_j1 (midpoint rule, n_j = nseq[j] substeps):
+ * T_j,c+1 = T_jc + (T_jc - T_j-1,c) / ((n_j / n_j-c)^2 - 1). T[c-1] holds T_j-1,c on entry
+ * and T_jc on exit; y and T[j-1] receive T_jj. */
+static void gbs_extrapolate(int n, int j, const int *nseq, double *T, double *y)
+{
+    for (int c = 1; c < j; c++) {
+        const double r = (double)nseq[j] / (double)nseq[j - c];
+        const double factor = 1.0 / (r * r - 1.0);
+        double *prev = T + (c - 1) * n;
+        for (int i = 0; i < n; i++) {
+            const double d = (y[i] - prev[i]) * factor;
+            prev[i] = y[i];
+            y[i] += d;
+        }
+    }
+    memcpy(T + (j - 1) * n, y, sizeof(double) * (size_t)n);
+}
+
 static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                double t1, double *x, double *work, double *t_reached, char *message,
                size_t message_size)
@@ -280,27 +303,15 @@ static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, do
         for (int j = 0; j <= GBS_KMAX; j++) h_opt[j] = err[j] = 0.0;
         const int jmax = k + 1 < GBS_KMAX ? k + 1 : GBS_KMAX;
         for (int j = 1; j <= jmax && !accepted; j++) {
-            /* row j of the tableau: y = T_j1 from the midpoint rule, then
-             * T_j,c+1 = T_jc + (T_jc - T_j-1,c) / ((n_j / n_j-c)^2 - 1); T[c-1] holds
-             * T_j-1,c on entry and T_jc on exit, T[j-1] receives T_jj */
+            /* row j of the tableau: y = T_j1 from the midpoint rule, then T_jj */
             st = gbs_row(sys, stats, t, H, nseq[j], x, f0, y, zp, zc, fz);
             if (st == MODEL_ERROR_) {
                 snprintf(message, message_size, "the right-hand side failed at t = %.17g", t);
                 return ODE_ERROR;
             }
             if (st != MODEL_OK_) { failed = 1; break; }
-            for (int c = 1; c < j; c++) {
-                const double r = (double)nseq[j] / (double)nseq[j - c];
-                const double factor = 1.0 / (r * r - 1.0);
-                double *prev = T + (c - 1) * n;
-                for (int i = 0; i < n; i++) {
-                    const double d = (y[i] - prev[i]) * factor;
-                    prev[i] = y[i];
-                    y[i] += d;
-                }
-            }
+            gbs_extrapolate(n, j, nseq, T, y);
             double *diag = T + (j - 1) * n;
-            memcpy(diag, y, sizeof(double) * (size_t)n);
             if (j >= 2) {
                 const double *below = T + (j - 2) * n;       /* T_j,j-1 */
                 for (int i = 0; i < n; i++) zp[i] = diag[i] - below[i];
@@ -351,20 +362,94 @@ static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, do
     return ODE_OK;
 }
 
+/* ---- fixed steps ----------------------------------------------------------------------
+ * Equal steps H = (t1 - t0) / N, N = ceil((t1 - t0) / h_fixed), no error control: the same
+ * arithmetic for every start point, so the result is a smooth function of it (the
+ * differences of nearby runs are not polluted by step-size decisions). DOPRI5: its
+ * 5th-order solution; GBS: the extrapolated value T_kk of `columns` columns (order 2k,
+ * 1 + k^2 right-hand sides per step). */
+
+static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                       double t0, double t1, double *x, double *work, double *t_reached,
+                       char *message, size_t message_size)
+{
+    const int n = sys->n, gbs_method = set->method == ODE_GBS, k = set->columns;
+    if (gbs_method && (k < 1 || k > GBS_KMAX)) {
+        snprintf(message, message_size, "%d extrapolation columns: fixed-step GBS takes 1 to "
+                 "%d", k, GBS_KMAX);
+        return ODE_ERROR;
+    }
+    const double count = ceil((t1 - t0) / set->h_fixed * (1.0 - 1e-12));
+    if (!(count <= (double)set->max_steps)) {
+        snprintf(message, message_size, "fixed steps of %g need more than %ld steps in one "
+                 "call", set->h_fixed, set->max_steps);
+        return ODE_DISCARD;
+    }
+    const long steps = count < 1.0 ? 1 : (long)count;
+    const double H = (t1 - t0) / (double)steps;
+    double *T = work, *f0 = T + GBS_KMAX * n, *zp = f0 + n, *zc = zp + n, *fz = zc + n,
+           *y = fz + n;
+    int nseq[GBS_KMAX + 1];
+    for (int j = 1; j <= GBS_KMAX; j++) nseq[j] = 2 * j;
+    if (!gbs_method) {                      /* dopri5_step's layout: k1 at 0, y at 7n */
+        f0 = work;
+        y = work + 7 * n;
+    }
+    *t_reached = t0;
+    int st = sys->rhs(sys->context, t0, x, f0);
+    stats->n_rhs++;
+    for (long s = 0; s < steps && st == MODEL_OK_; s++) {
+        const double t = t0 + (double)s * H, t_next = s + 1 == steps ? t1 : t + H;
+        if (gbs_method) {
+            for (int j = 1; j <= k && st == MODEL_OK_; j++) {
+                st = gbs_row(sys, stats, t, H, nseq[j], x, f0, y, zp, zc, fz);
+                if (st == MODEL_OK_) gbs_extrapolate(n, j, nseq, T, y);
+            }
+        } else {
+            st = dopri5_step(sys, stats, t, H, x, work);
+        }
+        if (st != MODEL_OK_) break;
+        for (int i = 0; i < n; i++) {
+            if (!isfinite(y[i])) {
+                snprintf(message, message_size, "fixed step %g from t = %.17g: the state is "
+                         "not finite (the step is too large for the motion)", H, t);
+                return ODE_DISCARD;
+            }
+        }
+        memcpy(x, y, sizeof(double) * (size_t)n);
+        if (gbs_method) {
+            if (s + 1 < steps) {
+                st = sys->rhs(sys->context, t_next, x, f0);
+                stats->n_rhs++;
+            }
+        } else {
+            memcpy(f0, work + 6 * n, sizeof(double) * (size_t)n);   /* k7: first same as last */
+        }
+        stats->n_steps++;
+        *t_reached = t_next;
+    }
+    if (st == MODEL_ERROR_) {
+        snprintf(message, message_size, "the right-hand side failed after t = %.17g",
+                 *t_reached);
+        return ODE_ERROR;
+    }
+    if (st != MODEL_OK_) {
+        snprintf(message, message_size, "with fixed steps of %g the model refused a point "
+                 "after t = %.17g (a fixed step cannot be shortened; adaptive steps can)", H,
+                 *t_reached);
+        return ODE_DISCARD;
+    }
+    return ODE_OK;
+}
+
 int ode_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                   double t1, double *x, double *work, double *t_reached, char *message,
                   size_t message_size)
 {
     if (message_size > 0) message[0] = '\0';
-    if (set->method == ODE_ROSENBROCK) {
-        if (!ode_rosenbrock_integrate) {
-            snprintf(message, message_size, "the Rosenbrock integrator is not built in");
-            *t_reached = t0;
-            return ODE_ERROR;
-        }
-        return ode_rosenbrock_integrate(sys, set, stats, t0, t1, x, work, t_reached, message,
-                                        message_size);
-    }
+    if (set->h_fixed > 0)
+        return fixed_steps(sys, set, stats, t0, t1, x, work, t_reached, message,
+                           message_size);
     if (set->method == ODE_GBS)
         return gbs(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
     return dopri5(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);

@@ -1,4 +1,6 @@
-/* Co-Simulation integrators: adaptive, with local error control, on a plain ODE x' = f(t, x). */
+/* Co-Simulation integrators on a plain ODE x' = f(t, x): adaptive, with local error control,
+ * or with fixed steps (no error control: the result is a smooth function of the start point
+ * and the parameters, for finite-difference sensitivities). */
 #ifndef SPINTETHER_INTEGRATORS_H
 #define SPINTETHER_INTEGRATORS_H
 
@@ -7,15 +9,12 @@
 /* Right-hand side; returns MODEL_OK, MODEL_DISCARD (outside the model's domain: the
  * integrator retries with a smaller step) or MODEL_ERROR. */
 typedef int (*OdeRhs)(void *context, double t, const double *x, double *dxdt);
-/* Jacobian d f / d x, row-major n x n (for implicit methods). */
-typedef int (*OdeJacobian)(void *context, double t, const double *x, double *jac);
 
-typedef enum { ODE_DOPRI5 = 0, ODE_ROSENBROCK = 1, ODE_GBS = 2 } OdeMethod;
+typedef enum { ODE_DOPRI5 = 0, ODE_GBS = 2 } OdeMethod;
 
 typedef struct OdeSystem {
     int n;
     OdeRhs rhs;
-    OdeJacobian jacobian;      /* may be NULL for explicit methods */
     void *context;
     const double *scale;       /* per-state error scale (the states' nominals) */
 } OdeSystem;
@@ -25,7 +24,7 @@ typedef struct OdeSystem {
 typedef struct OdeStats {
     double h;                  /* step size to try next (0: choose one) */
     int order;                 /* extrapolation column to try next (GBS; 0: choose) */
-    long n_steps, n_rejected, n_rhs, n_jacobian;
+    long n_steps, n_rejected, n_rhs;
 } OdeStats;
 
 typedef struct OdeSettings {
@@ -34,7 +33,12 @@ typedef struct OdeSettings {
     double h_max;              /* 0: no limit */
     double h_min;              /* below this the step fails */
     long max_steps;            /* per call */
+    double h_fixed;            /* > 0: equal steps of at most h_fixed that divide [t0, t1],
+                                  no error control (rtol, h_max unused) */
+    int columns;               /* GBS with fixed steps: extrapolation columns (order 2k) */
 } OdeSettings;
+
+enum { ODE_GBS_MAX_COLUMNS = 9 };
 
 enum { ODE_OK = 0, ODE_DISCARD = 1, ODE_ERROR = 2 };
 

@@ -40,8 +40,8 @@ static int two_bar_point(double time, const real_t *v, TwoBarPoint *p, ModelDiag
     p->S_nu = sin((real_t)time);
     p->C_nu = cos((real_t)time);
     /* current modulated at twice the orbital frequency (paper: plasma density) */
-    const real_t modulation = 1.0 + v[VR_current_modulation]
-        * cos(2.0 * (time - v[VR_current_modulation_peak]));
+    const real_t modulation = v[VR_current_modulation] == 0.0 ? 1.0 : 1.0
+        + v[VR_current_modulation] * cos(2.0 * (time - v[VR_current_modulation_peak]));
     p->eps1 = v[VR_eps1] * modulation;
     p->eps2 = v[VR_eps2] * modulation;
     return MODEL_OK;

@@ -443,14 +443,17 @@ static double value_for(unsigned vr)
     if (vr >= N_VARS) return normal();
     const VarInfo *vi = &VAR_INFO[vr];
     const unsigned r = rnd(100);
-    if (vr == VR_cs_max_step) {
-        /* a tiny positive limit is refused at once; a merely small one would only make
+    if (vr == VR_cs_max_step || vr == VR_cs_fixed_step) {
+        /* a tiny positive step is refused at once; a merely small one would only make
          * the fuzzer slow (a million internal steps per call) */
         if (r < 40) return 0.0;
         if (r < 80) return g_step * pow(10.0, -1.0 + 2.0 * unif());
         if (r < 90) return 1e-10 * g_step * unif();
         return hostile_double();
     }
+#if CS_EXTRAPOLATION
+    if (vr == VR_cs_extrapolation_order && r < 60) return 2.0 * (double)(1 + rnd(9));
+#endif
     if (r < 55) return plausible(vr);
     if (r < 67) return vi->start;
     if (r < 74) return chance(50) ? vi->min : vi->max;
@@ -464,6 +467,9 @@ static int in_declared_range(unsigned vr, double x)
     if (!isfinite(x)) return 0;
     if (x < vi->min || ((vi->flags & VAR_MIN_EXCLUSIVE) && x == vi->min)) return 0;
     if (x > vi->max || ((vi->flags & VAR_MAX_EXCLUSIVE) && x == vi->max)) return 0;
+#if CS_EXTRAPOLATION
+    if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;   /* 2k */
+#endif
     return 1;
 }
 
