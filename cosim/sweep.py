@@ -57,9 +57,9 @@ class PeriodicOrbitProblem:
     """The periodic orbit and Floquet multipliers of ``model`` at a grid point.
 
     A grid point is a dict of parameter and input values (added to ``parameters``). With
-    continuation the guess is the secant extrapolation of the chain's last two orbits and
-    Newton starts from the neighbour's shooting Jacobian (Broyden updates), so most points
-    cost a few runs plus the final finite differences.
+    continuation the guess and Newton's first Jacobian are extrapolated from the chain's
+    last three orbits and shooting Jacobians (quadratic; Broyden updates after it), so a
+    point inside a chain costs one or two Newton runs plus the final finite differences.
 
     A point where Newton fails is approached in halves from the chain's last point
     (``subdivisions`` levels); after ``max_failures`` failed points in a row the rest of

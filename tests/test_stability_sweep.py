@@ -73,10 +73,9 @@ def test_a_bad_point_is_reported_and_the_sweep_continues(how, status):
 
 
 def test_continuation_gives_the_same_multipliers_as_independent_points():
-    """Along an ε chain (ProSEDS, i = 30°) continuation (secant predictor, Broyden updates
-    of the neighbour's Jacobian) reproduces the multipliers of independent solves from
-    zero (to 1e-8, the accuracy of the difference monodromy), with fewer Co-Simulation
-    runs."""
+    """Along an ε chain (ProSEDS, i = 30°) continuation (extrapolated guess and Jacobian,
+    Broyden updates) reproduces the multipliers of independent solves from zero (to 1e-8,
+    the accuracy of the difference monodromy), with fewer Co-Simulation runs."""
     problem = two_bar_problem(PROSEDS, labels=False)
     points = [{"inclination": math.radians(30), "eps1": e} for e in (0.0, 0.3, 0.6, 0.9)]
     chained = sweep(problem, [points], workers=0)
@@ -85,6 +84,22 @@ def test_continuation_gives_the_same_multipliers_as_independent_points():
         assert a["status"] == b["status"] == "ok"
         assert np.max(np.abs(a["multipliers"] - b["multipliers"])) < 1e-8
     assert sum(chained.values("runs")[1:]) < sum(alone.values("runs")[1:])
+
+
+@pytest.mark.parametrize("step, newton_steps", [(0.01, 1), (0.05, 2)])
+def test_quadratic_continuation_needs_few_newton_steps_inside_a_chain(step, newton_steps):
+    """PeriodicOrbitProblem extrapolates guess and shooting Jacobian through the chain's
+    last three points: on a uniform ε chain (ProSEDS, i = 45°) every point from the fourth
+    on converges to 1e-11 in one Newton step at Δε = 0.01 and in two at Δε = 0.05, i.e.
+    2 or 3 runs before the 16 of the final central differences (the secant predictor it
+    replaced took 3 steps at Δε = 0.005)."""
+    problem = two_bar_problem(PROSEDS, labels=False)
+    chain = [{"inclination": math.radians(45), "eps1": step * k} for k in range(12)]
+    result = sweep(problem, [chain], workers=0)
+    assert all(r["status"] == "ok" for r in result.records)
+    assert max(result.values("iterations")[3:]) == newton_steps
+    assert max(result.values("runs")[3:]) == 17 + newton_steps
+    assert max(result.values("residual")) < 1e-11
 
 
 distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed")
