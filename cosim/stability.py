@@ -97,6 +97,8 @@ def _nominal(var) -> float:
 # ---- the flow map, by Co-Simulation ------------------------------------------------------
 
 _u32p = ctypes.c_void_p
+#: the Co-Simulation integrator settings of our FMUs (spintether_fmu.declaration)
+_SETTINGS = ("cs_tolerance", "cs_max_step", "cs_fixed_step", "cs_extrapolation_order")
 
 
 class Flow:
@@ -115,6 +117,9 @@ class Flow:
         What ``y`` reads: states or outputs. Default: the continuous states.
     tolerance : float
         ``cs_tolerance`` of the FMU's adaptive integrator (when ``fixed_step`` is None).
+        These settings are parameters of our FMUs; on an FMU without them (another
+        tool's) the runs use its own integrator as it is, and ``fixed_step`` and
+        ``order`` are refused.
     fixed_step : float, optional
         The FMU's ``cs_fixed_step``: equal internal steps of at most this size (FMU time
         units) that divide each ``fmi2DoStep``, no error control. The step sequence then
@@ -146,11 +151,17 @@ class Flow:
         self.tolerance = float(tolerance)
         self.fixed_step = fixed_step
         self.order = order
-        if order is not None and not any(v.name == "cs_extrapolation_order" for v in
-                                         self.fmu.model_description.modelVariables):
-            raise ValueError(f"order = {order}: {self.fmu.model_description.modelName} "
-                             "does not integrate by extrapolation (no "
-                             "cs_extrapolation_order)")
+        #: the integrator settings this FMU takes as parameters (an FMU of another tool
+        #: may have none: its runs then use its own integrator as it is)
+        self._settable = {v.name for v in self.fmu.model_description.modelVariables
+                          if v.name in _SETTINGS}
+        model = self.fmu.model_description.modelName
+        if fixed_step is not None and "cs_fixed_step" not in self._settable:
+            raise ValueError(f"fixed_step = {fixed_step}: {model} has no cs_fixed_step "
+                             "parameter (fixed-step runs need one)")
+        if order is not None and "cs_extrapolation_order" not in self._settable:
+            raise ValueError(f"order = {order}: {model} does not integrate by "
+                             "extrapolation (no cs_extrapolation_order parameter)")
         self.runs = 0                    # trajectories computed (for cost accounting)
         I = self.inst
         self._c = I.component
@@ -189,14 +200,15 @@ class Flow:
                                     for k in names[: self._nfix]]
 
     def settings(self) -> dict[str, float]:
-        """The integrator settings of every run: ``cs_tolerance``, ``cs_max_step``,
-        ``cs_fixed_step`` (and ``cs_extrapolation_order``), from ``tolerance``,
-        ``fixed_step`` and ``order`` unless set explicitly as parameters."""
+        """The integrator settings of every run, those of ``cs_tolerance``,
+        ``cs_max_step``, ``cs_fixed_step`` and ``cs_extrapolation_order`` the FMU has:
+        from ``tolerance``, ``fixed_step`` and ``order`` unless set explicitly as
+        parameters."""
         out = {"cs_tolerance": self.tolerance, "cs_max_step": 0.0,
                "cs_fixed_step": float(self.fixed_step or 0.0)}
         if self.order is not None:
             out["cs_extrapolation_order"] = float(self.order)
-        return {k: self._values.get(k, v) for k, v in out.items()}
+        return {k: self._values.get(k, v) for k, v in out.items() if k in self._settable}
 
     @property
     def values(self) -> dict[str, float]:

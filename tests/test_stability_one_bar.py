@@ -101,3 +101,57 @@ def test_stroboscopic_map_fixed_point_is_the_periodic_orbit():
     assert np.max(np.abs(pmap(fp.x) - fp.x)) < 1e-10
     assert np.max(np.abs(pmap.iterate(fp.x, 3)[-1] - fp.x)) < 1e-9
     assert fp.classify() == "unstable"
+
+
+def _without_integrator_settings(src, dst):
+    """A copy of an FMU whose modelDescription.xml lacks our cs_* parameters (the
+    variable indices of ``derivative`` and ModelStructure renumbered): an FMU of another
+    tool, whose integrator settings the importer cannot set."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    with zipfile.ZipFile(src) as zin:
+        root = ET.fromstring(zin.read("modelDescription.xml"))
+        variables = root.find("ModelVariables")
+        kept, index = [], {}
+        for k, sv in enumerate(list(variables), start=1):
+            if sv.get("name").startswith("cs_"):
+                variables.remove(sv)
+            else:
+                kept.append(sv)
+                index[str(k)] = str(len(kept))
+        for real in variables.iter("Real"):
+            if real.get("derivative"):
+                real.set("derivative", index[real.get("derivative")])
+        for unknown in root.find("ModelStructure").iter("Unknown"):
+            unknown.set("index", index[unknown.get("index")])
+            if unknown.get("dependencies"):
+                unknown.set("dependencies", " ".join(index[d] for d in
+                                                     unknown.get("dependencies").split()))
+        with zipfile.ZipFile(dst, "w") as zout:
+            for item in zin.infolist():
+                data = zin.read(item) if item.filename != "modelDescription.xml" else \
+                    ET.tostring(root, encoding="utf-8", xml_declaration=True)
+                zout.writestr(item, data)
+    return dst
+
+
+def test_flow_runs_an_fmu_without_our_integrator_settings(tmp_path):
+    """Shooting through plain FMI calls works on an FMU that has none of our cs_*
+    parameters (its own adaptive integrator as it is): the one-bar orbit's multipliers
+    agree with the fixed-step defaults to 1e-6 (the adaptive runs' difference noise);
+    asking such an FMU for fixed steps is refused by name."""
+    import spintether_fmu
+
+    path = _without_integrator_settings(spintether_fmu.fmu_path("OneBarTether"),
+                                        tmp_path / "OneBarTether.fmu")
+    i, eps = math.radians(45), 0.3
+    guess = [-eps / 3 * math.cos(i), 0, 0, 0]
+    with Flow(str(path), {"inclination": i}, {"eps": eps}) as foreign:
+        assert foreign.settings() == {}
+        orbit = periodic_orbit(foreign, TWO_PI, guess, symmetry=ONE_BAR_SYMMETRY)
+    ours = one_bar_orbit(eps, 45.0)
+    assert np.max(np.abs(orbit.x0 - ours.x0)) < 1e-9
+    assert np.max(np.abs(orbit.multipliers - ours.multipliers)) < 1e-6
+    with pytest.raises(ValueError, match="no cs_fixed_step"):
+        Flow(str(path), fixed_step=0.1)
