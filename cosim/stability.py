@@ -728,8 +728,11 @@ def converged_step(flow: Flow, x, t0: float, t1: float, tol: float = 1e-11,
                    h0: float | None = None, max_halvings: int = 8) -> float:
     """The largest of ``h0, h0/2, …`` whose fixed-step run differs from the run with half
     that step by less than ``tol`` (scaled by the nominals): the step size for
-    ``Flow(fixed_step=...)`` that meets ``tol`` at ``x`` (Richardson: the error of step
-    ``h`` is about 32/31 times that difference for a 5th-order method)."""
+    ``Flow(fixed_step=...)`` that meets ``tol`` at ``x`` (Richardson: for a method of
+    order p the error of step ``h`` is about 2^p/(2^p − 1) times that difference)."""
+    if "cs_fixed_step" not in flow._settable:
+        raise ValueError(f"{flow.fmu.model_description.modelName} has no cs_fixed_step "
+                         "parameter: its runs cannot take fixed steps")
     saved = flow.fixed_step
     h = h0 or (t1 - t0) / 64
     try:

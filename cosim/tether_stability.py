@@ -33,8 +33,9 @@ ONE_BAR_SYMMETRY = (1.0, -1.0, 1.0, -1.0)
 
 #: The fixed-step shooting runs (``cs_fixed_step``): the two-bar and one-bar FMUs
 #: integrate by Gragg-Bulirsch-Stoer extrapolation of a fixed order in equal steps, and the
-#: monodromy is differenced with relative step FD_STEP (about the cube root of the runs'
-#: rounding noise, ~1e-15: the differences' truncation and rounding errors balance).
+#: monodromy is differenced with relative step FD_STEP (times the states' nominals; about
+#: the cube root of the runs' rounding noise, ~1e-14 of the nominals, where the
+#: differences' truncation and rounding errors balance).
 #: Two-bar (lateral frequencies ω ≈ 9): order 12 in steps of π/40 (1480 right-hand sides
 #: per half orbit); multipliers within 1.7e-9 (relative) of the variational equations and
 #: |det M − 1| ≤ 3.4e-9 at seven points of the Fig. 5 range (three of them in

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.stability import (Flow, equilibrium, linearize, monodromy, periodic_orbit,
-                             poincare_map)
+from cosim.stability import (Flow, converged_step, equilibrium, linearize, monodromy,
+                             periodic_orbit, poincare_map)
 from cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
                                     TWO_PI, sigma)
 
@@ -155,3 +155,29 @@ def test_flow_runs_an_fmu_without_our_integrator_settings(tmp_path):
     assert np.max(np.abs(orbit.multipliers - ours.multipliers)) < 1e-6
     with pytest.raises(ValueError, match="no cs_fixed_step"):
         Flow(str(path), fixed_step=0.1)
+
+
+def test_converged_step_meets_its_tolerance():
+    """converged_step halves the fixed step until a run and the run with half the step
+    agree to ``tol`` (scaled by the nominals); the step it returns then meets ``tol``
+    against a run with 16 times finer steps (Richardson, order 10: within 1.001 tol)."""
+    i, eps = math.radians(45), 0.3
+    x = [-eps / 3 * math.cos(i), 0.01, 0.0, 0.02]
+    with Flow("OneBarTether", {"inclination": i}, {"eps": eps}, fixed_step=1.0,
+              order=ONE_BAR_ORDER) as flow:
+        for tol in (1e-6, 1e-10):
+            h = converged_step(flow, x, 0.0, math.pi, tol=tol, h0=math.pi / 4)
+            assert flow.fixed_step == 1.0            # restored
+            flow.fixed_step = h
+            flow.set()
+            y = flow(x, 0.0, math.pi)
+            flow.fixed_step = h / 16
+            flow.set()
+            reference = flow(x, 0.0, math.pi)
+            assert np.max(np.abs(y - reference) / flow.scale) < 1.001 * tol
+            flow.fixed_step = 2 * h                  # the step before it did not meet tol
+            flow.set()
+            coarser = flow(x, 0.0, math.pi)
+            assert h == math.pi / 4 or np.max(np.abs(coarser - y) / flow.scale) >= tol
+            flow.fixed_step = 1.0
+            flow.set()
