@@ -68,7 +68,7 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     for name in models():
-        print(f"built {fmu_path(name)}")
+        print(f"FMU ready: {fmu_path(name)}")   # built here if missing or stale
     lqr = PeriodicOrbitLQR("TwoBarTether", PROSEDS, nominal={"eps1": MEAN_EPS},
                            bounds={"eps1": [0.0, 2 * MEAN_EPS]},
                            symmetry=[1, -1, 1, -1, 1, -1, 1, -1], samples=128)
