@@ -357,7 +357,8 @@ class Master:
         stop_time, start_time : float
             FMU time units.
         output_interval : float, optional
-            Spacing of recorded points (default: 500 intervals).
+            Spacing of recorded points (default: 500 intervals); the stop time is always
+            recorded too.
         outputs : list of str, optional
             ``"fmu.variable"`` names to record (default: every input, output and state).
         rtol : float
@@ -607,6 +608,7 @@ class Master:
                 due[i].append(slot)
         record = np.zeros(len(grid), dtype=bool)
         record[hits(dt_out)] = True
+        record[-1] = True                # the end state, also off the output grid
         return due, record.tolist()
 
     def _metadata(self, t0, t1, dt, rtol, wall):

@@ -1,6 +1,9 @@
 """Scenario files (TOML): FMUs and parameters, connections, controllers, run settings.
 
-Example::
+A scenario is code, like a script: a controller's ``class`` names any importable callable,
+which is imported and called. Run only scenario files you trust.
+
+Example (``tests/test_controllers_scenarios.py`` runs it)::
 
     [simulation]
     stop_time = 62.83185307179586     # FMU time units (here: 10 orbits of nu)
@@ -13,17 +16,18 @@ Example::
     kind = "ModelExchange"           # or "CoSimulation"
     parameters = { inclination = 0.3490658503988659 }
 
-    [[connection]]                   # output -> input between FMUs
-    from = "a.y"
-    to = "b.u"
+    # [[connection]] tables wire an output of one FMU to an input of another:
+    #   [[connection]]
+    #   from = "a.y"
+    #   to = "b.u"
 
     [controller.modulation]
-    class = "controllers.baselines:ConstantCurrent"   # import path "module:Class"
+    class = "controllers.baselines:ConstantCommand"   # import path "module:Class"
     period = 0.05
     delay = false
     measurements = { phi = "tether.phi1" }
     commands = { eps = "tether.eps1" }
-    options = { value = 0.2 }        # keyword arguments of the class
+    options = { values = { eps = 0.2 } }   # keyword arguments of the class
 
     [plot]
     variables = ["tether.phi1"]

@@ -35,3 +35,28 @@ def test_scenario_runs(path):
     assert result.status == "completed"
     assert result.controllers and all(len(log.times) > 0
                                       for log in result.controllers.values())
+
+
+def test_the_format_example_in_the_scenario_docstring_runs():
+    """The example in cosim.scenario's docstring is a working scenario: 10 orbits of the
+    two-bar tether at the constant command eps1 = 0.2, sampled every 0.05, recorded to the
+    stop time (which is off the output grid)."""
+    import textwrap
+    import tomllib
+
+    import cosim.scenario
+    from cosim.scenario import Scenario
+
+    doc = cosim.scenario.__doc__
+    example = textwrap.dedent(doc[doc.index("::\n") + 3:])
+    scenario = Scenario(tomllib.loads(example))
+    try:
+        result = scenario.run()
+    finally:
+        scenario.close()
+    assert result.time[-1] == pytest.approx(20 * math.pi)
+    log = result.controllers["modulation"]
+    assert len(log.times) == math.floor(20 * math.pi / 0.05) + 1
+    assert set(log.commands["eps"]) == {0.2}
+    assert len(log.measurements["phi"]) == len(log.times)
+    assert all(math.isfinite(v) for v in result["tether.phi1"])
