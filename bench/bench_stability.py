@@ -27,7 +27,7 @@ def one_point(scheme: str = "central", repeat: int = 10, runs: str = "default"
               ) -> tuple[float, int, float]:
     """Best of ``repeat`` timings of one continuation point (ProSEDS, i = 45°, ε1 = 0.3,
     seeded like a point inside a chain by its predecessors 0.285, 0.29 and 0.295), its
-    number of FMU runs and |det M − 1|. ``runs``: "default" (fixed steps), "adaptive"
+    number of FMU runs and det M − 1. ``runs``: "default" (fixed steps), "adaptive"
     (the FMU's adaptive steps at cs_tolerance 1e-12) or "previous" (PREVIOUS)."""
     parameters = dict(PROSEDS)
     if runs == "previous":
@@ -47,7 +47,7 @@ def one_point(scheme: str = "central", repeat: int = 10, runs: str = "default"
         rec, _ = problem({"inclination": i45, "eps1": 0.3}, seed)
         best = min(best, time.perf_counter() - t0)
         count = rec["runs"]
-    return best, count, abs(rec["determinant"] - 1.0)
+    return best, count, rec["determinant"] - 1.0
 
 
 def grid(n_eps: int, workers: int) -> float:
@@ -69,17 +69,17 @@ def run(quick: bool = False) -> list[Row]:
     points = len(INCLINATIONS) * n_eps
     default = (f"default (fixed steps pi/{math.pi / TWO_BAR_STEP:.0f}, GBS order "
                f"{TWO_BAR_ORDER}, central differences) {central * 1e3:.1f} ms ({runs_c} runs, "
-               f"|det M - 1| {det_c:.0e})")
+               f"det M - 1 = {det_c:.0e})")
     return [
         Row("one two-bar point: previous setup (adaptive-order GBS, steps capped at pi/100) "
             "vs default", previous / central,
-            f"{default}; previous {previous * 1e3:.1f} ms ({runs_p} runs, |det M - 1| "
+            f"{default}; previous {previous * 1e3:.1f} ms ({runs_p} runs, det M - 1 = "
             f"{det_p:.0e})", goal="<= 10 ms per point"),
         Row("one two-bar point: adaptive steps (cs_tolerance 1e-12) vs default",
             adaptive / central, f"adaptive {adaptive * 1e3:.1f} ms ({runs_a} runs, "
-            f"|det M - 1| {det_a:.0e}: step-size decisions in the differences)"),
+            f"det M - 1 = {det_a:.0e}: step-size decisions in the differences)"),
         Row("one two-bar point: default vs forward differences", central / forward,
-            f"forward {forward * 1e3:.1f} ms ({runs_f} runs, |det M - 1| {det_f:.0e})"),
+            f"forward {forward * 1e3:.1f} ms ({runs_f} runs, det M - 1 = {det_f:.0e})"),
         Row(f"Fig. 5 grid ({len(INCLINATIONS)} x {n_eps}, continuation): 1 process vs 2 "
             "workers", serial / parallel,
             f"1 process {serial:.2f} s ({serial / points * 1e3:.1f} ms/point), 2 workers "
