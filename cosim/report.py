@@ -122,8 +122,11 @@ def _section_frequencies(rep: _Report) -> None:
 
 # ---- two-bar: periodic solutions (Figs. 4, 7; eqs. 12-19, Appendix) ----------------------
 
+#: Paper eqs. (12)-(15), ProSEDS, as printed (the report's table and the tests use it):
+#: (label, component, harmonic, cos|sin, power of ε, factors = the powers (p, q) of
+#: ci^p si^q multiplying each printed number, printed numbers, scale). The c²i part of
+#: θ1's ε³ constant term is printed −5.92, a misprint of −59.2.
 PROSEDS_PRINTED = [
-    # (label, component, harmonic, kind, power, factors (ci, si powers), printed, scale)
     ("θ1: ε ci", "theta1", 0, "cos", 1, [(1, 0)], [-11867], 1e-5),
     ("θ1: ε² s²i sin2ν", "theta1", 2, "sin", 2, [(0, 2)], [996.8], 1e-5),
     ("θ1: ε³ s²i ci", "theta1", 0, "cos", 3, [(1, 2), (3, 0)], [276.8, -5.92], 1e-5),
@@ -158,7 +161,8 @@ def truncation_agrees(ours: float, uncertainty: float, printed: float,
     return ours + uncertainty >= low and ours - uncertainty < high
 
 
-def _decimals(printed: float) -> int:
+def printed_decimals(printed: float) -> int:
+    """The decimals a number of PROSEDS_PRINTED is printed with."""
     text = str(printed)
     return len(text.split(".")[1]) if "." in text else 0
 
@@ -203,7 +207,7 @@ def _section_periodic_solutions(rep: _Report) -> None:
         ours = inclination_parts(ex, comp, n, kind, power, factors, scale)
         other = inclination_parts(check, comp, n, kind, power, factors, scale)
         for v, w, p in zip(ours, other, printed):
-            ok = truncation_agrees(v, abs(v - w), p, _decimals(p))
+            ok = truncation_agrees(v, abs(v - w), p, printed_decimals(p))
             rows.append([label, f"{p}", f"{v:.6g} ± {abs(v - w):.1g}",
                          "yes" if ok else "**no**"])
             if not ok:
@@ -229,15 +233,9 @@ def _section_periodic_solutions(rep: _Report) -> None:
     exu = orbit_expansion("TwoBarTether", {**uniform_tether(d), "inclination": radians(deg)},
                           lambda e: {"eps1": e, "eps2": e}, order=3)
     ap = paper_appendix(d, radians(deg))
-    where = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
-                 A2=("theta1", 2, "cos", 3), B0=("phi1", 1, "sin", 2),
-                 B1=("phi1", 1, "cos", 3), B2=("phi1", 3, "cos", 3),
-                 C0=("theta2", 2, "sin", 2), C1=("theta2", 0, "cos", 3),
-                 C2=("theta2", 2, "cos", 3), D0=("phi2", 1, "sin", 2),
-                 D1=("phi2", 1, "cos", 3), D2=("phi2", 3, "cos", 3))
     rows = []
     for name, value in ap.items():
-        c, n, k, p = where[name]
+        c, n, k, p = APPENDIX_TERMS[name]
         ours = exu[(c, n, k)][p]
         rows.append([name, f"{value:.10g}", f"{ours:.10g}", f"{ours / value - 1:.1e}"])
     rep.add(f"**Uniform tether, Appendix A0–D2** (δ = {d}, i = {deg:g}°): the exact "
@@ -280,6 +278,16 @@ def _section_periodic_solutions(rep: _Report) -> None:
             "constant, its magnitude decreasing with inclination and growing with ε; the "
             "out-of-plane swing grows with both; for the uniform tether (Fig. 7) the "
             "deviations are larger and φ2 is no longer small.\n")
+
+
+#: Where each Appendix coefficient stands in the uniform tether's periodic solution
+#: (eqs. 16-19): (component, harmonic, cos|sin, power of ε).
+APPENDIX_TERMS = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
+                      A2=("theta1", 2, "cos", 3), B0=("phi1", 1, "sin", 2),
+                      B1=("phi1", 1, "cos", 3), B2=("phi1", 3, "cos", 3),
+                      C0=("theta2", 2, "sin", 2), C1=("theta2", 0, "cos", 3),
+                      C2=("theta2", 2, "cos", 3), D0=("phi2", 1, "sin", 2),
+                      D1=("phi2", 1, "cos", 3), D2=("phi2", 3, "cos", 3))
 
 
 def paper_appendix(d: float, i: float) -> dict:

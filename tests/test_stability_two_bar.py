@@ -10,19 +10,14 @@ import math
 import numpy as np
 import pytest
 
-from cosim.report import paper_appendix, truncation_agrees
+from cosim.report import (APPENDIX_TERMS, PROSEDS_PRINTED, paper_appendix,
+                          printed_decimals, truncation_agrees)
 
 from cosim.stability import Flow, monodromy, periodic_orbit
 from cosim.tether_stability import (FD_STEP, PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
                                     TWO_BAR_SYMMETRY, TWO_PI, inclination_parts,
                                     orbit_expansion, two_bar_modes, two_bar_problem,
                                     uniform_tether)
-
-
-def truncate(value: float, decimals: int) -> float:
-    """``value`` cut (not rounded) to ``decimals`` decimals."""
-    f = 10.0**decimals
-    return math.trunc(value * f + math.copysign(1e-9, value)) / f
 
 
 def proseds_expansions(nodes: int = 14) -> dict:
@@ -44,32 +39,11 @@ def proseds_expansion_check():
     return proseds_expansions(nodes=12)
 
 
-# Paper eqs. (12)-(15), ProSEDS, each term:
-# (component, harmonic, cos|sin, power of ε, [(printed value, decimals, trig factor)], scale)
-# with trig factor = the power of (c i, s i) multiplying the printed number.
-PROSEDS_TERMS = [
-    ("theta1", 0, "cos", 1, [(-11867, 0, (1, 0))], 1e-5),
-    ("theta1", 2, "sin", 2, [(996.8, 1, (0, 2))], 1e-5),
-    ("theta1", 2, "cos", 3, [(371.8, 1, (1, 2))], 1e-5),
-    ("theta1", 2, "sin", 4, [(-9.381, 3, (0, 4)), (-50.64, 2, (2, 2))], 1e-5),
-    ("theta1", 4, "sin", 4, [(26.05, 2, (0, 4))], 1e-5),
-    ("phi1", 1, "cos", 1, [(11867, 0, (0, 1))], 1e-5),
-    ("phi1", 1, "sin", 2, [(-2816, 0, (1, 1))], 1e-5),
-    ("phi1", 1, "cos", 3, [(20.0, 1, (0, 3)), (31.38, 2, (2, 1))], 1e-5),
-    ("phi1", 3, "cos", 3, [(-123.1, 1, (0, 3))], 1e-5),
-    ("phi1", 1, "sin", 4, [(19.83, 2, (1, 3)), (-34.73, 2, (3, 1))], 1e-5),
-    ("phi1", 3, "sin", 4, [(54.2, 1, (1, 3))], 1e-5),
-    ("theta2", 2, "sin", 2, [(25.0, 1, (0, 2))], 1e-3),
-    ("theta2", 2, "cos", 3, [(4.97, 2, (1, 2))], 1e-3),
-    # printed "[...] · 10^-3 s²i ε⁴ · 10^-3": the inner factor is 10^-5 (see the report)
-    ("theta2", 2, "sin", 4, [(1126, 0, (2, 2)), (964.1, 1, (0, 4))], 1e-8),
-    ("theta2", 4, "sin", 4, [(-19872, 0, (0, 4))], 1e-8),
-    ("phi2", 3, "cos", 3, [(1.521, 3, (0, 3))], 1e-3),
-    ("phi2", 3, "sin", 4, [(-0.6915, 4, (1, 3))], 1e-3),
-]
+#: every printed term but the θ1 ε³ constant with the misprint −5.92 (tested on its own)
+PROSEDS_TERMS = [t for t in PROSEDS_PRINTED if -5.92 not in t[6]]
 
 
-@pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[0]}-{t[2]}{t[1]}-eps{t[3]}")
+@pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[1]}-{t[3]}{t[2]}-eps{t[4]}")
 def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, proseds_expansion_check,
                                                 term):
     """Paper eqs. (12)-(15): every printed coefficient of the ProSEDS perturbation solution
@@ -78,15 +52,15 @@ def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, proseds_expan
     δ2 = 2/20.4), within our uncertainty (the spread of two fits, at most 1e-4 of the
     coefficient: 0.02 on the θ2 ε⁴ term 1127.00, whose truncation it straddles). For
     single-term coefficients both inclinations must give it."""
-    comp, n, kind, power, printed, scale = term
-    factors = [p[2] for p in printed]
+    _, comp, n, kind, power, factors, printed, scale = term
     ours = inclination_parts(proseds_expansion, comp, n, kind, power, factors, scale)
     check = inclination_parts(proseds_expansion_check, comp, n, kind, power, factors, scale)
-    values = [p[:2] for p in printed] * (len(ours) if len(printed) == 1 else 1)
-    for v, w, (value, decimals) in zip(ours, check, values):
+    values = printed * (len(ours) if len(printed) == 1 else 1)
+    for v, w, value in zip(ours, check, values):
         spread = abs(v - w)
         assert spread <= 1e-4 * abs(v), (v, w)
-        assert truncation_agrees(v, spread, value, decimals), (v, spread, value)
+        assert truncation_agrees(v, spread, value, printed_decimals(value)), \
+            (v, spread, value)
 
 
 def test_proseds_third_order_constant_in_theta1(proseds_expansion):
@@ -94,7 +68,7 @@ def test_proseds_third_order_constant_in_theta1(proseds_expansion):
     printed 276.8; the c²i part is −59.23 (the printed "5.92" lost a digit: no value near
     −5.92 fits both inclinations)."""
     a, b = inclination_parts(proseds_expansion, "theta1", 0, "cos", 3, [(1, 2), (3, 0)], 1e-5)
-    assert truncate(a, 1) == 276.8
+    assert truncation_agrees(a, 0.0, 276.8, 1)        # cut, exactly
     assert b == pytest.approx(-59.24, abs=0.01)
 
 
@@ -114,14 +88,8 @@ def test_uniform_expansion_matches_appendix(delta, degrees):
     assert ex[("phi1", 1, "cos")][1] == pytest.approx(first1 * math.sin(i), rel=1e-9)
     assert ex[("theta2", 0, "cos")][1] == pytest.approx(-first2 * math.cos(i), rel=1e-9)
     assert ex[("phi2", 1, "cos")][1] == pytest.approx(first2 * math.sin(i), rel=1e-9)
-    where = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
-                 A2=("theta1", 2, "cos", 3), B0=("phi1", 1, "sin", 2),
-                 B1=("phi1", 1, "cos", 3), B2=("phi1", 3, "cos", 3),
-                 C0=("theta2", 2, "sin", 2), C1=("theta2", 0, "cos", 3),
-                 C2=("theta2", 2, "cos", 3), D0=("phi2", 1, "sin", 2),
-                 D1=("phi2", 1, "cos", 3), D2=("phi2", 3, "cos", 3))
     for name, value in appendix(delta, i).items():
-        comp, n, kind, power = where[name]
+        comp, n, kind, power = APPENDIX_TERMS[name]
         assert ex[(comp, n, kind)][power] == pytest.approx(value, rel=1e-8), name
 
 
