@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import time
 
-from cosim.master import Master
+from spintether_fmu.cosim.master import Master
 
 from common import Row
 

@@ -1,4 +1,4 @@
-"""Benchmark 4: the spin-plane MPC (controllers.mpc.CurrentMPC) in the loop.
+"""Benchmark 4: the spin-plane MPC (spintether_fmu.controllers.mpc.CurrentMPC) in the loop.
 
 The 30° slew of closed loop 2 (SpinningTether, i = 50°, e = 0.2, Ω = 30, peak current
 10 A, ramp limit 15 A/rad, horizon 16 updates = half an orbit, 32 updates per orbit), run
@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from controllers.mpc import LTVQP, CurrentMPC
-from cosim.master import Master
+from spintether_fmu.controllers.mpc import LTVQP, CurrentMPC
+from spintether_fmu.cosim.master import Master
 
 from common import Row, median_and_p99
 

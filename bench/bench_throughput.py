@@ -20,7 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import spintether_fmu
-from cosim.master import Master
+from spintether_fmu.cosim.master import Master
 
 from common import Row
 

@@ -1,13 +1,13 @@
 """Controllers for the tether FMUs: spin-axis LQR, current MPC and baselines.
 
-* :mod:`controllers.base` — the protocol the master samples (``period``, ``reset``,
+* :mod:`spintether_fmu.cosim.controller` — the protocol the master samples (``period``, ``reset``,
   ``step``).
-* :mod:`controllers.baselines` — ``ConstantCommand``, ``LinearFeedback`` and the
+* :mod:`spintether_fmu.controllers.baselines` — ``ConstantCommand``, ``LinearFeedback`` and the
   energy-rate current modulation of the literature (``EnergyCurrentModulation``).
-* :mod:`controllers.lqr` — ``SpinAxisLQR`` (spinning tether, designed on the averaged FMU),
+* :mod:`spintether_fmu.controllers.lqr` — ``SpinAxisLQR`` (spinning tether, designed on the averaged FMU),
   ``PeriodicOrbitLQR`` (regulation about an FMU's periodic orbit, e.g. the two-bar tether),
   and the periodic Riccati machinery.
-* :mod:`controllers.mpc` — ``CurrentMPC`` (OSQP, linearized along the prediction) and its
+* :mod:`spintether_fmu.controllers.mpc` — ``CurrentMPC`` (OSQP, linearized along the prediction) and its
   QP, ``LTVQP``.
 
 The names are importable from the package too (loaded on first use, so that importing the

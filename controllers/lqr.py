@@ -187,7 +187,7 @@ class FMULinearization:
 
     def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
                  inputs: Sequence[str] = (), start_time: float = 0.0):
-        from cosim.stability import ModelView
+        from ..cosim.stability import ModelView
 
         self.view = ModelView(fmu, parameters, start_time=start_time)
         self.states = list(self.view.states)
@@ -405,7 +405,7 @@ class SpinController(abc.ABC):
                 else current}
 
     def wiring(self, fmu: str) -> tuple[dict[str, str], dict[str, str]]:
-        """``(measurements, commands)`` for :meth:`cosim.master.Master.add_controller`, for
+        """``(measurements, commands)`` for :meth:`spintether_fmu.cosim.master.Master.add_controller`, for
         the FMU named ``fmu`` in the master."""
         names = ["kB_x", "kB_y", "kB_z", "spin_rate"]
         if self.plant == "full":
@@ -596,7 +596,7 @@ class PeriodicOrbitLQR:
     whose orbit at constant current replaces the local vertical and is unstable).
 
     At construction: the periodic orbit at the nominal inputs by shooting
-    (:func:`cosim.stability.periodic_orbit`), the orbit sampled on the grid
+    (:func:`spintether_fmu.cosim.stability.periodic_orbit`), the orbit sampled on the grid
     ``t_j = j h`` (``h = period/samples``) and at substep midpoints, the FMU linearized there
     (directional derivatives), discretized over each sample (zero-order hold), and the
     periodic Riccati equation solved (:func:`periodic_lqr`). At run time (sampled at ``h``,
@@ -640,7 +640,7 @@ class PeriodicOrbitLQR:
                  symmetry: Sequence[float] | None = None,
                  fixed_inputs: Mapping[str, float] | None = None, substeps: int = 4,
                  orbit_step: float | None = None):
-        from cosim.stability import Flow, open_fmu, periodic_orbit, state_names
+        from ..cosim.stability import Flow, open_fmu, periodic_orbit, state_names
 
         self.model = model
         self.parameters = dict(parameters or {})

@@ -18,7 +18,7 @@ previous solution shifted by one stage.
 the previous plan shifted by one update, re-linearized at every stage midpoint (one
 real-time iteration per update; several at the first) — the inputs are the current
 harmonics ``(I0, I_c, I_s)``, the terminal cost is the periodic LQR's cost-to-go
-(:class:`controllers.lqr.SpinAxisLQR`, same weights), and the magnitude constraint is an
+(:class:`spintether_fmu.controllers.lqr.SpinAxisLQR`, same weights), and the magnitude constraint is an
 inscribed polygon of the peak-current bound ``|I0| + sqrt(I_c² + I_s²) ≤ I_max``.
 
 Each update records the solver status (:attr:`CurrentMPC.history`). When OSQP does not
@@ -325,14 +325,14 @@ class LTVQP:
 class CurrentMPC(SpinController):
     """Spin-plane MPC of the spinning tether's current (see the module docstring).
 
-    Parameters (besides those of :class:`controllers.lqr.SpinController`)
+    Parameters (besides those of :class:`spintether_fmu.controllers.lqr.SpinController`)
     ----------
     horizon : int
         Prediction horizon, in updates (``h = 2π/updates_per_orbit`` each).
     slew_rate_limit : float or None
         Largest rate of change of each harmonic amplitude [A per rad of ν].
     pointing_scale, spin_rate_scale, current_scale : float
-        The weights (as :class:`controllers.lqr.SpinAxisLQR`, whose Riccati solution gives
+        The weights (as :class:`spintether_fmu.controllers.lqr.SpinAxisLQR`, whose Riccati solution gives
         the terminal cost).
     first_iterations : int
         Re-linearizations at the first update (no previous plan to linearize along).

@@ -129,7 +129,7 @@ def _calculated(parameters: Mapping[str, float]) -> dict:
 
 
 def report_section(rep) -> None:
-    """Section 7 of the reproduction report (cosim.report)."""
+    """Section 7 of the reproduction report (spintether_fmu.app.report)."""
     import matplotlib.pyplot as plt
 
     from spintether_fmu import formation as theory

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import Controller, as_controller
+from .controller import Controller, as_controller
 from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance
 
 from .cvode import CVodeIntegrator, IntegratorError
@@ -224,7 +224,7 @@ class Master:
         Parameters
         ----------
         controller : Controller or callable
-            See :mod:`controllers.base`.
+            See :mod:`spintether_fmu.cosim.controller`.
         measurements, commands : mapping or list
             ``{controller name: "fmu.variable"}``; a list of ``"fmu.variable"`` uses the
             variable names as controller names.

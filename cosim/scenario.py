@@ -22,7 +22,7 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     #   to = "b.u"
 
     [controller.modulation]
-    class = "controllers.baselines:ConstantCommand"   # import path "module:Class"
+    class = "spintether_fmu.controllers.baselines:ConstantCommand"   # import path "module:Class"
     period = 0.05
     delay = false
     measurements = { phi = "tether.phi1" }
@@ -215,7 +215,7 @@ def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool
                  progress: bool = False) -> Result:
     """Run a scenario file; with ``out_dir``, write ``<name>.csv``, ``<name>.npz`` (and
     ``<name>.png`` with ``plot``). A failed run still writes its partial result, then
-    raises :class:`cosim.master.SimulationError`."""
+    raises :class:`spintether_fmu.cosim.master.SimulationError`."""
     scenario = load_scenario(path)
     try:
         try:

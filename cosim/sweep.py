@@ -65,8 +65,8 @@ class PeriodicOrbitProblem:
     (``subdivisions`` levels); after ``max_failures`` failed points in a row the rest of
     the chain is reported as failed without trying. ``modes`` = (basis, names) labels each
     multiplier by the unforced normal mode its eigenvector continues
-    (:func:`cosim.stability.label_modes`). ``fixed_step``, ``order``, ``tolerance`` and
-    ``fd_step`` are those of :class:`cosim.stability.Flow`.
+    (:func:`spintether_fmu.cosim.stability.label_modes`). ``fixed_step``, ``order``, ``tolerance`` and
+    ``fd_step`` are those of :class:`spintether_fmu.cosim.stability.Flow`.
     """
     model: str
     period: float

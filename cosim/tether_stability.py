@@ -1,4 +1,4 @@
-"""The stability analyses of our tether models, built on :mod:`cosim.stability`: the
+"""The stability analyses of our tether models, built on :mod:`spintether_fmu.cosim.stability`: the
 parameter sets of the sources, symmetries, mode labels and the quantities the papers plot.
 
 Two-bar and one-bar tethers (Peláez et al.; spec ``two_bar.md``): the periodic orbit that
@@ -73,7 +73,7 @@ def _modal_basis(model: str, parameters: Mapping[str, float], names_by_frequency
 
 
 def two_bar_modes(parameters: Mapping[str, float]):
-    """(basis, names) for :func:`cosim.stability.label_modes`: the four pairs of normal
+    """(basis, names) for :func:`spintether_fmu.cosim.stability.label_modes`: the four pairs of normal
     modes of the unforced two-bar tether, by increasing frequency √3 (rigid in-plane),
     2 (rigid out-of-plane), ω2 (lateral in-plane), ω4 (lateral out-of-plane)."""
     return _modal_basis("TwoBarTether", parameters, ["rigid in-plane", "rigid out-of-plane",
@@ -258,7 +258,7 @@ class SpinPlaneMap:
     def fixed_point(self, guess, tol: float = 1e-11, max_iter: int = 30,
                     max_step: float = 0.3):
         """Newton's method in tangent charts re-centred at every iterate; returns a
-        :class:`cosim.stability.FixedPoint` (``x`` = the unit vector ``k_B``) or None if
+        :class:`spintether_fmu.cosim.stability.FixedPoint` (``x`` = the unit vector ``k_B``) or None if
         Newton does not converge from ``guess``."""
         from .stability import FixedPoint
 

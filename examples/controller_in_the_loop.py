@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.baselines import LinearFeedback
-from cosim.master import Master
+from spintether_fmu.controllers.baselines import LinearFeedback
+from spintether_fmu.cosim.master import Master
 
 
 def run(gain: float, orbits: float, eps0: float, inclination: float):

@@ -101,16 +101,16 @@ def test_start_value_outside_range_is_a_declaration_error(src_copy):
 
 def test_cli_list_and_build(tmp_path):
     """`spintether list` names every model; `spintether build --out DIR` writes them."""
-    listing = subprocess.run([sys.executable, "-m", "spintether_fmu.cli", "list"],
+    listing = subprocess.run([sys.executable, "-m", "spintether_fmu", "list"],
                              capture_output=True, text=True, check=True).stdout
     for name in spintether_fmu.models():
         assert name in listing
     name = spintether_fmu.models()[0]
-    built = subprocess.run([sys.executable, "-m", "spintether_fmu.cli", "build", name,
+    built = subprocess.run([sys.executable, "-m", "spintether_fmu", "build", name,
                             "--out", str(tmp_path)], capture_output=True, text=True, check=True)
     assert (tmp_path / f"{name}.fmu").is_file(), built.stdout
     with zipfile.ZipFile(tmp_path / f"{name}.fmu") as zf:
         assert "modelDescription.xml" in zf.namelist()
-    bad = subprocess.run([sys.executable, "-m", "spintether_fmu.cli", "build", "Nope"],
+    bad = subprocess.run([sys.executable, "-m", "spintether_fmu", "build", "Nope"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown models ['Nope']" in bad.stderr

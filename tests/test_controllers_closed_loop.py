@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from controllers.baselines import ConstantCommand, EnergyCurrentModulation
-from controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR, spin_plane_normal
-from controllers.mpc import CurrentMPC
-from cosim.master import Master
-from cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY
+from spintether_fmu.controllers.baselines import ConstantCommand, EnergyCurrentModulation
+from spintether_fmu.controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR, spin_plane_normal
+from spintether_fmu.controllers.mpc import CurrentMPC
+from spintether_fmu.cosim.master import Master
+from spintether_fmu.cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY
 
 DEG = math.pi / 180
 ORBIT = 2 * math.pi

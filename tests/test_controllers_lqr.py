@@ -1,4 +1,4 @@
-"""The LQR machinery of controllers.lqr: Riccati solutions against python-control's, the
+"""The LQR machinery of spintether_fmu.controllers.lqr: Riccati solutions against python-control's, the
 affine periodic recursion against a dense finite-horizon solve, the FMU linearization
 against finite differences, and the current bounds the controllers send."""
 
@@ -13,7 +13,7 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controllers.lqr import (SPIN_INPUTS, FMULinearization, SpinAxisLQR, bound_command,
+from spintether_fmu.controllers.lqr import (SPIN_INPUTS, FMULinearization, SpinAxisLQR, bound_command,
                              discretize, lqr_gain, periodic_lqr, project_current)
 
 DEG = math.pi / 180

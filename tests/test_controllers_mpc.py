@@ -1,4 +1,4 @@
-"""The MPC QP of controllers.mpc against an independent dense solve (SciPy), its
+"""The MPC QP of spintether_fmu.controllers.mpc against an independent dense solve (SciPy), its
 consistency with the LQR whose Riccati solution is its terminal cost, and the handling of
 QPs OSQP does not solve."""
 
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from controllers.lqr import SpinAxisLQR
-from controllers.mpc import LTVQP, CurrentMPC, current_polytope
+from spintether_fmu.controllers.lqr import SpinAxisLQR
+from spintether_fmu.controllers.mpc import LTVQP, CurrentMPC, current_polytope
 
 DEG = math.pi / 180
 CASE = dict(inclination=50 * DEG, eccentricity=0.2, spin_rate=30.0, theta_ref=0.0,

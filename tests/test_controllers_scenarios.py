@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.scenario import load_scenario
+from spintether_fmu.cosim.scenario import load_scenario
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.toml"))
 
@@ -38,16 +38,16 @@ def test_scenario_runs(path):
 
 
 def test_the_format_example_in_the_scenario_docstring_runs():
-    """The example in cosim.scenario's docstring is a working scenario: 10 orbits of the
+    """The example in spintether_fmu.cosim.scenario's docstring is a working scenario: 10 orbits of the
     two-bar tether at the constant command eps1 = 0.2, sampled every 0.05, recorded to the
     stop time (which is off the output grid)."""
     import textwrap
     import tomllib
 
-    import cosim.scenario
-    from cosim.scenario import Scenario
+    import spintether_fmu.cosim.scenario
+    from spintether_fmu.cosim.scenario import Scenario
 
-    doc = cosim.scenario.__doc__
+    doc = spintether_fmu.cosim.scenario.__doc__
     example = textwrap.dedent(doc[doc.index("::\n") + 3:])
     scenario = Scenario(tomllib.loads(example))
     try:

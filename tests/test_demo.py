@@ -3,7 +3,7 @@ the two-bar tether grow; both modulation laws bound it at the same mean current.
 
 from __future__ import annotations
 
-from spintether_fmu.demo import run_demo
+from spintether_fmu.app.demo import run_demo
 
 
 def test_demo_shows_instability_and_its_control(tmp_path):

@@ -13,9 +13,9 @@ import pytest
 import scipy.linalg as sl
 from scipy.integrate import solve_ivp
 
-from cosim.master import ConfigurationError, Master, SimulationError
-from cosim.results import Result
-from cosim.scenario import ScenarioError, load_scenario, run_scenario
+from spintether_fmu.cosim.master import ConfigurationError, Master, SimulationError
+from spintether_fmu.cosim.results import Result
+from spintether_fmu.cosim.scenario import ScenarioError, load_scenario, run_scenario
 from fmu_cases import ALL_FMUS, declaration, fmu_file, horizon, output_sensitivity
 
 
@@ -295,7 +295,7 @@ path = "{fmu}"
 parameters = {{ omega = 2.0 }}
 
 [controller.damper]
-class = "controllers.baselines:LinearFeedback"
+class = "spintether_fmu.controllers.baselines:LinearFeedback"
 period = 0.05
 measurements = {{ v = "osc.v" }}
 commands = {{ u = "osc.u" }}
@@ -309,7 +309,7 @@ variables = ["osc.x", "osc.u"]
 def test_scenario_runs_from_the_command_line(harmonic, tmp_path):
     path = tmp_path / "damped.toml"
     path.write_text(SCENARIO.format(fmu=harmonic))
-    out = subprocess.run([sys.executable, "-m", "spintether_fmu.cli", "run", str(path),
+    out = subprocess.run([sys.executable, "-m", "spintether_fmu", "run", str(path),
                           "--out", str(tmp_path / "out"), "--plot"],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -322,7 +322,7 @@ def test_scenario_runs_from_the_command_line(harmonic, tmp_path):
 @pytest.mark.parametrize("typo, message", [
     ("stop_time = 4.0", "missing stop_time"),
     ("output_interval", "unknown key 'output_intervall' (did you mean 'output_interval'?)"),
-    ("class = \"controllers.baselines:LinearFeedback\"",
+    ("class = \"spintether_fmu.controllers.baselines:LinearFeedback\"",
      "has no 'LinearFeedbak' (did you mean 'LinearFeedback'?)"),
     ("measurements = {{ v = \"osc.v\" }}", "no variable 'vv'"),
 ])
@@ -331,8 +331,8 @@ def test_scenario_typos_are_named(harmonic, tmp_path, typo, message):
     original = typo.replace("{{", "{").replace("}}", "}")
     broken = {"stop_time = 4.0": "",
               "output_interval": "output_intervall",
-              "class = \"controllers.baselines:LinearFeedback\"":
-                  "class = \"controllers.baselines:LinearFeedbak\"",
+              "class = \"spintether_fmu.controllers.baselines:LinearFeedback\"":
+                  "class = \"spintether_fmu.controllers.baselines:LinearFeedbak\"",
               "measurements = {{ v = \"osc.v\" }}": "measurements = { v = \"osc.vv\" }"}[typo]
     assert original in text
     path = tmp_path / "typo.toml"

@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.master import ConfigurationError, Master, SimulationError
-from cosim.results import Result
+from spintether_fmu.cosim.master import ConfigurationError, Master, SimulationError
+from spintether_fmu.cosim.results import Result
 from spintether_fmu.fmi import ExtractedFMU, FMIError
 import spintether_fmu
 from fmu_cases import fmu_file

@@ -30,9 +30,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import spintether_fmu
-from cosim.master import ConfigurationError, Master
-from cosim.results import Result
-from cosim.scenario import Scenario, ScenarioError, load_scenario
+from spintether_fmu.cosim.master import ConfigurationError, Master
+from spintether_fmu.cosim.results import Result
+from spintether_fmu.cosim.scenario import Scenario, ScenarioError, load_scenario
 from spintether_fmu import fmi
 from spintether_fmu.fmi import ExtractedFMU, FMUArchiveError
 from fmu_cases import fmu_file
@@ -51,8 +51,8 @@ _scalars = st.one_of(st.booleans(), st.integers(-10**6, 10**6),
                      st.sampled_from([0, -1, 0.0, 1e-300, 1e308, 0.5, 2.0]),
                      st.text(max_size=12),
                      st.sampled_from(["tether.phi", "osc.x", "phi", ".", "a.b.c", "",
-                                      "controllers.baselines:ConstantCurrent",
-                                      "no.such.module:X", "cosim.master:Nope", "math:pi",
+                                      "spintether_fmu.controllers.baselines:ConstantCurrent",
+                                      "no.such.module:X", "spintether_fmu.cosim.master:Nope", "math:pi",
                                       "nocolon"]))
 _values = st.recursive(_scalars, lambda inner: st.one_of(
     st.lists(inner, max_size=3), st.dictionaries(st.text(max_size=8), inner, max_size=3)),
@@ -163,7 +163,7 @@ def test_absurd_output_grid_is_refused_not_allocated():
 _WRITER = textwrap.dedent("""
     import sys
     import numpy as np
-    from cosim.results import Result
+    from spintether_fmu.cosim.results import Result
     target = sys.argv[1]
     for k in range(1, 10**6):
         r = Result(["a", "b", "c"])
@@ -317,7 +317,7 @@ def test_fmu_crash_or_hang_in_a_sweep_worker_is_reported_and_the_sweep_continues
     """A native crash (SIGSEGV in the FMU's fmi2DoStep) or a hang (beyond the 3 s timeout) at
     one point: that point is reported with its status and reason, every other point is
     computed (x(1) = x0 cos 1 for the undamped oscillator)."""
-    from cosim.sweep import sweep
+    from spintether_fmu.cosim.sweep import sweep
 
     points = [0.5, 1.0, 1.5, 2.0]
     result = sweep(FMUPoint(str(HARMONIC), bad=1.0, how=how), [[{"x0": x} for x in points]],

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.formation_stability import formation_floquet
+from spintether_fmu.cosim.formation_stability import formation_floquet
 from spintether_fmu import formation as theory
 
 

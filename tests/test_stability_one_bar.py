@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from cosim.stability import (Flow, converged_step, equilibrium, linearize, monodromy,
+from spintether_fmu.cosim.stability import (Flow, converged_step, equilibrium, linearize, monodromy,
                              periodic_orbit, poincare_map)
-from cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
+from spintether_fmu.cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
                                     TWO_PI, sigma)
 
 

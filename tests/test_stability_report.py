@@ -9,12 +9,12 @@ import re
 
 import pytest
 
-from cosim.cli_commands import add_commands, parse_value
+from spintether_fmu.app.commands import add_commands, parse_value
 
 
 def test_cheap_sections_write_their_tables_and_figure(tmp_path):
     """Sections 1 (Fig. 2 frequencies) and 4 (one-bar σ) of the report."""
-    from cosim.report import reproduce
+    from spintether_fmu.app.report import reproduce
 
     text = reproduce(tmp_path, sections=["frequencies", "one-bar"],
                      log=lambda *_: None).read_text(encoding="utf-8")
@@ -28,7 +28,7 @@ def test_cheap_sections_write_their_tables_and_figure(tmp_path):
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     """The whole report on the reduced (CI) grid: `spintether reproduce` as CI runs it."""
-    from cosim.report import reproduce
+    from spintether_fmu.app.report import reproduce
 
     out = tmp_path_factory.mktemp("reproduce")
     path = reproduce(out, full=False, log=lambda *_: None)

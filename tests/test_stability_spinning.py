@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.stability import ModelView
-from cosim.tether_stability import (TWO_PI, SpinPlaneMap, normal_of_euler, orbit_normal)
+from spintether_fmu.cosim.stability import ModelView
+from spintether_fmu.cosim.tether_stability import (TWO_PI, SpinPlaneMap, normal_of_euler, orbit_normal)
 
 I50 = math.radians(50)
 

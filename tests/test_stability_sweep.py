@@ -1,4 +1,4 @@
-"""cosim.sweep: continuation along chains, the local process pool's per-point reporting of
+"""spintether_fmu.cosim.sweep: continuation along chains, the local process pool's per-point reporting of
 failures, crashes and hangs, and the Dask backend (skipped when distributed is absent)."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from cosim.sweep import grid_chains, sweep
-from cosim.tether_stability import PROSEDS, two_bar_problem
+from spintether_fmu.cosim.sweep import grid_chains, sweep
+from spintether_fmu.cosim.tether_stability import PROSEDS, two_bar_problem
 
 
 class Toy:

@@ -1,4 +1,4 @@
-"""The stability layer (cosim.stability) on the TwoBarTether FMU against the two-bar paper
+"""The stability layer (spintether_fmu.cosim.stability) on the TwoBarTether FMU against the two-bar paper
 (Peláez et al., "Two-bar model for the dynamics and stability of electrodynamic tethers"):
 the exact periodic orbit (half-period shooting) expanded in ε against the printed
 perturbation solutions, and properties of the monodromy matrix that hold exactly."""
@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from cosim.report import (APPENDIX_TERMS, PROSEDS_PRINTED, paper_appendix,
+from spintether_fmu.app.report import (APPENDIX_TERMS, PROSEDS_PRINTED, paper_appendix,
                           printed_decimals, truncation_agrees)
 
-from cosim.stability import Flow, monodromy, periodic_orbit
-from cosim.tether_stability import (FD_STEP, PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
+from spintether_fmu.cosim.stability import Flow, monodromy, periodic_orbit
+from spintether_fmu.cosim.tether_stability import (FD_STEP, PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
                                     TWO_BAR_SYMMETRY, TWO_PI, inclination_parts,
                                     orbit_expansion, two_bar_modes, two_bar_problem,
                                     uniform_tether)
@@ -72,7 +72,7 @@ def test_proseds_third_order_constant_in_theta1(proseds_expansion):
     assert b == pytest.approx(-59.24, abs=0.01)
 
 
-appendix = paper_appendix   # the paper's formulas, transcribed once (cosim.report)
+appendix = paper_appendix   # the paper's formulas, transcribed once (spintether_fmu.app.report)
 
 
 @pytest.mark.parametrize("delta, degrees", [(1.0, 45.0), (0.4, 30.0)])
@@ -190,7 +190,7 @@ def test_mode_labels_follow_the_unforced_normal_modes():
     """label_modes names the multipliers after the ε = 0 normal mode their eigenvector
     continues: each of the four modes gets exactly one conjugate pair, and the rigid
     out-of-plane pair is the one near +1 (ω = 2: exp(4πi) = 1)."""
-    from cosim.stability import label_modes
+    from spintether_fmu.cosim.stability import label_modes
 
     orbit = proseds_orbit(0.2, step=TWO_BAR_STEP)
     basis, names = two_bar_modes(PROSEDS)

@@ -6,8 +6,8 @@ constant drag current, and the same mean current modulated by a controller.
 
 * ``constant``: ε1 = 0.5 held: the periodic orbit is unstable (largest Floquet multiplier
   ~1.07 per orbit, the out-of-plane skip-rope mode), the lateral motion grows;
-* ``energy``: the energy-rate modulation baseline (``controllers.baselines``);
-* ``lqr``: a periodic LQR about the exact periodic orbit (``controllers.lqr``), designed
+* ``energy``: the energy-rate modulation baseline (``spintether_fmu.controllers.baselines``);
+* ``lqr``: a periodic LQR about the exact periodic orbit (``spintether_fmu.controllers.lqr``), designed
   from the FMU's own directional derivatives.
 
 It writes ``lateral_motion.png`` (lateral deviation per orbit, log scale, and the commanded
@@ -59,11 +59,11 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from controllers.baselines import ConstantCommand, EnergyCurrentModulation
-    from controllers.lqr import PeriodicOrbitLQR
-    from cosim.master import Master
+    from ..controllers.baselines import ConstantCommand, EnergyCurrentModulation
+    from ..controllers.lqr import PeriodicOrbitLQR
+    from ..cosim.master import Master
 
-    from .registry import fmu_path, models
+    from ..registry import fmu_path, models
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """The ``spintether stability`` and ``spintether reproduce`` commands.
 
-``spintether_fmu.cli`` adds them with ``add_commands(subparsers)``; each parser's default
+``spintether_fmu.app.cli`` adds them with ``add_commands(subparsers)``; each parser's default
 ``func`` takes the parsed arguments and returns the exit status.
 
 Examples::
@@ -73,8 +73,8 @@ def _print_json(data, out: str | None) -> None:
 
 
 def _periodic(args, model: str, values: dict) -> int:
-    from .sweep import PeriodicOrbitProblem, sweep
-    from .tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
+    from ..cosim.sweep import PeriodicOrbitProblem, sweep
+    from ..cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
                                    TWO_BAR_ORDER, TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI,
                                    one_bar_modes, two_bar_modes)
 
@@ -92,7 +92,7 @@ def _periodic(args, model: str, values: dict) -> int:
                                    fd_step=FD_STEP, scheme=args.scheme, modes=modes)
     if axes:
         along = args.along or list(axes)[-1]
-        from .sweep import grid_chains
+        from ..cosim.sweep import grid_chains
         chains = [[{**point, **p} for p in chain] for chain in grid_chains(axes, along)]
     else:
         chains = [[point]]
@@ -116,7 +116,7 @@ def _periodic(args, model: str, values: dict) -> int:
 
 
 def _spin_plane(args, values: dict) -> int:
-    from .tether_stability import SpinPlaneMap, euler_of_normal
+    from ..cosim.tether_stability import SpinPlaneMap, euler_of_normal
 
     i = values.pop("inclination", math.radians(50))
     e = values.pop("eccentricity", 0.75)
@@ -141,7 +141,7 @@ def _spin_plane(args, values: dict) -> int:
 
 
 def _formation(args, values: dict) -> int:
-    from .formation_stability import formation_floquet
+    from ..cosim.formation_stability import formation_floquet
 
     fl = formation_floquet(values, steps=args.steps)
     lam = fl.multipliers
@@ -164,7 +164,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         return _spin_plane(args, values)
     if model == "TetheredFormation":
         return _formation(args, values)
-    from .stability import linearize
+    from ..cosim.stability import linearize
     lin = linearize(model, parameters=values)
     print(f"{model}: eigenvalues of the linearization at its initial state:")
     for lam in sorted(lin.eigenvalues, key=lambda z: (-z.real, z.imag)):
@@ -183,7 +183,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def add_commands(subparsers) -> None:
     """Add ``stability`` and ``reproduce`` to the ``spintether`` command's subparsers."""
     p = subparsers.add_parser("stability", help="periodic orbits, Floquet multipliers, "
-                              "fixed points of a model (see cosim.cli_commands)")
+                              "fixed points of a model")
     p.add_argument("model", help="model identifier")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="parameter or input (suffix 'deg' for degrees); repeatable")
@@ -212,14 +212,3 @@ def add_commands(subparsers) -> None:
     p.add_argument("--sections", nargs="*", default=None, help="only these sections")
     p.set_defaults(func=cmd_reproduce)
 
-
-def main(argv=None) -> int:
-    """Run the two commands standalone: ``python -m cosim.cli_commands stability …``."""
-    parser = argparse.ArgumentParser(prog="spintether")
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """``spintether reproduce``: a report (Markdown + PNG) that sets our results beside the
 published numbers and figures of the three sources, computed from the FMUs by
-:mod:`cosim.stability`.
+:mod:`spintether_fmu.cosim.stability`.
 
 ``reproduce(out_dir, full=False)`` runs a reduced grid (CI, well under a minute on two
 cores); ``full=True`` runs the papers' grids (Fig. 5: 8 inclinations × 61 values of ε) and
@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .stability import Flow, linearize, periodic_orbit
-from .sweep import sweep
-from .tether_stability import (FD_STEP, PROSEDS, PROSEDS_ROUNDED, TWO_BAR_ORDER,
+from ..cosim.stability import Flow, linearize, periodic_orbit
+from ..cosim.sweep import sweep
+from ..cosim.tether_stability import (FD_STEP, PROSEDS, PROSEDS_ROUNDED, TWO_BAR_ORDER,
                                TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI, SpinPlaneMap,
                                euler_of_normal, inclination_parts, normal_of_euler,
                                one_bar_problem, orbit_expansion, orbit_normal, sigma,
@@ -652,7 +652,7 @@ def _section_extensions(rep: _Report) -> None:
 # ---- spinning tether ----------------------------------------------------------------------
 
 def _section_spinning(rep: _Report) -> None:
-    from .stability import equilibrium
+    from ..cosim.stability import equilibrium
 
     rep.add("## 6. Spinning tether: averaged spin-plane dynamics (slides)\n")
     i = math.radians(50)
@@ -738,7 +738,7 @@ def _section_spinning(rep: _Report) -> None:
 # ---- formation ------------------------------------------------------------------------------
 
 def _section_formation(rep: _Report) -> None:
-    from . import formation_stability as fs
+    from ..cosim import formation_stability as fs
 
     fs.report_section(rep)
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .registry import describe, models
+    from ..registry import describe, models
 
     for name in models():
         decl = describe(name)
@@ -22,7 +22,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .registry import fmu_path, models
+    from ..registry import fmu_path, models
 
     names = args.models or models()
     unknown = sorted(set(names) - set(models()))
@@ -43,8 +43,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from cosim.master import SimulationError
-    from cosim.scenario import ScenarioError, run_scenario
+    from ..cosim.master import SimulationError
+    from ..cosim.scenario import ScenarioError, run_scenario
 
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
     try:
@@ -105,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="*", default=None, help="only these benchmarks")
     p.set_defaults(func=_cmd_bench)
 
-    from cosim.cli_commands import add_commands   # stability, reproduce
+    from .commands import add_commands   # stability, reproduce
 
     add_commands(sub)
 

@@ -1,0 +1,7 @@
+"""``python -m spintether_fmu``: the ``spintether`` command line."""
+
+import sys
+
+from spintether_fmu.app.cli import main
+
+sys.exit(main())
