@@ -157,7 +157,7 @@ def run(quick: bool = False) -> list[Row]:
     # the update interval h in ν, in seconds of flight (dτ/dν = 1 on average over an orbit)
     period = mpc.h / mpc.mean_motion
     statuses = ", ".join(f"{k} {v}" for k, v in mpc.statuses().items())
-    rows = [Row(f"MPC update (linearize + OSQP), update period / p99 time",
+    rows = [Row("MPC update (linearize + OSQP), update period / p99 time",
                 period / p99,
                 f"median {med * 1e3:.1f} ms, p99 {p99 * 1e3:.1f} ms (OSQP alone median "
                 f"{statistics.median(solves) * 1e3:.2f} ms) vs the {period:.0f} s between "

@@ -1,24 +1,31 @@
 """Controllers for the tether FMUs: spin-axis LQR, current MPC and baselines.
 
-* :mod:`spintether_fmu.cosim.controller` — the protocol the master samples (``period``, ``reset``,
-  ``step``).
+The protocol these controllers follow (``period``, ``reset``, ``step``) is the master's:
+:mod:`spintether_fmu.cosim.controller`.
+
 * :mod:`spintether_fmu.controllers.baselines` — ``ConstantCommand``, ``LinearFeedback`` and the
   energy-rate current modulation of the literature (``EnergyCurrentModulation``).
-* :mod:`spintether_fmu.controllers.lqr` — ``SpinAxisLQR`` (spinning tether, designed on the averaged FMU),
-  ``PeriodicOrbitLQR`` (regulation about an FMU's periodic orbit, e.g. the two-bar tether),
-  and the periodic Riccati machinery.
+* :mod:`spintether_fmu.controllers.riccati` — LQR gains, zero-order-hold discretization,
+  the sampled affine model of an FMU, the periodic discrete Riccati recursion.
+* :mod:`spintether_fmu.controllers.spin` — what the spin-axis controllers share: current
+  harmonics, peak-current and slew bounds, the plant interface (``SpinController``).
+* :mod:`spintether_fmu.controllers.lqr` — ``SpinAxisLQR`` (spinning tether, designed on the
+  averaged FMU) and ``PeriodicOrbitLQR`` (regulation about an FMU's periodic orbit, e.g.
+  the two-bar tether).
 * :mod:`spintether_fmu.controllers.mpc` — ``CurrentMPC`` (OSQP, linearized along the prediction) and its
   QP, ``LTVQP``.
 
 The names are importable from the package too (loaded on first use, so that importing the
-protocol does not load SciPy and OSQP).
+package does not load SciPy and OSQP).
 """
 
 _WHERE = {
     "ConstantCommand": "baselines", "LinearFeedback": "baselines",
     "EnergyCurrentModulation": "baselines",
-    "SpinAxisLQR": "lqr", "PeriodicOrbitLQR": "lqr", "periodic_lqr": "lqr",
-    "lqr_gain": "lqr", "FMULinearization": "lqr",
+    "SpinAxisLQR": "lqr", "PeriodicOrbitLQR": "lqr",
+    "periodic_lqr": "riccati", "lqr_gain": "riccati", "discretize": "riccati",
+    "sampled_model": "riccati", "PeriodicGain": "riccati",
+    "SpinController": "spin", "spin_plane_normal": "spin", "SPIN_INPUTS": "spin",
     "CurrentMPC": "mpc", "LTVQP": "mpc",
 }
 

@@ -38,7 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .lqr import SPIN_INPUTS, SpinAxisLQR, SpinController, bound_command
+from .lqr import SpinAxisLQR
+from .riccati import sampled_model
+from .spin import SPIN_INPUTS, SpinController, bound_command
 
 __all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
 
@@ -325,7 +327,7 @@ class LTVQP:
 class CurrentMPC(SpinController):
     """Spin-plane MPC of the spinning tether's current (see the module docstring).
 
-    Parameters (besides those of :class:`spintether_fmu.controllers.lqr.SpinController`)
+    Parameters (besides those of :class:`spintether_fmu.controllers.spin.SpinController`)
     ----------
     horizon : int
         Prediction horizon, in updates (``h = 2π/updates_per_orbit`` each).
@@ -389,7 +391,7 @@ class CurrentMPC(SpinController):
             xm = 0.5 * (x_bar[j] + x_bar[j + 1])
             xm[:3] /= np.linalg.norm(xm[:3])
             u_full = self.full_input(u_bar[j])
-            F, G, c = self.model.affine(nu + j * h, h, xm, u_full)
+            F, G, c = sampled_model(self.model, nu + j * h, h, xm, u_full)
             Phi[j], Gam[j] = F, G[:, self._cols]
             # inputs not controlled (a fixed program) enter the drift
             d[j] = c + G @ u_full - G[:, self._cols] @ u_bar[j]

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .controller import Controller, as_controller
-from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance
+from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance, open_fmu
 
 from .cvode import CVodeIntegrator, IntegratorError
 from .results import ControllerLog, Event, Result
@@ -56,24 +56,13 @@ class SimulationError(RuntimeError):
 
 
 def _load(fmu: str | Path | ExtractedFMU) -> ExtractedFMU:
-    if isinstance(fmu, ExtractedFMU):
-        return fmu
-    path = Path(fmu)
-    if path.suffix != ".fmu" and not path.exists():
-        import spintether_fmu
-
-        if str(fmu) in spintether_fmu.models():
-            path = spintether_fmu.fmu_path(str(fmu))
-        else:
-            raise ConfigurationError(
-                f"{fmu!r} is neither an FMU file nor one of our models "
-                f"({', '.join(spintether_fmu.models())})")
+    # the one loader (spintether_fmu.fmi.open_fmu), its errors as configuration errors
     try:
-        return ExtractedFMU(path)
+        return open_fmu(fmu)
     except (FileNotFoundError, FMUArchiveError) as exc:
         raise ConfigurationError(str(exc)) from None
     except Exception as exc:     # FMPy's reader: a missing or invalid modelDescription.xml
-        raise ConfigurationError(f"{path} is not a readable FMU: {exc}") from None
+        raise ConfigurationError(f"{fmu} is not a readable FMU: {exc}") from None
 
 
 @dataclass

@@ -32,14 +32,13 @@ import ctypes
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUInstance
+from spintether_fmu.fmi import FMIError, FMUInstance, open_fmu
 
 __all__ = [
-    "FlowError", "ConvergenceError", "open_fmu", "state_names", "Flow", "ModelView",
+    "FlowError", "ConvergenceError", "state_names", "Flow", "ModelView",
     "Linearization", "linearize", "Equilibrium", "equilibrium", "PeriodicOrbit",
     "periodic_orbit", "monodromy", "floquet_multipliers", "floquet_exponents",
     "StroboscopicMap", "poincare_map", "FixedPoint", "converged_step", "modal_weights",
@@ -60,25 +59,7 @@ class ConvergenceError(RuntimeError):
         self.last, self.residual = last, residual
 
 
-# ---- FMUs --------------------------------------------------------------------------------
-
-_EXTRACTED: dict[str, ExtractedFMU] = {}
-
-
-def open_fmu(fmu: str | Path | ExtractedFMU) -> ExtractedFMU:
-    """An extracted FMU from a model identifier (built on demand), a ``.fmu`` path or an
-    :class:`ExtractedFMU`; extracted once per process and reused."""
-    if isinstance(fmu, ExtractedFMU):
-        return fmu
-    key = str(fmu)
-    if key not in _EXTRACTED:
-        path = Path(fmu)
-        if not path.exists():
-            import spintether_fmu
-            path = spintether_fmu.fmu_path(key)
-        _EXTRACTED[key] = ExtractedFMU(path)
-    return _EXTRACTED[key]
-
+# ---- FMUs ----------------------------------------------------------------------------
 
 def state_names(fmu) -> list[str]:
     """The continuous states in the FMU's state-vector order."""
@@ -307,38 +288,102 @@ def _as_flow(fmu, parameters, inputs, **flow_options) -> Flow:
 
 class ModelView:
     """The right-hand side ``f(t, x, u)`` of an FMU and its exact Jacobians, on one
-    initialized Model Exchange instance (states set with ``fmi2SetContinuousStates``)."""
+    initialized Model Exchange instance (states set with ``fmi2SetContinuousStates``).
+
+    Parameters
+    ----------
+    fmu : model identifier, ``.fmu`` path or ExtractedFMU
+    parameters : dict, optional
+        Parameters (and start values) of the instance.
+    inputs : names or dict, optional
+        The inputs ``u``: their names are the columns of ``∂f/∂u`` in :meth:`evaluate`; a
+        dict also sets their values at initialization.
+    start_time : float
+        FMU time of the initialization.
+
+    Examples
+    --------
+    >>> view = ModelView("SpinPlaneAveraged", {"inclination": 0.87},
+    ...                  inputs=["current"])                       # doctest: +SKIP
+    >>> f, A, B = view.evaluate(0.0, view.initial_state(), [1.0])  # doctest: +SKIP
+    """
 
     def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
-                 inputs: Mapping[str, float] | None = None, start_time: float = 0.0):
+                 inputs: Mapping[str, float] | Sequence[str] | None = None,
+                 start_time: float = 0.0):
         self.fmu = open_fmu(fmu)
+        values = dict(inputs) if isinstance(inputs, Mapping) else {}
+        self.inputs: list[str] = list(inputs or ())
         self.inst = self.fmu.instantiate("ModelExchange")
-        self.inst.initialize({**(parameters or {}), **(inputs or {})}, start_time=start_time)
+        self.inst.initialize({**(parameters or {}), **values}, start_time=start_time)
         self.states = state_names(self.fmu)
         self.derivatives = [d.variable.name for d in self.fmu.model_description.derivatives]
-        self.n = len(self.states)
+        self.n, self.m = len(self.states), len(self.inputs)
+        self.evaluations = 0
         self._set_time = self.inst.raw("fmi2SetTime", ctypes.c_double)
 
+    def initial_state(self) -> np.ndarray:
+        """The state after initialization (the FMU's start values)."""
+        return self.inst.states()
+
     def set(self, t: float, x, u: Mapping[str, float] | None = None) -> None:
+        """Set time, inputs (by name) and state."""
         if self._set_time(self.inst.component, float(t)) > 1:
             raise FlowError(f"fmi2SetTime({t}) failed")
         if u:
             self.inst.set(u)
         self.inst.set_states(np.asarray(x, float))
 
-    def f(self, t: float, x, u=None) -> np.ndarray:
+    def f(self, t: float, x, u: Mapping[str, float] | None = None) -> np.ndarray:
+        """``ẋ = f(t, x, u)``."""
         self.set(t, x, u)
         return self.inst.derivatives()
 
-    def jacobian(self, t: float, x, u=None, knowns: Sequence[str] | None = None,
+    def jacobian(self, t: float, x, u: Mapping[str, float] | None = None,
+                 knowns: Sequence[str] | None = None,
                  unknowns: Sequence[str] | None = None) -> np.ndarray:
         """``∂ unknowns/∂ knowns`` (default ``∂ẋ/∂x``) from directional derivatives."""
         self.set(t, x, u)
         return self.inst.jacobian(list(unknowns or self.derivatives),
                                   list(knowns or self.states))
 
+    def evaluate(self, t: float, x, u: Sequence[float] = ()
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``f(t, x, u)``, ``∂f/∂x`` and ``∂f/∂u`` at one point.
+
+        Parameters
+        ----------
+        t : float
+        x : array (n,)
+        u : array (m,)
+            Values of :attr:`inputs`, in that order.
+
+        Returns
+        -------
+        f : array (n,)
+        A : array (n, n)
+        B : array (n, m)
+        """
+        u = np.asarray(u, float)
+        if u.shape != (self.m,):
+            raise ValueError(f"u has shape {u.shape}; this view has the inputs {self.inputs}")
+        self.set(t, x, dict(zip(self.inputs, u.tolist())))
+        inst = self.inst
+        f = inst.derivatives()
+        A = inst.jacobian(self.derivatives, self.states)
+        B = inst.jacobian(self.derivatives, self.inputs) if self.m else np.zeros((self.n, 0))
+        self.evaluations += 1
+        return f, A, B
+
     def close(self) -> None:
+        """Free the instance."""
         self.inst.free()
+
+    def __enter__(self) -> "ModelView":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 @dataclass
@@ -423,7 +468,10 @@ def equilibrium(fmu, guess, u: Mapping[str, float] | None = None, t: float = 0.0
                 return Equilibrium(x, norm, it, lin)
             J = view.jacobian(t, x, u)
             dx = np.linalg.lstsq(J, -r, rcond=1e-12)[0]
-            step = 1.0
+            # backtracking: the first step that reduces |f|, else the shortest one the FMU
+            # accepts (at most 1e-3); a trial point the FMU refuses (out of its domain) is
+            # no candidate
+            step, found = 1.0, None
             while step > 1e-6:
                 x_try = x + step * dx
                 try:
@@ -431,10 +479,15 @@ def equilibrium(fmu, guess, u: Mapping[str, float] | None = None, t: float = 0.0
                 except FMIError:
                     step /= 4
                     continue
+                found = (x_try, r_try)
                 if np.linalg.norm(r_try, np.inf) < norm or step < 1e-3:
                     break
                 step /= 2
-            x, r = x_try, r_try
+            if found is None:
+                raise ConvergenceError(f"equilibrium: the FMU refuses every point along the "
+                                       f"Newton step from |f| = {norm:.3g} (step {it + 1})",
+                                       x, norm)
+            x, r = found
         raise ConvergenceError(f"equilibrium: |f| = {norm:.3g} after {max_iter} Newton steps",
                                x, norm)
     finally:

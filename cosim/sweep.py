@@ -40,18 +40,6 @@ __all__ = ["PeriodicOrbitProblem", "SweepResult", "grid_chains", "sweep"]
 
 # ---- the work of one point ---------------------------------------------------------------
 
-_FLOWS: dict[tuple, Flow] = {}
-
-
-def _flow(model: str, fixed_step, order, tolerance, fd_step) -> Flow:
-    # one instantiated FMU per worker process and integrator setting, reused by every point
-    key = (model, fixed_step, order, tolerance, fd_step)
-    if key not in _FLOWS:
-        _FLOWS[key] = Flow(model, fixed_step=fixed_step, order=order, tolerance=tolerance,
-                           fd_step=fd_step)
-    return _FLOWS[key]
-
-
 @dataclass
 class PeriodicOrbitProblem:
     """The periodic orbit and Floquet multipliers of ``model`` at a grid point.
@@ -85,6 +73,28 @@ class PeriodicOrbitProblem:
     subdivisions: int = 3
     max_failures: int = 2
 
+    def flow(self) -> Flow:
+        """The problem's :class:`~spintether_fmu.cosim.stability.Flow`: one instantiated
+        FMU, made on first use in each process and reused by every later point (it lives
+        on this object and is not pickled: a worker process makes its own)."""
+        flow = self.__dict__.get("_flow")
+        if flow is None:
+            flow = self.__dict__["_flow"] = Flow(
+                self.model, fixed_step=self.fixed_step, order=self.order,
+                tolerance=self.tolerance, fd_step=self.fd_step)
+        return flow
+
+    def close(self) -> None:
+        """Free the problem's FMU instance (a later point makes a new one)."""
+        flow = self.__dict__.pop("_flow", None)
+        if flow is not None:
+            flow.close()
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_flow", None)
+        return state
+
     def _solve(self, flow, point, seed, depth):
         # natural-parameter continuation; a failed step is retried in halves from the
         # last solved point (up to 2^depth sub-steps)
@@ -114,7 +124,7 @@ class PeriodicOrbitProblem:
         if seed and seed.get("failures", 0) >= self.max_failures:
             raise ConvergenceError(f"continuation lost: {seed['failures']} points in a row "
                                    "failed before this one")
-        flow = _flow(self.model, self.fixed_step, self.order, self.tolerance, self.fd_step)
+        flow = self.flow()
         t = time.perf_counter()
         runs = flow.runs
         orbit, values, seed = self._solve(flow, point, seed, self.subdivisions)
@@ -234,7 +244,9 @@ class SweepResult:
 # ---- local process pool --------------------------------------------------------------------
 
 def _worker_main(conn) -> None:
-    # the worker's loop: chains in, one message per point out
+    # the worker's loop: chains in, one message per point out. The problem arrives with
+    # the worker's first chain and is kept (with the FMU instances it made) for the rest.
+    problem = None
     while True:
         try:
             msg = conn.recv()
@@ -242,7 +254,9 @@ def _worker_main(conn) -> None:
             return
         if msg[0] == "stop":
             return
-        _, cid, problem, items, seed = msg
+        _, cid, sent, items, seed = msg
+        if sent is not None:
+            problem = sent
         for index, point in items:
             record, seed = _evaluate(problem, point, seed)
             conn.send(("point", cid, index, record, seed))
@@ -257,6 +271,7 @@ class _Worker:
         child.close()
         self.task = None             # [cid, deque of items, seed]
         self.deadline = math.inf
+        self.has_problem = False     # the problem is sent once per worker
 
     def kill(self) -> None:
         if self.process.is_alive():
@@ -292,7 +307,9 @@ def _local_sweep(problem, chains, workers, timeout, start_method):
                         w = pool[i] = _Worker(ctx)
                     cid, items, seed = queue.popleft()
                     w.task = [cid, items, seed]
-                    w.conn.send(("chain", cid, problem, list(items), seed))
+                    w.conn.send(("chain", cid, None if w.has_problem else problem,
+                                 list(items), seed))
+                    w.has_problem = True
                     w.deadline = time.monotonic() + (timeout or math.inf)
             busy = [w for w in pool if w.task]
             now = time.monotonic()

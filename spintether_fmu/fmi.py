@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import os
 import shutil
 import tempfile
 import threading
@@ -18,14 +19,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import platform as _PLATFORM
+from fmpy import read_model_description
+from fmpy import sharedLibraryExtension as _SHARED_LIB
 from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
 
 __all__ = ["FMIError", "LogMessage", "ExtractedFMU", "FMUInstance", "FMUArchiveError",
-           "check_archive"]
+           "FMUCache", "check_archive", "open_fmu", "resolve_fmu"]
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 #: FMPy's constructors chdir into the binaries folder and back: one thread at a time
@@ -63,16 +66,55 @@ class FMUArchiveError(ValueError):
     """An ``.fmu`` that is not a ZIP archive, or whose entries are unsafe to extract."""
 
 
-#: the largest total unpacked size accepted (a guard against ZIP bombs)
-MAX_UNPACKED_BYTES = 4 * 2**30
+#: the largest total size of the entries extracted from one FMU (modelDescription.xml,
+#: this platform's binary, resources/): a guard against ZIP bombs. Override with the
+#: environment variable ``SPINTETHER_MAX_FMU_BYTES`` or the ``max_bytes`` argument.
+MAX_UNPACKED_BYTES = 256 * 2**20
 
 
-def check_archive(path: str | Path) -> None:
-    """Refuse, before anything is extracted, an archive with an entry that could land
-    outside the extraction folder or is not a plain file: an absolute path, a drive or
-    device name, a backslash, a ``..`` component, a NUL character, a symbolic link; or a
-    total unpacked size above :data:`MAX_UNPACKED_BYTES`. (FMPy's ``extract`` refuses
-    absolute paths and drive letters; ``zipfile`` silently rewrites ``..`` entries.)
+def _size_limit(max_bytes: int | None) -> int:
+    if max_bytes is not None:
+        return int(max_bytes)
+    env = os.environ.get("SPINTETHER_MAX_FMU_BYTES")
+    if env:
+        try:
+            value = int(env)
+        except ValueError:
+            raise FMUArchiveError(f"SPINTETHER_MAX_FMU_BYTES = {env!r} is not a whole number "
+                                  "of bytes") from None
+        if value <= 0:
+            raise FMUArchiveError(f"SPINTETHER_MAX_FMU_BYTES = {env!r} must be > 0")
+        return value
+    return MAX_UNPACKED_BYTES
+
+
+def _needed(name: str) -> bool:
+    """The entries an importer needs: the description, this platform's binary folder and
+    the resources (FMPy passes their location to fmi2Instantiate). Sources, documentation
+    and other platforms' binaries stay in the archive."""
+    return (name == "modelDescription.xml" or name.startswith(f"binaries/{_PLATFORM}/")
+            or name.startswith("resources/"))
+
+
+def check_archive(path: str | Path, max_bytes: int | None = None) -> list[str]:
+    """The entries of an FMU archive to extract, after refusing (before anything is
+    extracted) an archive with an entry that could land outside the extraction folder or
+    is not a plain file: an absolute path, a drive or device name, a backslash, a ``..``
+    component, a NUL character, a symbolic link; or entries to extract whose total size
+    is above the limit (:data:`MAX_UNPACKED_BYTES`). (FMPy's ``extract`` refuses absolute
+    paths and drive letters; ``zipfile`` silently rewrites ``..`` entries.)
+
+    Parameters
+    ----------
+    path : path
+        The ``.fmu`` file.
+    max_bytes : int, optional
+        The size limit (default: :data:`MAX_UNPACKED_BYTES` or ``$SPINTETHER_MAX_FMU_BYTES``).
+
+    Returns
+    -------
+    list of str
+        Names of the entries that :class:`ExtractedFMU` extracts.
 
     Raises
     ------
@@ -81,12 +123,13 @@ def check_archive(path: str | Path) -> None:
     import stat
     import zipfile
 
+    limit = _size_limit(max_bytes)
     try:
         zf = zipfile.ZipFile(path)
     except (zipfile.BadZipFile, OSError) as exc:
         raise FMUArchiveError(f"{path} is not an FMU (a ZIP archive): {exc}") from None
     with zf:
-        total = 0
+        total, names = 0, []
         for info in zf.infolist():
             name = info.filename
             why = None
@@ -101,34 +144,97 @@ def check_archive(path: str | Path) -> None:
             if why:
                 raise FMUArchiveError(f"{path}: the entry {name!r} has {why}; the FMU is "
                                       "refused (nothing was extracted)")
-            total += info.file_size
-        if total > MAX_UNPACKED_BYTES:
-            raise FMUArchiveError(f"{path} would unpack to {total} bytes (more than "
-                                  f"{MAX_UNPACKED_BYTES}); the FMU is refused")
+            if _needed(name):
+                total += info.file_size
+                names.append(name)
+        if "modelDescription.xml" not in names:
+            raise FMUArchiveError(f"{path} has no modelDescription.xml: not an FMU")
+        if total > limit:
+            raise FMUArchiveError(f"{path} would unpack to {total} bytes (more than the "
+                                  f"limit of {limit}; raise SPINTETHER_MAX_FMU_BYTES to "
+                                  "accept it); the FMU is refused")
+    return names
+
+
+def _remove_folder(folder: str, owner_pid: int) -> None:
+    # a forked child inherits the parent's objects: only the extracting process deletes
+    if os.getpid() == owner_pid:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 class ExtractedFMU:
     """An FMU unpacked once, whose instances can be created many times.
 
+    Lifetime: an ``ExtractedFMU`` made from an ``.fmu`` archive owns its temporary folder
+    and deletes it when it is closed or garbage-collected (``weakref.finalize``), never
+    while an instance of it is alive (instances hold a reference). Copies never own:
+    a pickled copy (sent to a worker process) refers to the same folder, and re-extracts
+    the archive into a folder of its own only where that folder does not exist (another
+    machine); a folder given as ``path`` is never deleted.
+
     Parameters
     ----------
     path : path
         The ``.fmu`` file (or an already extracted folder).
+    max_bytes : int, optional
+        Size limit of what is extracted (see :func:`check_archive`).
+
+    Raises
+    ------
+    FileNotFoundError
+        No file or folder at ``path``.
+    FMUArchiveError
+        The archive is unsafe, too large or not an FMU.
+
+    Examples
+    --------
+    >>> fmu = ExtractedFMU(spintether_fmu.fmu_path("OneBarTether"))   # doctest: +SKIP
+    >>> with fmu.instantiate("CoSimulation") as inst:                  # doctest: +SKIP
+    ...     inst.initialize({"inclination": 0.5})
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, max_bytes: int | None = None, *,
+                 _folder: str | Path | None = None):
         self.path = Path(path)
-        if not self.path.exists():
-            raise FileNotFoundError(f"no FMU at {self.path}")
-        self._owned = None
-        if self.path.is_dir():
+        self._finalizer = None
+        if _folder is not None:                 # a copy: the owner's folder, not owned
+            self.unzipdir = Path(_folder)
+        elif self.path.is_dir():
             self.unzipdir = self.path
+        elif not self.path.exists():
+            raise FileNotFoundError(f"no FMU at {self.path}")
         else:
-            check_archive(self.path)
-            self._owned = tempfile.mkdtemp(prefix="spintether-fmu-")
-            self.unzipdir = Path(extract(str(self.path), unzipdir=self._owned))
+            names = check_archive(self.path, max_bytes)
+            folder = tempfile.mkdtemp(prefix="spintether-fmu-")
+            self._finalizer = weakref.finalize(self, _remove_folder, folder, os.getpid())
+            try:
+                import zipfile
+                with zipfile.ZipFile(self.path) as zf:
+                    zf.extractall(folder, members=names)
+            except BaseException:
+                self._finalizer()
+                raise
+            self.unzipdir = Path(folder)
+            self._stamp = _stamp(self.path)
         self.model_description = read_model_description(str(self.unzipdir))
         self.variables = {v.name: v for v in self.model_description.modelVariables}
+
+    @property
+    def owner(self) -> bool:
+        """Whether this object deletes its folder when closed."""
+        return self._finalizer is not None and self._finalizer.alive
+
+    def intact(self) -> bool:
+        """Whether the extracted folder still holds the description and, for every
+        interface the FMU declares, its binary for this platform."""
+        if not (self.unzipdir / "modelDescription.xml").is_file():
+            return False
+        md = self.model_description
+        for impl in (md.modelExchange, md.coSimulation):
+            if impl is not None and not (self.unzipdir / "binaries" / _PLATFORM /
+                                         f"{impl.modelIdentifier}{_SHARED_LIB}").is_file():
+                return False
+        return True
 
     def variable(self, name: str):
         try:
@@ -138,16 +244,130 @@ class ExtractedFMU:
                 from None
 
     def close(self) -> None:
-        if self._owned:
-            shutil.rmtree(self._owned, ignore_errors=True)
-            self._owned = None
+        """Delete the extracted folder if this object owns it (instances must be freed
+        first)."""
+        if self._finalizer is not None:
+            self._finalizer()
 
-    def __del__(self):
-        self.close()
+    def __reduce__(self):
+        return (_copy_of, (str(self.path), str(self.unzipdir)))
+
+    def __repr__(self) -> str:
+        return (f"ExtractedFMU({str(self.path)!r}, folder={str(self.unzipdir)!r}"
+                f"{', owner' if self.owner else ''})")
 
     def instantiate(self, kind: str = "ModelExchange", name: str | None = None,
                     logging_on: bool = False) -> "FMUInstance":
+        """A new :class:`FMUInstance` of this FMU (``kind``: ``"ModelExchange"`` or
+        ``"CoSimulation"``)."""
         return FMUInstance(self, kind=kind, name=name, logging_on=logging_on)
+
+
+def _stamp(path: Path) -> tuple[int, int, int]:
+    st = path.stat()
+    return (st.st_mtime_ns, st.st_size, st.st_ino)
+
+
+def _copy_of(path: str, folder: str) -> ExtractedFMU:
+    # unpickling: the same folder if it is there (same machine), else a new extraction
+    if (Path(folder) / "modelDescription.xml").is_file():
+        return ExtractedFMU(path, _folder=folder)
+    return ExtractedFMU(path)
+
+
+class FMUCache:
+    """Extracted FMUs by model identifier or path, each extracted once and handed out
+    again only while it is still valid: its archive unchanged (modification time, size,
+    inode: a rebuilt FMU is extracted afresh) and its folder intact.
+
+    Examples
+    --------
+    >>> cache = FMUCache()
+    >>> fmu = cache.get("OneBarTether")          # doctest: +SKIP
+    >>> cache.get("OneBarTether") is fmu         # doctest: +SKIP
+    True
+    """
+
+    def __init__(self) -> None:
+        self._entries: dict[str, ExtractedFMU] = {}
+        self._lock = threading.Lock()
+
+    def get(self, fmu: "str | Path | ExtractedFMU") -> ExtractedFMU:
+        """The extracted FMU for a model identifier (built first when missing or stale),
+        an ``.fmu`` path or folder, or an :class:`ExtractedFMU` (returned as it is).
+
+        Raises
+        ------
+        FileNotFoundError
+            Neither a file nor one of our models.
+        FMUArchiveError
+            The archive is unsafe or not an FMU.
+        """
+        if isinstance(fmu, ExtractedFMU):
+            return fmu
+        path = resolve_fmu(fmu)
+        key = str(path.resolve())
+        with self._lock:
+            held = self._entries.get(key)
+            if held is not None and held.intact() and (
+                    path.is_dir() or getattr(held, "_stamp", None) == _stamp(path)):
+                return held
+            fresh = ExtractedFMU(path)
+            self._entries[key] = fresh        # the stale one is deleted once unused
+            return fresh
+
+    def clear(self) -> None:
+        """Forget every entry (each folder is deleted once nothing uses it)."""
+        with self._lock:
+            self._entries.clear()
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+def resolve_fmu(fmu: "str | Path") -> Path:
+    """The ``.fmu`` path (or folder) of a model identifier or path: a path that exists is
+    taken as it is; one of our model identifiers is built on demand
+    (:func:`spintether_fmu.fmu_path`).
+
+    Raises
+    ------
+    FileNotFoundError
+        Neither an existing file or folder nor one of our models.
+    """
+    path = Path(fmu)
+    if path.exists():
+        return path
+    if path.suffix == ".fmu" or len(path.parts) > 1:
+        raise FileNotFoundError(f"no FMU at {path}")
+    from .registry import fmu_path, models
+
+    known = models()
+    if str(fmu) in known:
+        return fmu_path(str(fmu))
+    raise FileNotFoundError(f"{str(fmu)!r} is neither an FMU file nor one of our models "
+                            f"({', '.join(known)})")
+
+
+_DEFAULT_CACHE: FMUCache | None = None
+
+
+def open_fmu(fmu: "str | Path | ExtractedFMU", cache: FMUCache | None = None
+             ) -> ExtractedFMU:
+    """The one loader of FMUs: an :class:`ExtractedFMU` from a model identifier (built on
+    demand), an ``.fmu`` path or folder, or an :class:`ExtractedFMU`, through ``cache``
+    (default: this process's :class:`FMUCache`).
+
+    Raises
+    ------
+    FileNotFoundError, FMUArchiveError
+    """
+    global _DEFAULT_CACHE
+    if cache is None:
+        if _DEFAULT_CACHE is None:
+            _DEFAULT_CACHE = FMUCache()
+        cache = _DEFAULT_CACHE
+    return cache.get(fmu)
 
 
 class FMUInstance:

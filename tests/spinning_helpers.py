@@ -5,22 +5,19 @@ Euler-angle form, the regular vector form, and the spin-averaged vector form."""
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 
-import spintether_fmu
-from spintether_fmu.fmi import ExtractedFMU
+from spintether_fmu.fmi import ExtractedFMU, open_fmu
 
 DEG = np.pi / 180.0
 #: the spec's example tether: m_S = 100 kg, m_B = 20 kg, m_t = 10 kg
 EXAMPLE_MASSES = dict(mass_S=100.0, mass_B=20.0, mass_tether=10.0)
 
 
-@lru_cache(maxsize=None)
 def extracted(name: str) -> ExtractedFMU:
-    """The model's FMU, built if stale and unpacked once per test session."""
-    return ExtractedFMU(spintether_fmu.fmu_path(name))
+    """The model's FMU, built if stale, through the one loader (unpacked once, extracted
+    again when it was rebuilt)."""
+    return open_fmu(name)
 
 
 def run_cs(name: str, parameters: dict, times, outputs, inputs: dict | None = None,

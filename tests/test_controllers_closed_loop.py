@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from spintether_fmu.controllers.baselines import ConstantCommand, EnergyCurrentModulation
-from spintether_fmu.controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR, spin_plane_normal
+from spintether_fmu.controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR
+from spintether_fmu.controllers.spin import spin_plane_normal
 from spintether_fmu.controllers.mpc import CurrentMPC
 from spintether_fmu.cosim.master import Master
 from spintether_fmu.cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY

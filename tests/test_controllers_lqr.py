@@ -1,6 +1,6 @@
 """The LQR machinery of spintether_fmu.controllers.lqr: Riccati solutions against python-control's, the
 affine periodic recursion against a dense finite-horizon solve, the FMU linearization
-against finite differences, and the current bounds the controllers send."""
+(ModelView) against finite differences, and the current bounds the controllers send."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ import math
 import control
 import numpy as np
 import pytest
-import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spintether_fmu.controllers.lqr import (SPIN_INPUTS, FMULinearization, SpinAxisLQR, bound_command,
-                             discretize, lqr_gain, periodic_lqr, project_current)
+from spintether_fmu.controllers.lqr import SpinAxisLQR
+from spintether_fmu.controllers.riccati import discretize, lqr_gain, periodic_lqr
+from spintether_fmu.controllers.spin import SPIN_INPUTS, bound_command, project_current
+from spintether_fmu.cosim.stability import ModelView
 
 DEG = math.pi / 180
 #: the spinning-tether case of the closed loops: i = 50°, e = 0.2, Ω = 30, normal 20° from
@@ -25,9 +26,9 @@ CASE = dict(inclination=50 * DEG, eccentricity=0.2, spin_rate=30.0, theta_ref=0.
 
 @pytest.fixture(scope="module")
 def averaged():
-    lin = FMULinearization("SpinPlaneAveraged",
-                           dict(inclination=CASE["inclination"], eccentricity=0.2,
-                                spin_rate0=30.0, theta0=0.0, beta0=70 * DEG), SPIN_INPUTS)
+    lin = ModelView("SpinPlaneAveraged",
+                    dict(inclination=CASE["inclination"], eccentricity=0.2, spin_rate0=30.0,
+                         theta0=0.0, beta0=70 * DEG), inputs=SPIN_INPUTS)
     yield lin
     lin.close()
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 import signal
 import stat
 import subprocess
@@ -237,17 +238,18 @@ def _evil_fmu(tmp_path: Path, entry: str, data: bytes = b"x", symlink: bool = Fa
     ("resources\\..\\escaped.txt", False, "backslash"),
     ("resources/link", True, "symbolic link"),
 ])
-def test_fmu_with_an_unsafe_archive_path_is_refused_before_extraction(tmp_path, entry, symlink,
-                                                                      why):
+def test_fmu_with_an_unsafe_archive_path_is_refused_before_extraction(tmp_path, monkeypatch,
+                                                                      entry, symlink, why):
     """ExtractedFMU raises FMUArchiveError naming the entry, nothing is extracted (no temporary
     folder, no file outside), and the master turns it into a ConfigurationError."""
     evil = _evil_fmu(tmp_path, entry, b"/etc/passwd" if symlink else b"x", symlink)
-    before = set(Path(os.environ.get("TMPDIR", "/tmp")).glob("spintether-fmu-*"))
+    scratch = tmp_path / "scratch"           # this test's own temporary folder
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     with pytest.raises(FMUArchiveError) as info:
         ExtractedFMU(evil)
     assert repr(entry) in str(info.value) and why in str(info.value)
-    # nothing new (folders of other tests' FMUs may vanish meanwhile, when collected)
-    assert set(Path(os.environ.get("TMPDIR", "/tmp")).glob("spintether-fmu-*")) <= before
+    assert list(scratch.iterdir()) == []
     assert not (tmp_path.parent / "escaped.txt").exists()
     assert not Path("/tmp/spintether_absolute_escape.txt").exists()
     with Master() as m:
@@ -256,10 +258,12 @@ def test_fmu_with_an_unsafe_archive_path_is_refused_before_extraction(tmp_path, 
 
 
 def test_fmu_that_would_unpack_to_an_absurd_size_is_refused(tmp_path, monkeypatch):
-    """The ZIP-bomb guard: a total unpacked size above the limit is refused before
-    extraction (the limit lowered here to the size of our own FMU minus one byte)."""
+    """The ZIP-bomb guard: a total size of the entries to extract above the limit is
+    refused before extraction (the limit lowered here to that size of our own FMU minus
+    one byte)."""
+    extracted = set(fmi.check_archive(HARMONIC))       # what would be extracted
     with zipfile.ZipFile(HARMONIC) as zf:
-        size = sum(i.file_size for i in zf.infolist())
+        size = sum(i.file_size for i in zf.infolist() if i.filename in extracted)
     monkeypatch.setattr(fmi, "MAX_UNPACKED_BYTES", size - 1)
     with pytest.raises(FMUArchiveError, match="would unpack"):
         ExtractedFMU(HARMONIC)

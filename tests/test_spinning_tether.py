@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from spintether_fmu import spinning
 from spintether_fmu.fmi import FMIError
-from spinning_helpers import (DEG, EXAMPLE_MASSES, angle_between, extracted,
+from spinning_helpers import (DEG, EXAMPLE_MASSES, extracted,
                               field_direction, full_regular_rhs, kepler_true_anomaly,
                               orbit_normal, run_cs, spin_normal, tether_direction, zenith)
 

@@ -1,0 +1,242 @@
+"""What the spin-axis controllers of the spinning electrodynamic tether share: the
+current harmonics they command, the peak-current and slew bounds, and the plant interface
+(:class:`SpinController`, the base of :class:`~spintether_fmu.controllers.lqr.SpinAxisLQR`
+and :class:`~spintether_fmu.controllers.mpc.CurrentMPC`).
+
+The tether current over a spin is ``I = I0 + I_c cos 2φ + I_s sin 2φ``: the constant part
+``I0`` changes the spin rate, the second harmonics turn the spin plane (spec, spinning
+tether); its peak over a spin is ``|I0| + sqrt(I_c² + I_s²)``.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..cosim.stability import ModelView
+
+__all__ = ["SPIN_INPUTS", "SPIN_STATES", "spin_plane_normal", "project_current",
+           "bound_command", "peak_current", "SpinController"]
+
+TWO_PI = 2.0 * math.pi
+#: the averaged model's inputs: constant current and its cos 2φ, sin 2φ harmonics [A]
+SPIN_INPUTS = ("current", "current_cos2phi", "current_sin2phi")
+#: the averaged model's states: spin-plane normal and spin rate
+SPIN_STATES = ("k_x", "k_y", "k_z", "spin_rate")
+
+
+def spin_plane_normal(theta: float, beta: float) -> np.ndarray:
+    """``k_B = (sin θ sin β, −cos θ sin β, cos β)`` of the 3-1-3 angles (the models'
+    convention)."""
+    return np.array([math.sin(theta) * math.sin(beta), -math.cos(theta) * math.sin(beta),
+                     math.cos(beta)])
+
+
+def project_current(u, limit: float, inputs: Sequence[str] = SPIN_INPUTS) -> np.ndarray:
+    """Scale the harmonic amplitudes ``u`` (of ``inputs``) so that the peak current over a
+    spin, ``|I0| + sqrt(I_c² + I_s²)``, is at most ``limit`` (direction kept: the torque
+    keeps its direction, only its size is cut)."""
+    u = np.asarray(u, float)
+    peak = peak_current(u, inputs)
+    return u * (limit / peak) if peak > limit else u.copy()
+
+
+def bound_command(u, u_prev, limit: float, step: float | None,
+                  inputs: Sequence[str] = SPIN_INPUTS) -> np.ndarray:
+    """The command sent: ``u`` scaled to the peak-current bound, then, with a slew bound
+    ``step`` (largest change of each amplitude per update) and the previous amplitudes
+    ``u_prev``, moved from ``u_prev`` toward it only as far as the slew bound allows. Both
+    bounds then hold exactly (the segment between two points within the magnitude bound
+    stays within it); when ``u_prev`` itself exceeds the magnitude bound (a limit lowered
+    at run time) the magnitude bound wins."""
+    c = project_current(u, limit, inputs)
+    if step is None or u_prev is None:
+        return c
+    u_prev = np.asarray(u_prev, float)
+    if peak_current(u_prev, inputs) > limit * (1 + 1e-12):
+        return c
+    change = float(np.max(np.abs(c - u_prev))) if len(c) else 0.0
+    if change <= step:
+        return c
+    return u_prev + (step / change) * (c - u_prev)
+
+
+def peak_current(u, inputs: Sequence[str] = SPIN_INPUTS) -> float:
+    """Peak current over a spin, ``|I0| + sqrt(I_c² + I_s²)`` [A], of the amplitudes ``u``
+    of ``inputs``."""
+    names = list(inputs)
+    i0 = abs(u[names.index("current")]) if "current" in names else 0.0
+    c = u[names.index("current_cos2phi")] if "current_cos2phi" in names else 0.0
+    s = u[names.index("current_sin2phi")] if "current_sin2phi" in names else 0.0
+    return i0 + math.hypot(c, s)
+
+
+class SpinController(abc.ABC):
+    """What every spin-axis controller shares: the plant interface and the two rates.
+
+    The harmonic amplitudes ``u = (I0, I_c, I_s)`` (of ``I = I0 + I_c cos 2φ + I_s sin 2φ``)
+    are updated on a grid of true anomalies ``ν_j = j h``, ``h = 2π/updates_per_orbit``
+    (held in between: the zero-order hold the design assumes), by :meth:`update`.
+
+    ``plant="full"`` (``SpinningTether``): sampled ``samples_per_spin`` times per spin in τ;
+    measures ``kB_x, kB_y, kB_z, spin_rate, phi`` and the true anomaly ``nu`` (a state);
+    commands ``current = I0 + I_c cos 2φ' + I_s sin 2φ'`` at the mid-sample phase
+    ``φ' = φ + Ω T/2`` (the hold then has no phase lag), clipped to ``±current_limit``.
+
+    ``plant="averaged"`` (``SpinPlaneAveraged``, FMU time ν): sampled at the update grid;
+    measures ``kB_x, kB_y, kB_z, spin_rate``; commands ``current, current_cos2phi,
+    current_sin2phi`` = ``u`` directly.
+    """
+
+    def __init__(self, *, inclination: float, eccentricity: float, spin_rate: float,
+                 normal: Sequence[float] | None = None, theta_ref: float | None = None,
+                 beta_ref: float | None = None, spin_rate_ref: float | None = None,
+                 nominal_current: float = 0.0, current_limit: float = 10.0,
+                 inputs: Sequence[str] = SPIN_INPUTS, updates_per_orbit: int = 32,
+                 samples_per_spin: int = 32, plant: str = "full",
+                 parameters: Mapping[str, float] | None = None, period: float | None = None):
+        if plant not in ("full", "averaged"):
+            raise ValueError(f"plant = {plant!r}: use 'full' (SpinningTether) or 'averaged' "
+                             "(SpinPlaneAveraged)")
+        if not current_limit > 0:
+            raise ValueError(f"current_limit = {current_limit!r} A must be > 0")
+        if not spin_rate:
+            raise ValueError("spin_rate = 0: the averaged model needs a spinning tether")
+        unknown = set(inputs) - set(SPIN_INPUTS)
+        if unknown or not inputs:
+            raise ValueError(f"inputs {sorted(unknown) or '[]'}: choose from {SPIN_INPUTS}")
+        self.parameters = dict(parameters or {})
+        if self.parameters.get("dipole_tilt", 0.0):
+            raise ValueError("dipole_tilt != 0 makes the field aperiodic in the orbit; the "
+                             "periodic design needs the non-tilted dipole")
+        self.parameters.update(inclination=float(inclination),
+                               eccentricity=float(eccentricity))
+        if normal is not None:
+            k = np.asarray(normal, float)
+        elif theta_ref is not None and beta_ref is not None:
+            k = spin_plane_normal(theta_ref, beta_ref)
+        else:
+            raise ValueError("give the commanded spin-plane normal: normal = [x, y, z] or "
+                             "theta_ref and beta_ref [rad]")
+        if k.shape != (3,) or not np.linalg.norm(k) > 0:
+            raise ValueError(f"normal = {normal!r} must be a nonzero 3-vector")
+        self.normal = k / np.linalg.norm(k)
+        self.spin_rate = float(spin_rate)
+        self.spin_rate_ref = float(spin_rate if spin_rate_ref is None else spin_rate_ref)
+        self.inputs = list(inputs)
+        self.current_limit = float(current_limit)
+        self.nominal = np.array([float(nominal_current) if n == "current" else 0.0
+                                 for n in self.inputs])
+        if "current" not in self.inputs and nominal_current:
+            self._fixed_current = float(nominal_current)      # a program, not controlled
+        else:
+            self._fixed_current = 0.0
+        self.updates_per_orbit = int(updates_per_orbit)
+        self.h = TWO_PI / self.updates_per_orbit
+        self.samples_per_spin = int(samples_per_spin)
+        self.plant = plant
+        if period is not None:
+            self.period = float(period)
+        elif plant == "full":
+            self.period = TWO_PI / (abs(self.spin_rate_ref) * self.samples_per_spin)
+        else:
+            self.period = self.h
+        self.x_ref = np.concatenate([self.normal, [self.spin_rate_ref]])
+        self.slew_rate_limit: float | None = None
+        self.updates: list[tuple[float, np.ndarray]] = []    # (ν, u) at every update
+        self.reset(0.0)
+
+    # -- the model the designs use ---------------------------------------------------------
+
+    def averaged_model(self) -> ModelView:
+        """``SpinPlaneAveraged`` at the design spin rate, with all three harmonics as
+        inputs: the model the designs linearize."""
+        p = dict(self.parameters, spin_rate0=self.x_ref[3])
+        return ModelView("SpinPlaneAveraged", p, inputs=SPIN_INPUTS)
+
+    def full_input(self, u) -> np.ndarray:
+        """All three averaged-model inputs for the controlled ``u`` (plus a fixed program
+        current when ``current`` is not controlled)."""
+        out = np.array([self._fixed_current, 0.0, 0.0])
+        for k, name in enumerate(self.inputs):
+            out[SPIN_INPUTS.index(name)] = u[k]
+        return out
+
+    # -- run time -------------------------------------------------------------------------
+
+    def reset(self, t0: float) -> None:
+        self._u = self.nominal.copy()
+        self._next_nu = -math.inf
+        self.updates = []
+
+    def measured_state(self, y: Mapping[str, float]) -> np.ndarray:
+        return np.array([y["kB_x"], y["kB_y"], y["kB_z"], y["spin_rate"]])
+
+    @abc.abstractmethod
+    def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        """The harmonic amplitudes ``u`` for the measured state ``x`` at true anomaly ``nu``
+        (each controller's own law: LQR, MPC)."""
+
+    def slew_step(self, nu: float) -> float | None:
+        """Largest change of an amplitude allowed at this update: the slew-rate limit
+        [A per rad of ν] times the true anomaly since the last update (one update interval
+        ``h`` at the first, from the input held before the run); None: no limit."""
+        if self.slew_rate_limit is None:
+            return None
+        if not self.updates:
+            return self.slew_rate_limit * self.h
+        return self.slew_rate_limit * max(0.0, nu - self.updates[-1][0])
+
+    def step(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        nu = t if self.plant == "averaged" else y["nu"]
+        if nu >= self._next_nu - 1e-9 * self.h:
+            self._u = np.asarray(self.update(nu, self.measured_state(y)), float)
+            self.updates.append((nu, self._u.copy()))
+            j = math.floor(nu / self.h + 1e-9) + 1
+            self._next_nu = j * self.h
+        u = self.full_input(self._u)
+        if self.plant == "averaged":
+            return {"current": float(u[0]), "current_cos2phi": float(u[1]),
+                    "current_sin2phi": float(u[2])}
+        phase = 2.0 * (y["phi"] + 0.5 * y["spin_rate"] * self.period)
+        current = u[0] + u[1] * math.cos(phase) + u[2] * math.sin(phase)
+        limit = self.current_limit
+        return {"current": limit if current > limit else -limit if current < -limit
+                else current}
+
+    def wiring(self, fmu: str) -> tuple[dict[str, str], dict[str, str]]:
+        """``(measurements, commands)`` for :meth:`spintether_fmu.cosim.master.Master.add_controller`, for
+        the FMU named ``fmu`` in the master."""
+        names = ["kB_x", "kB_y", "kB_z", "spin_rate"]
+        if self.plant == "full":
+            names += ["phi", "nu"]
+            commands = ["current"]
+        else:
+            commands = list(SPIN_INPUTS)
+        return ({n: f"{fmu}.{n}" for n in names}, {n: f"{fmu}.{n}" for n in commands})
+
+    # -- what a test or report asks -------------------------------------------------------
+
+    def update_log(self) -> dict[str, np.ndarray]:
+        """``nu`` and the amplitudes of every update (``{input name: array}``)."""
+        nu = np.array([t for t, _ in self.updates])
+        u = np.array([a for _, a in self.updates]).reshape(len(nu), len(self.inputs))
+        return {"nu": nu, **{name: u[:, k] for k, name in enumerate(self.inputs)}}
+
+    def slew_rates(self) -> np.ndarray:
+        """Largest change of any amplitude between consecutive updates, per rad of ν
+        [A/rad]."""
+        log = self.update_log()
+        if len(log["nu"]) < 2:
+            return np.zeros(0)
+        u = np.column_stack([log[n] for n in self.inputs])
+        dnu = np.diff(log["nu"])
+        return np.max(np.abs(np.diff(u, axis=0)), axis=1) / np.maximum(dnu, 1e-12)
+
+    def peak_currents(self) -> np.ndarray:
+        """Peak current over a spin of every update, ``|I0| + sqrt(I_c² + I_s²)`` [A]."""
+        return np.array([peak_current(self.full_input(u), SPIN_INPUTS)
+                         for _, u in self.updates])
