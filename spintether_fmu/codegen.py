@@ -8,7 +8,7 @@ import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 
-from .declaration import ModelDeclaration, Variable
+from .declaration import CS_INTEGRATORS, ModelDeclaration, Variable
 from .units import BASE_UNITS, parse_unit
 
 __all__ = ["config_header", "model_description_xml", "documentation_html",
@@ -26,12 +26,15 @@ LOG_CATEGORIES = [
     ("logIntegrator", "Co-Simulation integrator statistics per step"),
 ]
 
-_CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS"}
 _CAUSALITY_C = {"parameter": "CAUS_PARAMETER", "calculatedParameter": "CAUS_CALCULATED",
                 "input": "CAUS_INPUT", "output": "CAUS_OUTPUT", "local": "CAUS_LOCAL"}
 _KIND_C = {"parameter": "KIND_PARAMETER", "calculated_parameter": "KIND_CALCULATED",
            "input": "KIND_INPUT", "state": "KIND_STATE", "derivative": "KIND_DERIVATIVE",
            "output": "KIND_OUTPUT", "local": "KIND_LOCAL"}
+
+
+def _integrator_mask(decl: ModelDeclaration) -> int:
+    return sum(1 << CS_INTEGRATORS[n][0] for n in decl.cs_integrators)
 
 
 def _c_double(x: float | None, default: str) -> str:
@@ -57,8 +60,11 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         f"#define N_VARS {len(v)}",
         f"#define N_STATES {len(decl.states)}",
         f"#define N_EVENT_INDICATORS {decl.n_event_indicators}",
-        f"#define CS_METHOD {_CS_METHOD[decl.cs_integrator]}",
-        f"#define CS_EXTRAPOLATION {int(decl.cs_integrator == 'gbs')}",
+        "/* the codes of cs_integrator this FMU has, as bits */",
+        f"#define CS_INTEGRATOR_MASK {_integrator_mask(decl)}u",
+        f"#define CS_EXTRAPOLATION {int('gbs' in decl.cs_integrators)}",
+        f"#define CS_HAS_TAYLOR {int('taylor' in decl.cs_integrators)}",
+        f"#define CS_HAS_SPLITTING {int('splitting' in decl.cs_integrators)}",
         f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}",
         "",
         "enum {",

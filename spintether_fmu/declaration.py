@@ -48,13 +48,36 @@ _COMMON_PARAMETERS = [
                      "0: adaptive steps"),
 ]
 
-#: Appended to models integrated by extrapolation (cs_integrator = "gbs").
+#: The Co-Simulation integrators, by the value of the ``cs_integrator`` parameter: DOPRI5
+#: and GBS work for every model; "taylor" needs the model's generated Taylor coefficients.
+CS_INTEGRATORS = {
+    "dopri5": (0, "Dormand-Prince 5(4) with PI step-size control"),
+    "gbs": (1, "Gragg-Bulirsch-Stoer extrapolation with order control"),
+    "taylor": (2, "Taylor series of the model's generated coefficients, order from "
+                  "cs_tolerance"),
+    "splitting": (3, "symplectic 4th-order splitting into the model's exact free motion and "
+                     "kicks, equal steps from cs_tolerance or cs_fixed_step"),
+}
+
+#: Appended to models integrated by extrapolation ("gbs" among their integrators).
 _EXTRAPOLATION_PARAMETERS = [
     dict(name="cs_extrapolation_order", start=12.0, unit="1", min=2.0, max=18.0,
-         description="Co-Simulation only, with cs_fixed_step > 0: order of the "
-                     "Gragg-Bulirsch-Stoer extrapolation (an even integer 2k: k columns, "
-                     "1 + k^2 right-hand-side evaluations per step)"),
+         description="Co-Simulation only, with cs_fixed_step > 0 and the GBS integrator: "
+                     "order of the Gragg-Bulirsch-Stoer extrapolation (an even integer 2k: "
+                     "k columns, 1 + k^2 right-hand-side evaluations per step)"),
 ]
+
+
+def _integrator_parameter(names: list[str]) -> dict:
+    """The ``cs_integrator`` parameter: the model's integrators by code, the first the
+    default."""
+    codes = [CS_INTEGRATORS[n][0] for n in names]
+    listing = "; ".join(f"{CS_INTEGRATORS[n][0]} = {n} ({CS_INTEGRATORS[n][1]})"
+                        for n in sorted(names, key=lambda n: CS_INTEGRATORS[n][0]))
+    return dict(name="cs_integrator", start=float(codes[0]), unit="1", min=float(min(codes)),
+                max=float(max(codes)),
+                description=f"Co-Simulation only: the FMU-internal integrator, by code: "
+                            f"{listing}. Default: {names[0]}")
 
 
 class DeclarationError(ValueError):
@@ -107,9 +130,10 @@ class ModelDeclaration:
     description: str
     time_description: str
     time_unit: str
-    cs_integrator: str
+    cs_integrator: str          # the default Co-Simulation integrator
     n_event_indicators: int
     default_experiment: dict[str, float]
+    cs_integrators: list[str] = field(default_factory=list)   # all of them, default first
     test_stop_time: float | None = None
     test_parameters: dict[str, float] = field(default_factory=dict)
     variables: list[Variable] = field(default_factory=list)
@@ -237,12 +261,17 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         default_experiment=experiment,
         test_stop_time=model.get("test_stop_time"),
         test_parameters=dict(model.get("test_parameters", {})))
-    if decl.cs_integrator not in ("dopri5", "gbs"):
-        raise DeclarationError(f"{path}: cs_integrator must be 'dopri5' or 'gbs'")
+    available = list(model.get("cs_integrators", ["dopri5", "gbs"]))
+    unknown = sorted(set(available + [decl.cs_integrator]) - set(CS_INTEGRATORS))
+    if unknown:
+        raise DeclarationError(f"{path}: unknown integrators {unknown}; the integrators are "
+                               f"{sorted(CS_INTEGRATORS)}")
+    decl.cs_integrators = [decl.cs_integrator] + [n for n in available
+                                                  if n != decl.cs_integrator]
 
     entries: dict[str, list[dict]] = {k: list(data.get(k, [])) for k in _KINDS}
-    entries["parameter"] += _COMMON_PARAMETERS
-    if decl.cs_integrator == "gbs":
+    entries["parameter"] += _COMMON_PARAMETERS + [_integrator_parameter(decl.cs_integrators)]
+    if "gbs" in decl.cs_integrators:
         entries["parameter"] += _EXTRAPOLATION_PARAMETERS
     vr = 0
     variables: list[Variable] = []

@@ -261,6 +261,9 @@ static int value_in_range(int vr, double x)
 #if CS_EXTRAPOLATION
     if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;  /* 2k */
 #endif
+    /* one of this FMU's integrator codes */
+    if (vr == VR_cs_integrator && (x != floor(x) || !((CS_INTEGRATOR_MASK >> (int)x) & 1u)))
+        return 0;
     return 1;
 }
 
@@ -284,6 +287,7 @@ static fmi2Status reject_value(Instance *inst, const char *function, int vr, dou
 #else
     const char *kind = "finite";
 #endif
+    if (vr == VR_cs_integrator) kind = "one of the integrator codes in its description";
     return fail_call(inst, "%s: %s = %.17g is invalid: it must be %s and in %s %s",
                      function, VAR_INFO[vr].name, x, kind, range, VAR_INFO[vr].unit);
 }
@@ -313,6 +317,43 @@ static int cs_rhs(void *context, double t, const double *x, double *dxdt)
     }
     return MODEL_OK;
 }
+
+#if CS_HAS_TAYLOR
+/* The model's Taylor coefficients at (t, x) (states written into v first, as cs_rhs). */
+static int cs_taylor(void *context, double t, const double *x, int order, double *jet,
+                     double *work)
+{
+    Instance *inst = (Instance *)context;
+    for (int i = 0; i < N_STATES; i++) inst->s.v[STATE_VR[i]] = x[i];
+    inst->diag.status = MODEL_OK;
+    return model_taylor(t, inst->s.v, order, jet, work, &inst->diag);
+}
+#define CS_TAYLOR cs_taylor
+#define CS_TAYLOR_NODES model_taylor_nodes
+#else
+#define CS_TAYLOR NULL
+#define CS_TAYLOR_NODES 0
+#endif
+
+#if CS_HAS_SPLITTING
+/* The model's exact sub-flows for the splitting integrator. */
+static int cs_drift(void *context, double t, double h, const double *x, double *dx)
+{
+    Instance *inst = (Instance *)context;
+    inst->diag.status = MODEL_OK;
+    return model_drift(t, h, x, dx, inst->s.v, &inst->diag);
+}
+
+static int cs_kick(void *context, double t, double h, const double *x, double *dx)
+{
+    Instance *inst = (Instance *)context;
+    inst->diag.status = MODEL_OK;
+    return model_kick(t, h, x, dx, inst->s.v, &inst->diag);
+}
+#define CS_SPLITTING cs_drift, cs_kick, model_split_frequency(inst->s.v)
+#else
+#define CS_SPLITTING NULL, NULL, 0.0
+#endif
 
 /* Directional derivatives by complex step (exact to rounding). */
 static const double COMPLEX_STEP = 1e-30;
@@ -351,7 +392,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     Instance *inst = (Instance *)calloc(1, sizeof(Instance));
-    const size_t work = ode_work_size(N_STATES);
+    const size_t work = ode_work_size(N_STATES, CS_TAYLOR_NODES);
     double *ode_work = (double *)calloc(work > 0 ? work : 1, sizeof(double));
     char *copy = (char *)malloc(strlen(instanceName) + 1);
     if (!inst || !ode_work || !copy) {
@@ -1075,9 +1116,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return FAIL(inst, "fmi2DoStep: step to t = %.17g passes stopTime = %.17g", t1,
                     inst->stop_time);
 
-    OdeSystem sys = {N_STATES, cs_rhs, inst, NOMINAL};
+    OdeSystem sys = {N_STATES, cs_rhs, inst, NOMINAL, CS_TAYLOR, CS_TAYLOR_NODES,
+                     CS_SPLITTING};
     OdeSettings set;
-    set.method = CS_METHOD;
+    set.method = (OdeMethod)(int)inst->s.v[VR_cs_integrator];
     set.rtol = inst->s.v[VR_cs_tolerance];
     set.h_max = inst->s.v[VR_cs_max_step];
     set.h_fixed = inst->s.v[VR_cs_fixed_step];

@@ -1,6 +1,8 @@
-/* Co-Simulation integrators: Dormand-Prince 5(4) with Hairer's PI step-size control, and
+/* Co-Simulation integrators: Dormand-Prince 5(4) with Hairer's PI step-size control,
  * Gragg-Bulirsch-Stoer extrapolation with order control (high order for smooth, non-stiff
- * problems at tight tolerances); either one also with fixed steps and no error control. */
+ * problems at tight tolerances), the Taylor-series method on the model's generated Taylor
+ * coefficients (each one also with fixed steps and no error control), and a symplectic
+ * splitting method on the model's exact sub-flows (equal steps). */
 
 #include <math.h>
 #include <stdio.h>
@@ -12,12 +14,15 @@ enum { MODEL_OK_ = 0, MODEL_DISCARD_ = 1, MODEL_ERROR_ = 2 };   /* as in model_a
 
 #define GBS_KMAX ODE_GBS_MAX_COLUMNS     /* most rows (columns) of the tableau */
 
-size_t ode_work_size(int n)
+size_t ode_work_size(int n, int taylor_nodes)
 {
     const size_t nn = (size_t)(n > 0 ? n : 1);
     const size_t dopri = 10 * nn;
     const size_t extrapolation = (GBS_KMAX + 6) * nn;
-    return dopri > extrapolation ? dopri : extrapolation;
+    const size_t taylor = taylor_nodes > 0
+        ? (2 * nn + (size_t)taylor_nodes) * ODE_TAYLOR_STRIDE + 2 * nn : 0;
+    const size_t most = dopri > extrapolation ? dopri : extrapolation;
+    return most > taylor ? most : taylor;
 }
 
 /* RMS norm of v_i / (rtol (max(|x_i|, |y_i|) + scale_i)) */
@@ -362,30 +367,199 @@ static int gbs(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, do
     return ODE_OK;
 }
 
+/* ---- Taylor series ----------------------------------------------------------------------
+ * Each step: the model's Taylor coefficients x_[0..p] at (t, x) (generated recurrences of
+ * its right-hand side), the step h from the last two terms (Jorba & Zou 2005): with
+ * w_i = rtol (|x_i| + scale_i) and E_j = max_i |x_i,[j]| / w_i,
+ *     h = min(E_{p-1}^(-1/(p-1)), E_p^(-1/p)),
+ * so that the last terms of the series, which bound its remainder for a convergent series,
+ * are at the tolerance; then x(t + h) = sum x_[j] h^j (Horner). No step is rejected for
+ * accuracy: the error is controlled before the step. A point the model refuses (discard) is
+ * seen when the coefficients are computed there: the step is retried from the previous
+ * point with a quarter of the size. */
+
+int ode_taylor_order(double rtol)
+{
+    /* p ~ -ln(rtol)/2 (Jorba & Zou) makes the cost per unit time least for series limited
+     * by a singularity; the models' series are limited by their fastest oscillation
+     * (entire in t), where a higher order pays: measured on the tether models (bench). */
+    const double p = ceil(-0.62 * log(rtol)) + 2.0;
+    if (!(p >= 8.0)) return 8;
+    return p > ODE_TAYLOR_MAX_ORDER ? ODE_TAYLOR_MAX_ORDER : (int)p;
+}
+
+/* Coefficients at (t, x) into jet; ODE_OK, or the model's refusal as ODE_DISCARD/ERROR. */
+static int taylor_jet(const OdeSystem *sys, OdeStats *stats, double t, const double *x,
+                      int order, double *jet, double *nodes)
+{
+    for (int i = 0; i < sys->n; i++) jet[i * ODE_TAYLOR_STRIDE] = x[i];
+    const int st = sys->taylor(sys->context, t, x, order, jet, nodes);
+    stats->n_rhs += order;
+    if (st != MODEL_OK_) return st == MODEL_ERROR_ ? ODE_ERROR : ODE_DISCARD;
+    for (int i = 0; i < sys->n; i++)
+        if (!isfinite(jet[i * ODE_TAYLOR_STRIDE + order])) return ODE_DISCARD;
+    return ODE_OK;
+}
+
+static double taylor_step_size(const OdeSystem *sys, const double *jet, const double *x,
+                               int order, double rtol)
+{
+    double ep = 0.0, eq = 0.0;
+    for (int i = 0; i < sys->n; i++) {
+        const double w = 1.0 / (rtol * (fabs(x[i]) + sys->scale[i]));
+        const double a = fabs(jet[i * ODE_TAYLOR_STRIDE + order]) * w;
+        const double b = fabs(jet[i * ODE_TAYLOR_STRIDE + order - 1]) * w;
+        if (a > ep) ep = a;
+        if (b > eq) eq = b;
+    }
+    const double hp = ep > 0.0 ? pow(ep, -1.0 / order) : HUGE_VAL;
+    const double hq = eq > 0.0 ? pow(eq, -1.0 / (order - 1)) : HUGE_VAL;
+    return hp < hq ? hp : hq;
+}
+
+static void taylor_sum(int n, const double *jet, int order, double h, double *y)
+{
+    for (int i = 0; i < n; i++) {
+        const double *c = jet + i * ODE_TAYLOR_STRIDE;
+        double s = c[order];
+        for (int k = order - 1; k >= 0; k--) s = s * h + c[k];
+        y[i] = s;
+    }
+}
+
+static int taylor(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
+                  double t1, double *x, double *work, double *t_reached, char *message,
+                  size_t message_size)
+{
+    const int n = sys->n, order = ode_taylor_order(set->rtol);
+    double *jet = work, *jet_next = jet + n * ODE_TAYLOR_STRIDE;
+    double *nodes = jet_next + n * ODE_TAYLOR_STRIDE;
+    double *y = nodes + sys->taylor_nodes * ODE_TAYLOR_STRIDE, *f = y + n;
+    double t = t0;
+    *t_reached = t0;
+    stats->order = order;
+    int st = taylor_jet(sys, stats, t, x, order, jet, nodes);
+    if (st != ODE_OK) {
+        snprintf(message, message_size, "the Taylor coefficients failed at the start of the "
+                 "step");
+        return st;
+    }
+    long steps = 0;
+    double limit = HUGE_VAL;              /* after a refused point: a quarter of the step */
+    while (t < t1) {
+        double h = taylor_step_size(sys, jet, x, order, set->rtol);
+        if (set->h_max > 0 && h > set->h_max) h = set->h_max;
+        if (h > limit) h = limit;
+        const double h_natural = h;
+        int truncated;
+        if (begin_step(set, &steps, t, t1, &h, &truncated, message, message_size) != ODE_OK)
+            return ODE_DISCARD;
+        taylor_sum(n, jet, order, h, y);
+        const double t_new = truncated ? t1 : t + h;
+        /* the new point: its coefficients (the next step's), or at the end of the call its
+         * right-hand side, say whether the model accepts it */
+        st = t_new < t1 ? taylor_jet(sys, stats, t_new, y, order, jet_next, nodes)
+                        : (sys->rhs(sys->context, t_new, y, f) == MODEL_OK_ ? ODE_OK
+                                                                             : ODE_DISCARD);
+        for (int i = 0; i < n && st == ODE_OK; i++)
+            if (!isfinite(y[i])) st = ODE_DISCARD;
+        if (st == ODE_ERROR) {
+            snprintf(message, message_size, "the Taylor coefficients failed at t = %.17g",
+                     t_new);
+            return ODE_ERROR;
+        }
+        if (st != ODE_OK) {
+            stats->n_rejected++;
+            limit = 0.25 * h;
+            continue;
+        }
+        memcpy(x, y, sizeof(double) * (size_t)n);
+        double *swap = jet;
+        jet = jet_next;
+        jet_next = swap;
+        t = t_new;
+        *t_reached = t;
+        stats->n_steps++;
+        stats->h = truncated ? h_natural : h;
+        limit = HUGE_VAL;
+    }
+    return ODE_OK;
+}
+
 /* ---- fixed steps ----------------------------------------------------------------------
  * Equal steps H = (t1 - t0) / N, N = ceil((t1 - t0) / h_fixed), no error control: the same
  * arithmetic for every start point, so the result is a smooth function of it (the
  * differences of nearby runs are not polluted by step-size decisions). DOPRI5: its
  * 5th-order solution; GBS: the extrapolated value T_kk of `columns` columns (order 2k,
- * 1 + k^2 right-hand sides per step). */
+ * 1 + k^2 right-hand sides per step); Taylor: the series of the order for cs_tolerance. */
 
-static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
-                       double t0, double t1, double *x, double *work, double *t_reached,
-                       char *message, size_t message_size)
+/* The number of equal steps of at most h_fixed over [t0, t1]. */
+static int fixed_step_count(const OdeSettings *set, double t0, double t1, long *steps,
+                            char *message, size_t message_size)
 {
-    const int n = sys->n, gbs_method = set->method == ODE_GBS, k = set->columns;
-    if (gbs_method && (k < 1 || k > GBS_KMAX)) {
-        snprintf(message, message_size, "%d extrapolation columns: fixed-step GBS takes 1 to "
-                 "%d", k, GBS_KMAX);
-        return ODE_ERROR;
-    }
     const double count = ceil((t1 - t0) / set->h_fixed * (1.0 - 1e-12));
     if (!(count <= (double)set->max_steps)) {
         snprintf(message, message_size, "fixed steps of %g need more than %ld steps in one "
                  "call", set->h_fixed, set->max_steps);
         return ODE_DISCARD;
     }
-    const long steps = count < 1.0 ? 1 : (long)count;
+    *steps = count < 1.0 ? 1 : (long)count;
+    return ODE_OK;
+}
+
+/* Taylor series of the order for rtol in equal steps; a refused point fails the call. */
+static int taylor_fixed(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                        double t0, double t1, double *x, double *work, double *t_reached,
+                        char *message, size_t message_size)
+{
+    const int n = sys->n, order = ode_taylor_order(set->rtol);
+    long steps;
+    if (fixed_step_count(set, t0, t1, &steps, message, message_size) != ODE_OK)
+        return ODE_DISCARD;
+    const double H = (t1 - t0) / (double)steps;
+    double *jet = work, *nodes = jet + 2 * n * ODE_TAYLOR_STRIDE;
+    double *y = nodes + sys->taylor_nodes * ODE_TAYLOR_STRIDE, *f = y + n;
+    *t_reached = t0;
+    stats->order = order;
+    for (long s = 0; s < steps; s++) {
+        const double t = t0 + (double)s * H, t_next = s + 1 == steps ? t1 : t + H;
+        int st = taylor_jet(sys, stats, t, x, order, jet, nodes);
+        if (st == ODE_OK) {
+            taylor_sum(n, jet, order, H, y);
+            for (int i = 0; i < n && st == ODE_OK; i++)
+                if (!isfinite(y[i])) st = ODE_DISCARD;
+        }
+        if (st == ODE_OK && s + 1 == steps)
+            st = sys->rhs(sys->context, t1, y, f) == MODEL_OK_ ? ODE_OK : ODE_DISCARD;
+        if (st != ODE_OK) {
+            snprintf(message, message_size, "with fixed Taylor steps of %g the model refused "
+                     "a point after t = %.17g (a fixed step cannot be shortened; adaptive "
+                     "steps can)", H, t);
+            return st;
+        }
+        memcpy(x, y, sizeof(double) * (size_t)n);
+        stats->n_steps++;
+        *t_reached = t_next;
+    }
+    return ODE_OK;
+}
+
+static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                       double t0, double t1, double *x, double *work, double *t_reached,
+                       char *message, size_t message_size)
+{
+    if (set->method == ODE_TAYLOR)
+        return taylor_fixed(sys, set, stats, t0, t1, x, work, t_reached, message,
+                            message_size);
+    const int n = sys->n, gbs_method = set->method == ODE_GBS, k = set->columns;
+    if (gbs_method && (k < 1 || k > GBS_KMAX)) {
+        snprintf(message, message_size, "%d extrapolation columns: fixed-step GBS takes 1 to "
+                 "%d", k, GBS_KMAX);
+        return ODE_ERROR;
+    }
+    long steps;
+    if (fixed_step_count(set, t0, t1, &steps, message, message_size) != ODE_OK)
+        return ODE_DISCARD;
     const double H = (t1 - t0) / (double)steps;
     double *T = work, *f0 = T + GBS_KMAX * n, *zp = f0 + n, *zc = zp + n, *fz = zc + n,
            *y = fz + n;
@@ -442,15 +616,124 @@ static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *s
     return ODE_OK;
 }
 
+/* ---- splitting -------------------------------------------------------------------------
+ * For H = T + U with exactly solvable flows (drift: T alone; kick: U alone), the
+ * 4th-order, 6-stage symmetric composition S6 of Blanes & Moan (2002, J. Comput. Appl.
+ * Math. 142, 313), drift first and last (the last drift of a step merges with the first of
+ * the next):
+ *     e^(a1 hA) e^(b1 hB) e^(a2 hA) e^(b2 hB) ... e^(b6 hB) e^(a7 hA).
+ * Symplectic and time-reversible: energy errors stay bounded over long runs (no drift) and
+ * undamped oscillations are neither damped nor pumped, which the error-controlled
+ * Runge-Kutta methods cannot offer. Steps are equal within a call (a variable step would
+ * break the symplecticity): of at most cs_fixed_step, or else h with
+ *     h frequency = min(SPLIT_STABLE, SPLIT_SAFETY (cs_tolerance)^(1/4)),
+ * the frequency a bound of the system's fastest linear frequency from the model (S6 is
+ * stable to h omega ~ 4.4; measured on the formation: one orbit, pre-tensioned, h omega =
+ * 2.2 (cs_tolerance 1e-10) keeps the energy to 1e-9 J and the axis to 2e-13 rad of a
+ * converged run). A point the model refuses fails the call (the state is kept at the last
+ * step). The sub-flows return increments, summed with compensation. A model whose
+ * splitting does not apply to its parameters (frequency 0, e.g. damped tethers) is
+ * integrated by DOPRI5. */
+
+static const double SPLIT_A[7] = {0.0792036964311957, 0.353172906049774,
+                                  -0.0420650803577195, 0.219376955753500,
+                                  -0.0420650803577195, 0.353172906049774,
+                                  0.0792036964311957};
+static const double SPLIT_B[6] = {0.209515106613362, -0.143851773179818,
+                                  0.434336666566456, 0.434336666566456,
+                                  -0.143851773179818, 0.209515106613362};
+static const double SPLIT_STABLE = 3.0, SPLIT_SAFETY = 700.0;
+
+double ode_splitting_step(double rtol, double frequency)
+{
+    const double h_omega = SPLIT_SAFETY * pow(rtol, 0.25);
+    return (h_omega < SPLIT_STABLE ? h_omega : SPLIT_STABLE) / frequency;
+}
+
+/* y += dy with compensated (Kahan) summation, c the running compensations: the rounding of
+ * ~10^6 small increments per call does not accumulate (the formation's energy, through the
+ * orbital velocity, is sensitive to 1e-14 m/s in a velocity). */
+static void add_compensated(int n, double *y, double *c, const double *dy)
+{
+    for (int i = 0; i < n; i++) {
+        const double d = dy[i] - c[i];
+        const double t = y[i] + d;
+        c[i] = (t - y[i]) - d;
+        y[i] = t;
+    }
+}
+
+static int splitting(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                     double t0, double t1, double *x, double *work, double *t_reached,
+                     char *message, size_t message_size)
+{
+    const int n = sys->n;
+    if (!sys->drift || !sys->kick) {
+        snprintf(message, message_size, "this model has no splitting into exact flows");
+        return ODE_ERROR;
+    }
+    OdeSettings fixed = *set;
+    if (!(fixed.h_fixed > 0)) {
+        fixed.h_fixed = ode_splitting_step(set->rtol, sys->frequency);
+        if (set->h_max > 0 && fixed.h_fixed > set->h_max) fixed.h_fixed = set->h_max;
+    }
+    long steps;
+    if (fixed_step_count(&fixed, t0, t1, &steps, message, message_size) != ODE_OK)
+        return ODE_DISCARD;
+    const double H = (t1 - t0) / (double)steps;
+    /* x, c: the state and its compensation at the last step; y, cy: the step's trial */
+    double *c = work, *y = c + n, *cy = y + n, *dy = cy + n;
+    memset(c, 0, sizeof(double) * (size_t)n);
+    *t_reached = t0;
+    stats->h = H;
+    for (long s = 0; s < steps; s++) {
+        const double t = t0 + (double)s * H;
+        memcpy(y, x, sizeof(double) * (size_t)n);
+        memcpy(cy, c, sizeof(double) * (size_t)n);
+        double tc = t;
+        int st = MODEL_OK_;
+        for (int j = 0; j < 7 && st == MODEL_OK_; j++) {
+            st = sys->drift(sys->context, tc, SPLIT_A[j] * H, y, dy);
+            if (st != MODEL_OK_) break;
+            add_compensated(n, y, cy, dy);
+            tc += SPLIT_A[j] * H;
+            if (j == 6) break;
+            st = sys->kick(sys->context, tc, SPLIT_B[j] * H, y, dy);
+            if (st == MODEL_OK_) add_compensated(n, y, cy, dy);
+            stats->n_rhs++;
+        }
+        for (int i = 0; i < n && st == MODEL_OK_; i++)
+            if (!isfinite(y[i])) st = MODEL_DISCARD_;
+        if (st != MODEL_OK_) {
+            snprintf(message, message_size, "splitting steps of %g: the model refused a "
+                     "point after t = %.17g", H, t);
+            return st == MODEL_ERROR_ ? ODE_ERROR : ODE_DISCARD;
+        }
+        memcpy(x, y, sizeof(double) * (size_t)n);
+        memcpy(c, cy, sizeof(double) * (size_t)n);
+        stats->n_steps++;
+        *t_reached = s + 1 == steps ? t1 : t + H;
+    }
+    return ODE_OK;
+}
+
 int ode_integrate(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                   double t1, double *x, double *work, double *t_reached, char *message,
                   size_t message_size)
 {
     if (message_size > 0) message[0] = '\0';
+    if (set->method == ODE_TAYLOR && !sys->taylor) {
+        snprintf(message, message_size, "this model has no Taylor coefficients");
+        return ODE_ERROR;
+    }
+    if (set->method == ODE_SPLITTING && sys->frequency > 0.0)    /* equal steps always */
+        return splitting(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
     if (set->h_fixed > 0)
         return fixed_steps(sys, set, stats, t0, t1, x, work, t_reached, message,
                            message_size);
     if (set->method == ODE_GBS)
         return gbs(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
+    if (set->method == ODE_TAYLOR)
+        return taylor(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
     return dopri5(sys, set, stats, t0, t1, x, work, t_reached, message, message_size);
 }

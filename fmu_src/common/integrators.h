@@ -10,13 +10,33 @@
  * integrator retries with a smaller step) or MODEL_ERROR. */
 typedef int (*OdeRhs)(void *context, double t, const double *x, double *dxdt);
 
-typedef enum { ODE_DOPRI5 = 0, ODE_GBS = 2 } OdeMethod;
+/* Normalized Taylor coefficients of the solution through (t, x): jet[i * ODE_TAYLOR_STRIDE
+ * + k] = x_i^(k)(t)/k!, k = 0..order (jet[i * ODE_TAYLOR_STRIDE] = x_i on entry); work
+ * holds taylor_nodes * ODE_TAYLOR_STRIDE doubles. Returns a model status like OdeRhs. */
+typedef int (*OdeTaylor)(void *context, double t, const double *x, int order, double *jet,
+                         double *work);
+
+/* An exactly solvable part of a split Hamiltonian system (splitting methods): the change dx
+ * of x over [t, t + h] under that part's flow alone (an increment, so that the integrator
+ * can sum the many small changes without rounding drift). Returns a model status like
+ * OdeRhs. */
+typedef int (*OdeFlow)(void *context, double t, double h, const double *x, double *dx);
+
+/* Values of the cs_integrator parameter. */
+typedef enum { ODE_DOPRI5 = 0, ODE_GBS = 1, ODE_TAYLOR = 2, ODE_SPLITTING = 3 } OdeMethod;
+
+enum { ODE_TAYLOR_MAX_ORDER = 32, ODE_TAYLOR_STRIDE = ODE_TAYLOR_MAX_ORDER + 1 };
 
 typedef struct OdeSystem {
     int n;
     OdeRhs rhs;
     void *context;
     const double *scale;       /* per-state error scale (the states' nominals) */
+    OdeTaylor taylor;          /* NULL: the model has no Taylor coefficients */
+    int taylor_nodes;          /* size of the Taylor workspace, in coefficient arrays */
+    OdeFlow drift, kick;       /* NULL: the model has no splitting (H = T + U: the free
+                                  motion, exact, and the kick of the forces, exact) */
+    double frequency;          /* splitting: a bound of the fastest frequency [1/time] */
 } OdeSystem;
 
 /* Plain data (no pointers): part of the FMU state, so a restored FMU continues
@@ -42,8 +62,15 @@ enum { ODE_GBS_MAX_COLUMNS = 9 };
 
 enum { ODE_OK = 0, ODE_DISCARD = 1, ODE_ERROR = 2 };
 
-/* Workspace size in doubles for n states. */
-size_t ode_work_size(int n);
+/* Workspace size in doubles for n states (and a Taylor workspace of taylor_nodes arrays). */
+size_t ode_work_size(int n, int taylor_nodes);
+
+/* The order of the Taylor method at relative tolerance rtol. */
+int ode_taylor_order(double rtol);
+
+/* The step of the splitting method at relative tolerance rtol, for a system whose fastest
+ * frequency is at most `frequency`. */
+double ode_splitting_step(double rtol, double frequency);
 
 /* Integrate x from t0 to t1 (t1 > t0), x overwritten. On failure x and *t_reached hold the
  * last accepted point; message says why. */

@@ -45,4 +45,25 @@ int outputs_cplx(double time, double complex *v, ModelDiag *diag);
 int model_initialize(double time, double *v, ModelDiag *diag);
 int model_event_indicators(double time, const double *v, double *z, ModelDiag *diag);
 
+#if CS_HAS_TAYLOR
+/* Models with generated Taylor coefficients (cs_integrators has "taylor"): the normalized
+ * coefficients of the states at (time, states in v) up to order, jet[i * ODE_TAYLOR_STRIDE
+ * + k] (integrators.h), in a workspace of model_taylor_nodes coefficient arrays. */
+int model_taylor(double time, const double *v, int order, double *jet, double *work,
+                 ModelDiag *diag);
+extern const int model_taylor_nodes;
+#endif
+
+#if CS_HAS_SPLITTING
+/* Models with a splitting H = T + U into exact flows (cs_integrators has "splitting"): the
+ * change dx of the states x (positions, then velocities) over a time h (of either sign)
+ * under the free motion (drift) and under the forces alone (kick); a bound of the fastest
+ * frequency. */
+int model_drift(double time, double h, const double *x, double *dx, const double *v,
+                ModelDiag *diag);
+int model_kick(double time, double h, const double *x, double *dx, const double *v,
+               ModelDiag *diag);
+double model_split_frequency(const double *v);
+#endif
+
 #endif

@@ -29,16 +29,15 @@ import sympy as sp
 HERE = pathlib.Path(__file__).resolve().parent
 
 
-def _load_two_bar():
-    """The two-bar derivation (its symbols, helpers and printers) as a module."""
-    spec = importlib.util.spec_from_file_location("two_bar_derive",
-                                                  HERE.parent / "two_bar" / "derive.py")
+def _load(name: str, path: pathlib.Path):
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-tb = _load_two_bar()
+tb = _load("two_bar_derive", HERE.parent / "two_bar" / "derive.py")   # symbols, printers
+taylor_gen = tb.taylor_gen
 
 delta = sp.Symbol("delta", positive=True)      # m_T / m_B (drops out)
 eps = sp.Symbol("eps", real=True)
@@ -245,6 +244,34 @@ def sources(M, f, Q, h):
     return "".join(c), "".join(py)
 
 
+#: Taylor programs specialized by what the parameters make zero: (name, the FMU variables'
+#: values it needs, the substitution); the first that applies is used.
+TAYLOR_VARIANTS = [("plain", {"current_modulation": 0.0}, {tb.modulation: 0}),
+                   ("general", {}, {})]
+
+
+def taylor_program(M, f, Q, name, subs):
+    """The model's right-hand side for the Taylor integrator: the same CSE'd expressions as
+    one_bar_generated.h, the current modulation of model.c, M q'' = f + Q solved."""
+    eps_input = sp.Symbol("eps_input", real=True)
+    prog = taylor_gen.TaylorProgram(
+        name, nu, [(th, "theta"), (ph, "phi"), (thd, "theta_rate"), (phd, "phi_rate")],
+        {inc: "inclination", eps_input: "eps", tb.modulation: "current_modulation",
+         tb.modulation_peak: "current_modulation_peak"})
+    tb.define_trig(prog, [th, ph, nu, inc])
+    prog.define(eps, tb.modulated(eps_input, nu).subs(subs))
+    exprs = [M[0, 0], M[0, 1], M[1, 1], f[0] + Q[0], f[1] + Q[1]]
+    repl, (m00, m01, m11, b0, b1) = sp.cse([_simplify(e) for e in exprs],
+                                           symbols=sp.numbered_symbols("w"),
+                                           optimizations="basic")
+    for sym, val in repl:
+        prog.define(sym, val)
+    acc = prog.define_solve(sp.Matrix([[m00, m01], [m01, m11]]), [b0, b1], "acc")
+    for state, rate in [(th, thd), (ph, phd), (thd, acc[0]), (phd, acc[1])]:
+        prog.derivative(state, rate)
+    return prog
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true",
@@ -256,7 +283,12 @@ def main(argv=None):
     h = sp.expand(sum((v * sp.diff(lag, v) for v in qd), sp.S.Zero) - lag)
     run_checks(lag, M, f, Q)
     c_text, py_text = sources(M, f, Q, h)
-    files = {HERE / "one_bar_generated.h": c_text, HERE / "reference_rhs.py": py_text}
+    taylor_c, taylor_py = taylor_gen.generated_files(
+        [(taylor_program(M, f, Q, f"one_bar_{name}", subs), cond)
+         for name, cond, subs in TAYLOR_VARIANTS],
+        "fmu_src/one_bar/derive.py", "ONE_BAR_TAYLOR_H")
+    files = {HERE / "one_bar_generated.h": c_text, HERE / "reference_rhs.py": py_text,
+             HERE / "one_bar_taylor.h": taylor_c, HERE / "taylor_program.py": taylor_py}
     stale = [p.name for p, t in files.items() if not p.exists() or p.read_text() != t]
     if args.check:
         print("out of date: " + ", ".join(stale) if stale else "generated files are up to date")

@@ -83,4 +83,19 @@ int model_event_indicators(double time, const double *v, double *z, ModelDiag *d
     (void)time; (void)v; (void)z; (void)diag;
     return MODEL_OK;
 }
+
+/* Taylor coefficients for cs_integrator = taylor (generated from derive.py's equations),
+ * after the same domain check as derivatives(). */
+#include "one_bar_taylor.h"
+
+const int model_taylor_nodes = ONE_BAR_TAYLOR_NODES;
+
+int model_taylor(double time, const double *v, int order, double *jet, double *work,
+                 ModelDiag *diag)
+{
+    OneBarPoint p;
+    const int st = one_bar_point(time, v, &p, diag);
+    if (st != MODEL_OK) return st;
+    return one_bar_taylor(time, v, order, jet, work);
+}
 #endif

@@ -3,18 +3,14 @@
  * States: iB (tether direction), h = H/(I_c omega_O) (angular momentum), nu (true anomaly),
  * kref (reference normal that only picks the sign of Omega). FMU time is tau = omega_O t.
  *     d iB/dtau = h x iB,   dh/dtau = M_g + M_e,   dnu/dtau = (1 + e cos nu)^2/(1 - e^2)^1.5
+ * The equations are written once, in derive.py, and generated into
+ * spinning_tether_generated.h (and their Taylor coefficients into spinning_tether_taylor.h).
  * Torques use n = iB/|iB|: the direction n then evolves exactly as dn/dtau = h x n whatever
  * the numerical drift of |iB|, and M . n = 0 keeps h . n = 0 in the exact flow. Terms along
- * iB pull the numerical drift back to |iB| = 1, h . n = 0 (CONSTRAINT_RATE). */
+ * iB pull the numerical drift back to |iB| = 1, h . n = 0 (README.md, "Constraints"). */
 #include "model_api.h"
 #include "spinning_common.h"
-
-/* kref relaxes towards +-h/|h| at rate KREF_RATE |h| (see README.md, "Sign of Omega") */
-#define KREF_RATE 3.0
-/* rate at which the constraints |iB| = 1 and h . iB = 0 (first integrals of the exact
- * flow) attract their numerical drift; the added terms are along iB, so they change
- * neither the direction iB/|iB| nor h_perp (README.md, "Constraints") */
-#define CONSTRAINT_RATE 1.0
+#include "spinning_tether_generated.h"
 
 typedef struct Torques {
     real_t n[3];      /* iB/|iB| */
@@ -25,29 +21,37 @@ typedef struct Torques {
     real_t Mg[3], Me[3];
 } Torques;
 
-static void torques(double tau, const real_t *v, Torques *t)
+/* sin, cos of the dipole's right ascension (unused by the non-tilted dipole: no trig) */
+static void dipole_phase(double tau, const real_t *v, real_t *S_alpha, real_t *C_alpha)
+{
+    const real_t tilt = v[VR_dipole_tilt];
+    if (RE(tilt) == 0.0 && IM(tilt) == 0.0) {
+        *S_alpha = 0.0;
+        *C_alpha = 1.0;
+        return;
+    }
+    const real_t alpha = tau * v[VR_earth_rotation_ratio] + v[VR_dipole_ra0];
+    *S_alpha = sin(alpha);
+    *C_alpha = cos(alpha);
+}
+
+/* The derivatives (into v) and the torques, from the generated equations. */
+static void equations(double tau, real_t *v, real_t Mg[3], real_t Me[3])
+{
+    real_t S_alpha, C_alpha;
+    dipole_phase(tau, v, &S_alpha, &C_alpha);
+    spinning_tether_equations(v, S_alpha, C_alpha, Mg, Me);
+}
+
+/* The geometry the outputs use, and the torques. */
+static void torques(double tau, real_t *v, Torques *t)
 {
     const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
     const real_t inv = 1.0 / sqrt(dot3(iB, iB));
     for (int k = 0; k < 3; k++) t->n[k] = iB[k] * inv;
-
     orbit_frame(v[VR_nu], v[VR_inclination], v[VR_eccentricity], t->u, t->kO, &t->ar);
-    const real_t ar3 = t->ar * t->ar * t->ar;
-    t->K = 3.0 * ar3;
-
-    /* gravity gradient: K (n.u)(n x u) */
-    real_t nxu[3];
-    cross3(t->n, t->u, nxu);
-    const real_t nu_ = dot3(t->n, t->u);
-    for (int k = 0; k < 3; k++) t->Mg[k] = t->K * nu_ * nxu[k];
-
-    /* electrodynamic: epsilon (a/r)^3 ((n.b) n - b), b = u_m - 3 (u_m.u) u */
-    real_t um[3], b[3];
-    dipole_axis(tau * v[VR_earth_rotation_ratio] + v[VR_dipole_ra0], v[VR_dipole_tilt], um);
-    dipole_field(um, t->u, b);
-    const real_t eps = v[VR_eps_per_ampere] * v[VR_current];
-    const real_t nb = dot3(t->n, b);
-    for (int k = 0; k < 3; k++) t->Me[k] = eps * ar3 * (nb * t->n[k] - b[k]);
+    t->K = 3.0 * t->ar * t->ar * t->ar;
+    equations(tau, v, t->Mg, t->Me);
 }
 
 static int check_state(const real_t *v, ModelDiag *diag)
@@ -65,32 +69,8 @@ int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
 {
     const int status = check_state(v, diag);
     if (status != MODEL_OK) return status;
-    Torques t;
-    torques(time, v, &t);
-
-    const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
-    const real_t h[3] = {v[VR_h_x], v[VR_h_y], v[VR_h_z]};
-    real_t diB[3];
-    cross3(h, iB, diB);
-    const real_t radial = CONSTRAINT_RATE * (1.0 - dot3(iB, iB));   /* |iB| -> 1 */
-    const real_t axial = CONSTRAINT_RATE * dot3(h, t.n);            /* h . n -> 0 */
-    v[VR_der_iB_x] = diB[0] + radial * iB[0];
-    v[VR_der_iB_y] = diB[1] + radial * iB[1];
-    v[VR_der_iB_z] = diB[2] + radial * iB[2];
-    v[VR_der_h_x] = t.Mg[0] + t.Me[0] - axial * t.n[0];
-    v[VR_der_h_y] = t.Mg[1] + t.Me[1] - axial * t.n[1];
-    v[VR_der_h_z] = t.Mg[2] + t.Me[2] - axial * t.n[2];
-    /* dnu/dtau = (1 + e cos nu)^2/(1 - e^2)^1.5 = (a/r)^2 sqrt(1 - e^2) */
-    const real_t e = v[VR_eccentricity];
-    v[VR_der_nu] = t.ar * t.ar * sqrt(1.0 - e * e);
-
-    /* kref' = rate (s h - |h| kref), s = sign(kref . h): kref -> s h/|h|, frozen when h = 0 */
-    const real_t q[3] = {v[VR_kref_x], v[VR_kref_y], v[VR_kref_z]};
-    const double s = RE(dot3(q, h)) >= 0.0 ? 1.0 : -1.0;
-    const real_t hn = sqrt(dot3(h, h));
-    v[VR_der_kref_x] = KREF_RATE * (s * h[0] - hn * q[0]);
-    v[VR_der_kref_y] = KREF_RATE * (s * h[1] - hn * q[1]);
-    v[VR_der_kref_z] = KREF_RATE * (s * h[2] - hn * q[2]);
+    real_t Mg[3], Me[3];
+    equations(time, v, Mg, Me);
     return MODEL_OK;
 }
 
@@ -194,5 +174,19 @@ int model_event_indicators(double time, const double *v, double *z, ModelDiag *d
 {
     (void)time; (void)v; (void)z; (void)diag;
     return MODEL_OK;
+}
+
+/* Taylor coefficients for cs_integrator = taylor (generated by derive.py), after the same
+ * state check as derivatives(). */
+#include "spinning_tether_taylor.h"
+
+const int model_taylor_nodes = SPINNING_TETHER_TAYLOR_NODES;
+
+int model_taylor(double time, const double *v, int order, double *jet, double *work,
+                 ModelDiag *diag)
+{
+    const int status = check_state(v, diag);
+    if (status != MODEL_OK) return status;
+    return spinning_tether_taylor(time, v, order, jet, work);
 }
 #endif

@@ -33,10 +33,24 @@ import pathlib
 import sys
 
 import sympy as sp
-from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
 HERE = pathlib.Path(__file__).resolve().parent
+
+
+def _load_taylor_gen():
+    """fmu_src/common/taylor_gen.py (the Taylor-recurrence generator) as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("taylor_gen",
+                                                  HERE.parent / "common" / "taylor_gen.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module          # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+taylor_gen = _load_taylor_gen()
 
 # ---------------------------------------------------------------------------------------
 # Symbols
@@ -90,6 +104,24 @@ b_field = sp.Matrix([-2 * sp.sin(inc) * sp.sin(nu), -sp.cos(inc), sp.sin(inc) * 
 _ANGLES = [th1, ph1, th2, ph2, nu, inc]
 _SIN = sp.symbols("S_th1 S_ph1 S_th2 S_ph2 S_nu S_i")
 _COS = sp.symbols("C_th1 C_ph1 C_th2 C_ph2 C_nu C_i")
+
+
+# current modulated at twice the orbital frequency (the paper's plasma density), as in
+# model.c: eps (1 + current_modulation cos 2 (nu - current_modulation_peak))
+modulation = sp.Symbol("current_modulation", real=True)
+modulation_peak = sp.Symbol("current_modulation_peak", real=True)
+
+
+def modulated(eps, time):
+    return eps * (1 + modulation * sp.cos(2 * (time - modulation_peak)))
+
+
+def define_trig(program, angles):
+    """The S_x, C_x symbols of the angles as sin x, cos x in a Taylor program."""
+    for a in angles:
+        k = _ANGLES.index(a)
+        program.define(_SIN[k], sp.sin(a))
+        program.define(_COS[k], sp.cos(a))
 
 
 def trig_canonical(expr):
@@ -337,29 +369,7 @@ def run_checks(lag, M, f, Q, Qd, D, h):
 # ---------------------------------------------------------------------------------------
 # Code generation
 # ---------------------------------------------------------------------------------------
-class RealTPrinter(C99CodePrinter):
-    """C over real_t: integer powers as products (no pow: exact complex step), type-generic
-    <tgmath.h> sin/cos."""
-
-    def _print_Pow(self, expr):
-        base, exp = expr.as_base_exp()
-        if exp.is_Integer:
-            n = int(exp)
-            b = self.parenthesize(base, 100)
-            prod = "*".join([b] * abs(n))
-            return prod if n > 0 else f"(1.0/({prod}))"
-        if exp == sp.Rational(1, 2):
-            return f"sqrt({self._print(base)})"
-        raise ValueError(f"non-integer power {expr} in generated code")
-
-    def _print_Rational(self, expr):
-        return f"({expr.p}.0/{expr.q}.0)"
-
-    def _print_Integer(self, expr):
-        return f"{int(expr)}.0"
-
-    def _print_Function(self, expr):  # sin, cos: tgmath dispatches on real_t
-        return super()._print_Function(expr).replace("sinl", "sin")
+RealTPrinter = taylor_gen.RealTPrinter
 
 
 class NumpyGenPrinter(NumPyPrinter):
@@ -569,6 +579,42 @@ def py_source(gen_eq, gen_energy):
     return "".join(lines)
 
 
+#: Taylor programs specialized by what the parameters make zero: (name, the FMU variables'
+#: values it needs, the substitution); the first that applies is used. The defaults: no
+#: current modulation, no hinge damping.
+TAYLOR_VARIANTS = [("plain", {"current_modulation": 0.0, "hinge_damping": 0.0},
+                    {modulation: 0, c_hinge: 0}),
+                   ("general", {}, {})]
+
+
+def taylor_program(gen_eq, name, subs):
+    """The model's right-hand side for the Taylor integrator: the CSE'd expressions of
+    two_bar_generated.h, the current modulation of model.c, M q'' = f + Q_ed + Q_damp
+    solved by elimination (M is positive definite)."""
+    repl, reduced, names = gen_eq
+    eps_inputs = sp.symbols("eps1_input eps2_input", real=True)
+    prog = taylor_gen.TaylorProgram(
+        name, nu, [(th1, "theta1"), (ph1, "phi1"), (th2, "theta2"), (ph2, "phi2"),
+                   (th1d, "theta1_rate"), (ph1d, "phi1_rate"), (th2d, "theta2_rate"),
+                   (ph2d, "phi2_rate")],
+        {Lam: "Lambda", d1: "delta1", d2: "delta2", fe2: "fe2", c_hinge: "hinge_damping",
+         inc: "inclination", modulation: "current_modulation",
+         modulation_peak: "current_modulation_peak", eps_inputs[0]: "eps1",
+         eps_inputs[1]: "eps2"})
+    define_trig(prog, _ANGLES)
+    for e_sym, e_in in zip((eps1, eps2), eps_inputs):
+        prog.define(e_sym, modulated(e_in, nu).subs(subs))
+    for sym, val in repl:
+        prog.define(sym, val.subs(subs))
+    value = dict(zip(names, [v.subs(subs) for v in reduced]))
+    M = sp.Matrix(4, 4, lambda i, j: value[("M", min(i, j), max(i, j))])
+    rhs = [value[("f", i)] + value[("Q_ed", i)] + value[("Q_damp", i)] for i in range(4)]
+    acc = prog.define_solve(M, rhs, "acc")
+    for state, rate in zip(list(q) + list(qd), list(qd) + acc):
+        prog.derivative(state, rate)
+    return prog
+
+
 def derive():
     """Lagrangian, equations of motion, forces and Jacobi integral (sympy)."""
     lag = two_bar_lagrangian()
@@ -589,8 +635,13 @@ def main(argv=None):
     if not args.skip_paper_checks:
         run_checks(lag, M, f, Q, Qd, D, h)
     gen_eq, gen_energy = generate(M, f, Q, Qd, h, D)
+    taylor_c, taylor_py = taylor_gen.generated_files(
+        [(taylor_program(gen_eq, f"two_bar_{name}", subs), cond)
+         for name, cond, subs in TAYLOR_VARIANTS],
+        "fmu_src/two_bar/derive.py", "TWO_BAR_TAYLOR_H")
     files = {HERE / "two_bar_generated.h": c_source(gen_eq, gen_energy),
-             HERE / "reference_rhs.py": py_source(gen_eq, gen_energy)}
+             HERE / "reference_rhs.py": py_source(gen_eq, gen_energy),
+             HERE / "two_bar_taylor.h": taylor_c, HERE / "taylor_program.py": taylor_py}
     stale = [p.name for p, text in files.items()
              if not p.exists() or p.read_text() != text]
     if args.check:

@@ -454,6 +454,11 @@ static double value_for(unsigned vr)
 #if CS_EXTRAPOLATION
     if (vr == VR_cs_extrapolation_order && r < 60) return 2.0 * (double)(1 + rnd(9));
 #endif
+    if (vr == VR_cs_integrator && r < 60) {       /* one of the FMU's integrator codes */
+        unsigned code;
+        do code = rnd(8); while (!((CS_INTEGRATOR_MASK >> code) & 1u));
+        return (double)code;
+    }
     if (r < 55) return plausible(vr);
     if (r < 67) return vi->start;
     if (r < 74) return chance(50) ? vi->min : vi->max;
@@ -470,6 +475,8 @@ static int in_declared_range(unsigned vr, double x)
 #if CS_EXTRAPOLATION
     if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;   /* 2k */
 #endif
+    if (vr == VR_cs_integrator && (x != floor(x) || !((CS_INTEGRATOR_MASK >> (int)x) & 1u)))
+        return 0;
     return 1;
 }
 
