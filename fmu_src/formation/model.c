@@ -514,4 +514,96 @@ int model_event_indicators(double time, const double *v, double *z, ModelDiag *d
     return MODEL_OK;
 }
 
+/* ---- splitting (cs_integrator = splitting) ---------------------------------------------
+ * Each body relative to R obeys rho'' + 2 Omega x rho' + Omega x (Omega x rho) = F(rho),
+ * Omega = -w c2, F = gravity difference + (omega_c^2 - w^2) r c3 + tensions/m: a particle in
+ * a rotating frame, H = |p|^2/2 - Omega . (rho x p) + U(rho), p = rho' + Omega x rho,
+ * F = -grad U (tension-only springs: U = E (l - l0)^2/2 while taut). Both parts are exact:
+ * the drift is free flight seen from the rotating frame, the kick adds h F to the
+ * velocities. Only for damping = 0 (a dashpot makes F depend on the velocities). */
+
+/* Free flight for a time h, as increments: rho(h) = Ry (rho + h p), rho'(h) = Ry p - Omega x
+ * rho(h) with p = rho' + Omega x rho, Omega x rho = (-w rho_3, 0, w rho_1) and Ry the
+ * rotation by w h about c2: d rho = (Ry - 1) rho + h Ry p, d rho' = (Ry - 1) p - Omega x
+ * d rho, with cos(w h) - 1 = -2 sin^2(w h/2) (no cancellation). */
+int model_drift(double time, double h, const double *x, double *dx, const double *v,
+                ModelDiag *diag)
+{
+    (void)time;
+    (void)diag;
+    const double w = v[VR_orbit_rate], half = sin(0.5 * w * h);
+    const double cm1 = -2.0 * half * half, s = sin(w * h);
+    for (int i = 0; i < N_BODIES; i++) {
+        const double *rho = x + 3 * i, *vel = x + 3 * N_BODIES + 3 * i;
+        double *drho = dx + 3 * i, *dvel = dx + 3 * N_BODIES + 3 * i;
+        const double p[3] = {vel[0] - w * rho[2], vel[1], vel[2] + w * rho[0]};
+        const double rp[3] = {p[0] + cm1 * p[0] + s * p[2], p[1],
+                              p[2] - s * p[0] + cm1 * p[2]};           /* Ry p */
+        drho[0] = cm1 * rho[0] + s * rho[2] + h * rp[0];
+        drho[1] = h * rp[1];
+        drho[2] = -s * rho[0] + cm1 * rho[2] + h * rp[2];
+        dvel[0] = cm1 * p[0] + s * p[2] + w * drho[2];
+        dvel[1] = 0.0;
+        dvel[2] = -s * p[0] + cm1 * p[2] - w * drho[0];
+    }
+    return MODEL_OK;
+}
+
+/* The velocities change by h F(rho). */
+int model_kick(double time, double h, const double *x, double *dx, const double *v,
+               ModelDiag *diag)
+{
+    (void)time;
+    double rho[N_BODIES][3], vel[N_BODIES][3], F[N_BODIES][3];
+    double T[N_TETHERS], e[N_TETHERS][3], stretch[N_TETHERS];
+    const double r = v[VR_orbit_radius], w = v[VR_orbit_rate], wc = v[VR_omega_c];
+    for (int i = 0; i < N_BODIES; i++)
+        for (int a = 0; a < 3; a++) {
+            rho[i][a] = x[3 * i + a];
+            vel[i][a] = x[3 * N_BODIES + 3 * i + a];
+        }
+    for (int i = 0; i < N_BODIES; i++) {
+        if (gravity_difference(rho[i], r, F[i], NULL) != MODEL_OK)
+            return model_fail(diag, MODEL_DISCARD, "body %s reached the Earth's centre",
+                              BODY_NAME[i]);
+        F[i][2] -= (w - wc) * (w + wc) * r;
+    }
+    const int st = tethers(v, rho, vel, T, e, stretch, diag);
+    if (st != MODEL_OK) return st;
+    for (int k = 0; k < N_TETHERS; k++) {
+        const int i = TETHER[k][0], j = TETHER[k][1];
+        for (int a = 0; a < 3; a++) {
+            F[i][a] += T[k] * e[k][a] / mass_of(v, i);
+            F[j][a] -= T[k] * e[k][a] / mass_of(v, j);
+        }
+    }
+    for (int i = 0; i < N_BODIES; i++)
+        for (int a = 0; a < 3; a++) {
+            dx[3 * i + a] = 0.0;
+            dx[3 * N_BODIES + 3 * i + a] = h * F[i][a];
+        }
+    return MODEL_OK;
+}
+
+/* A bound of the fastest tether mode (rad/s): Gershgorin's bound of the mass-weighted
+ * stiffness of the taut tethers, max over bodies i of sum over i's tethers k of
+ * E (1/m_i + 1/sqrt(m_i m_j)) (62.6 rad/s exact, 71.6 the bound, for the reference case).
+ * 0 with damping: the splitting does not apply (the integrator then uses DOPRI5). */
+double model_split_frequency(const double *v)
+{
+    if (v[VR_damping] != 0.0) return 0.0;
+    double most = 0.0;
+    for (int i = 0; i < N_BODIES; i++) {
+        double sum = 0.0;
+        for (int k = 0; k < N_TETHERS; k++) {
+            const int a = TETHER[k][0], b = TETHER[k][1];
+            if (a != i && b != i) continue;
+            const double mi = mass_of(v, i), mj = mass_of(v, a == i ? b : a);
+            sum += v[VR_stiffness] * (1.0 / mi + 1.0 / sqrt(mi * mj));
+        }
+        if (sum > most) most = sum;
+    }
+    return sqrt(most);
+}
+
 #endif
