@@ -38,6 +38,7 @@ def test_unknown_model_name_is_a_clear_error():
         spintether_fmu.fmu_path("NoSuchTether")
 
 
+@pytest.mark.long
 def test_fmu_is_rebuilt_exactly_when_sources_change(src_copy, tmp_path):
     """is_stale is false right after a build and true after any source edit."""
     out = tmp_path / "out"
@@ -54,6 +55,7 @@ def test_fmu_is_rebuilt_exactly_when_sources_change(src_copy, tmp_path):
     assert is_stale(fmu, decl, src_copy)
 
 
+@pytest.mark.long
 def test_compiler_errors_are_reported_with_the_compiler_output(src_copy, tmp_path):
     folder = src_copy / "harmonic"
     (folder / "model.c").write_text((folder / "model.c").read_text()
@@ -62,6 +64,7 @@ def test_compiler_errors_are_reported_with_the_compiler_output(src_copy, tmp_pat
         build_fmu(folder, tmp_path / "out", src_copy)
 
 
+@pytest.mark.long
 def test_warnings_are_errors(src_copy, tmp_path):
     """-Wall -Wextra -Werror: an unused variable fails the build."""
     folder = src_copy / "harmonic"
@@ -99,6 +102,7 @@ def test_start_value_outside_range_is_a_declaration_error(src_copy):
         read_declaration(src_copy / "harmonic")
 
 
+@pytest.mark.long
 def test_cli_list_and_build(tmp_path):
     """`spintether list` names every model; `spintether build --out DIR` writes them."""
     listing = subprocess.run([sys.executable, "-m", "spintether_fmu", "list"],

@@ -21,6 +21,9 @@ from spintether_fmu.controllers.mpc import CurrentMPC
 from spintether_fmu.cosim.master import Master
 from spintether_fmu.cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY
 
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
+
 DEG = math.pi / 180
 ORBIT = 2 * math.pi
 INC, ECC, OMEGA = 50 * DEG, 0.2, 30.0

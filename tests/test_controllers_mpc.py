@@ -212,6 +212,7 @@ def test_controller_falls_back_when_the_limit_drops_below_reach():
     mpc.close()
 
 
+@pytest.mark.long
 def test_controller_uses_up_its_plan_then_the_saturated_lqr():
     """OSQP failing at every update from some point on (iteration limit 1): the MPC
     follows the rest of its last plan (horizon − 1 updates), then the saturated LQR, each
@@ -233,6 +234,7 @@ def test_controller_uses_up_its_plan_then_the_saturated_lqr():
     mpc.close()
 
 
+@pytest.mark.long
 def test_iteration_limit_falls_back():
     """OSQP stopped after 1 iteration ('maximum iterations reached'): the controller sends
     the saturated LQR command (no plan yet), within the bound."""

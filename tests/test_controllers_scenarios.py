@@ -22,6 +22,7 @@ def test_every_closed_loop_has_a_scenario():
             "spin_robustness"} <= names
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_scenario_runs(path):
     """The scenario's FMUs and controllers are set up from the file, and the first eighth

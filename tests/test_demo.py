@@ -3,9 +3,12 @@ the two-bar tether grow; both modulation laws bound it at the same mean current.
 
 from __future__ import annotations
 
+import pytest
+
 from spintether_fmu.app.demo import run_demo
 
 
+@pytest.mark.long
 def test_demo_shows_instability_and_its_control(tmp_path):
     """12 orbits: constant current grows the lateral deviation (multiplier ~1.07/orbit:
     >= 1.8x), the energy law shrinks it, the LQR shrinks it >= 1000x; mean eps1 = 0.5."""

@@ -19,6 +19,7 @@ def _run(script: str, *args: str) -> str:
     return out.stdout
 
 
+@pytest.mark.long
 def test_simulate_with_fmpy(tmp_path):
     """Plain FMPy: the Jacobi integral of the current-free tether is conserved."""
     text = _run("simulate_with_fmpy.py", "--orbits", "2", "--out", str(tmp_path))
@@ -26,6 +27,7 @@ def test_simulate_with_fmpy(tmp_path):
     assert drift < 1e-6 and (tmp_path / "two_bar_fmpy.csv").is_file()
 
 
+@pytest.mark.long
 def test_controller_in_the_loop(tmp_path):
     """The libration damper reduces the in-plane libration at the same mean current."""
     text = _run("controller_in_the_loop.py", "--orbits", "8", "--out", str(tmp_path))
@@ -34,6 +36,7 @@ def test_controller_in_the_loop(tmp_path):
     assert (tmp_path / "two_bar_closed_loop.npz").is_file()
 
 
+@pytest.mark.long
 def test_rebuild_source_fmu(tmp_path):
     """Another tool's build of sources/ gives the same results as our binary."""
     text = _run("rebuild_source_fmu.py", "OneBarTether", "--work", str(tmp_path / "w"))

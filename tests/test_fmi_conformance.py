@@ -40,6 +40,7 @@ def test_validate_fmu_reports_no_problem(case):
     assert validate_fmu(str(fmu_file(case))) == []
 
 
+@pytest.mark.long
 def test_fmutool_check_reports_no_error(case):
     """The FMU Manipulation Toolbox checker finds no conformity or semantic error."""
     result = subprocess.run([sys.executable, "-m", "fmu_manipulation_toolbox.cli.fmutool",

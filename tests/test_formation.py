@@ -133,6 +133,7 @@ def test_unstable_equilibrium_is_reported_unstable():
         fm.modal_frequencies(k_t, phi)
 
 
+@pytest.mark.long
 def test_minimum_spin_from_statics_is_stricter_than_thesis_estimate():
     """Thesis section 4.2 (L3124-3132): nu_min ~ sqrt(2) omega_c for m_e/m_s = 0.5. The
     full five-body statics need more: 1.5548 omega_c (a triangle side unloads); and spin
@@ -327,6 +328,7 @@ def test_damping_dissipates_and_never_pushes():
     assert min(r[t].min() for t in TENSIONS) >= 0.0
 
 
+@pytest.mark.long
 def test_energy_conserved_through_slack_events():
     """The thesis's unstretched start rings the undamped tethers slack and taut (some
     tether slack at most samples); over 1000 s at cs_tolerance 1e-10 energy and angular
@@ -368,6 +370,7 @@ def lp_run_6():
                        tolerance=1e-8)
 
 
+@pytest.mark.long
 def test_stays_at_lp_axis_and_conserves_6_orbits(lp_run_6):
     """6 orbits from the LP equilibrium: within 1e-5 rad of the LP axis; energy and
     angular momentum conserved to 1e-8 of the spin's; no tether slack (the fast version
@@ -375,6 +378,7 @@ def test_stays_at_lp_axis_and_conserves_6_orbits(lp_run_6):
     _lp_checks(lp_run_6, 6)
 
 
+@pytest.mark.long
 def test_lp_run_is_converged(lp_run_6):
     """The same 2 orbits at a 10x tighter tolerance: the spin axis agrees to 1e-8 rad and
     the tensions to 1e-3 N, so the 1e-8 runs are converged for these claims."""
@@ -413,6 +417,7 @@ def _frequencies(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.sort(least_squares(residual, best, x_scale=0.01).x)
 
 
+@pytest.mark.long
 def test_nadir_start_oscillates_at_rigid_modal_frequencies():
     """Started on nadir (Phi0 = 90 deg, 1.85 deg off the LP axis), the axis oscillates
     about the LP axis; both axis components, fitted over 4 orbits, show the two rigid-body
@@ -434,6 +439,7 @@ def test_nadir_start_oscillates_at_rigid_modal_frequencies():
         assert measured == pytest.approx(expected, rel=0.01)
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("factor, slack", [(0.93, True), (1.07, False)])
 def test_slack_below_minimum_spin_only(factor, slack):
     """Started pre-tensioned at the LP equilibrium, a formation spinning 7% below the

@@ -155,6 +155,7 @@ def test_state_events_are_located_to_tolerance(harmonic, c):
 
 # -- connected FMUs -------------------------------------------------------------------------
 
+@pytest.mark.long
 def test_connected_fmus_converge_to_the_coupled_solution_at_first_order(harmonic):
     """osc1.x_out -> osc2.u with inputs held over each communication step: the error
     against the monolithic coupled ODE falls like the communication step (ZOH)."""
@@ -237,6 +238,7 @@ def test_controller_returning_nan_or_unknown_command_is_reported(harmonic):
         assert "unknown commands ['current']" in r.failure["reason"]
 
 
+@pytest.mark.long
 def test_fmu_failing_midway_keeps_partial_result_and_reports_time(harmonic):
     """A state leaving the model's domain (|x| > x_limit) stops the run with the FMU's
     reason, the time reached, and everything recorded before it."""
@@ -305,6 +307,7 @@ variables = ["osc.x", "osc.u"]
 """
 
 
+@pytest.mark.long
 def test_scenario_runs_from_the_command_line(harmonic, tmp_path):
     path = tmp_path / "damped.toml"
     path.write_text(SCENARIO.format(fmu=harmonic))

@@ -200,6 +200,7 @@ def _periodic_orbit_and_monodromy(inst, x_guess, tol=1e-13):
     raise AssertionError("shooting did not converge")
 
 
+@pytest.mark.long
 def test_floquet_multipliers_reproduce_ref8(fmu):
     """Ref. 8 (quoted in the two-bar paper before Fig. 6, and the spec):
     |lambda_{1,2}| = 1 + (pi/9) ci s^2 i eps^3 + O(eps^4), |lambda_{3,4}| = 1 - (pi/9) ci s^2 i
@@ -236,6 +237,7 @@ def test_tip_position(fmu):
                                    np.cos(ph) * np.sin(th)], atol=1e-15)
 
 
+@pytest.mark.long
 def test_generated_code_is_up_to_date():
     """one_bar/derive.py re-derives the equations, checks them against the literature form
     and the two-bar rigid limit, and confirms the committed generated files (a few s)."""

@@ -12,6 +12,9 @@ from pathlib import Path
 
 import pytest
 
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

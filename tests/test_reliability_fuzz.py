@@ -30,8 +30,9 @@ SEED = 20261213
 #: the FMU whose states are passed to every other one (and, for itself, the first model)
 FOREIGN = "test:harmonic"
 
-pytestmark = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
-                                reason="needs a C compiler")
+pytestmark = [pytest.mark.long,   # instrumented builds: out of the fast tier
+              pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                                              reason="needs a C compiler")]
 
 
 @pytest.fixture(scope="session")

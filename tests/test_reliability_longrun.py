@@ -135,6 +135,7 @@ def _check(r: LongRunResult) -> None:
         assert d <= r.bound[q], f"{r.model}: {q} drifted {d:.3g} > {r.bound[q]:.3g}"
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("model", [m for m in spintether_fmu.models() if m != "TetheredFormation"])
 def test_thousand_orbits_stay_finite_and_conserve(model):
     """10^3 orbits in Co-Simulation: every state and output finite, the first integral

@@ -106,6 +106,7 @@ def _runnable(scenario: Scenario) -> bool:
         math.isfinite(stop - start) and stop - start <= 2.0
 
 
+@pytest.mark.long
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=_scenarios)
 def test_fuzzed_scenario_tables_give_scenario_or_configuration_errors(data):
@@ -193,6 +194,7 @@ def _version_of_csv(path: Path) -> int:
     return int(values.pop())
 
 
+@pytest.mark.long
 def test_a_writer_killed_mid_write_leaves_a_complete_file(tmp_path):
     """A subprocess rewrites a result (.npz and .csv) in a loop and is killed with SIGKILL
     at 8 different moments: each time both files load completely, holding the last
@@ -316,6 +318,7 @@ class FMUPoint:
         return {"x": x}, seed
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("how, status", [("crash", "crashed"), ("hang", "timeout")])
 def test_fmu_crash_or_hang_in_a_sweep_worker_is_reported_and_the_sweep_continues(how, status):
     """A native crash (SIGSEGV in the FMU's fmi2DoStep) or a hang (beyond the 3 s timeout) at

@@ -74,6 +74,7 @@ def _model_exchange(fmu: ExtractedFMU, decl, k: int, barrier=None) -> np.ndarray
         return np.array(out)
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("case", ALL_FMUS)
 def test_parallel_instances_are_bit_identical_to_serial_runs(case):
     """4 Co-Simulation instances with different start values and tolerances, 60 steps each,
@@ -109,6 +110,7 @@ def _tsan_cases():
     return fast + slow
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("case", _tsan_cases())
 def test_parallel_instances_have_no_data_race_under_thread_sanitizer(case, tmp_path):
     """The FMU rebuilt from its shipped sources with ThreadSanitizer; 4 threads each run

@@ -22,7 +22,8 @@ from fmu_cases import ALL_FMUS, fmu_file
 from fuzz.harness import prepare, run_cycles, run_fuzz
 
 VALGRIND = shutil.which("valgrind")
-pytestmark = pytest.mark.skipif(VALGRIND is None, reason="valgrind is not installed")
+pytestmark = [pytest.mark.long,   # instrumented builds: out of the fast tier
+              pytest.mark.skipif(VALGRIND is None, reason="valgrind is not installed")]
 
 #: memcheck with every error kind fatal; leaks of the kinds that mean lost memory
 MEMCHECK = [VALGRIND or "valgrind", "--tool=memcheck", "--leak-check=full",

@@ -12,6 +12,9 @@ from fmpy.build import build_platform_binary
 
 from fmu_cases import ALL_FMUS, fmu_file, horizon
 
+#: every case compiles or runs an instrumented build: out of the fast tier
+pytestmark = pytest.mark.long
+
 
 @pytest.mark.parametrize("case", ALL_FMUS)
 def test_fmpy_rebuilds_the_source_fmu_and_it_simulates_identically(case, tmp_path):

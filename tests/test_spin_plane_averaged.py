@@ -25,6 +25,7 @@ def _kB(r):
 
 # -- the averaged equations are the phi-average of the full ones ------------------------------
 
+@pytest.mark.long
 def test_electrodynamic_harmonics_that_survive_the_spin_average_symbolically():
     """Symbolic phi-average of M_e/eps = (iB . b) iB - b, iB = cos phi e1 + sin phi e2,
     weighted by the current harmonics cos m phi, sin m phi: only m = 0 and m = 2 give a

@@ -10,6 +10,9 @@ import pytest
 from spintether_fmu.cosim.formation_stability import formation_floquet
 from spintether_fmu import formation as theory
 
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
+
 
 @pytest.fixture(scope="module")
 def reference():

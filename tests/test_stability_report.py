@@ -11,6 +11,9 @@ import pytest
 
 from spintether_fmu.app.commands import add_commands, parse_value
 
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
+
 
 def test_cheap_sections_write_their_tables_and_figure(tmp_path):
     """Sections 1 (Fig. 2 frequencies) and 4 (one-bar σ) of the report."""

@@ -61,6 +61,7 @@ def slides_fixed_points():
     return out
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("omega", [8.0, -8.0])
 def test_fixed_point_index_sum_on_the_sphere_is_two(slides_fixed_points, omega):
     """Lefschetz: the one-orbit map is homotopic to the identity of the sphere, so the

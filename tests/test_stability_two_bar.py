@@ -43,6 +43,7 @@ def proseds_expansion_check():
 PROSEDS_TERMS = [t for t in PROSEDS_PRINTED if -5.92 not in t[6]]
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[1]}-{t[3]}{t[2]}-eps{t[4]}")
 def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, proseds_expansion_check,
                                                 term):
@@ -142,6 +143,7 @@ def test_multipliers_at_minus_eps_are_reciprocals(orbit_plus):
     assert np.max(np.abs(ours - recip)) < 1e-8
 
 
+@pytest.mark.long
 def test_multipliers_converge_under_step_refinement(orbit_plus):
     """Fixed-step runs (GBS of order 12) with steps π/10 → π/20 → π/80 converge the
     multipliers at the order of the method (halving the step: error / 2^12 ≈ 4000; ours:
@@ -156,6 +158,7 @@ def test_multipliers_converge_under_step_refinement(orbit_plus):
     assert closest(variational_multipliers(orbit_plus, 0.4, 45.0), fine) < 1e-9
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("degrees, eps1", [(45.0, 0.3), (7.5, 2.0), (20.0, 1.5)])
 def test_default_shooting_settings_meet_their_accuracy(degrees, eps1):
     """The defaults of the sweeps (TWO_BAR_STEP, TWO_BAR_ORDER, FD_STEP) across the Fig. 5
