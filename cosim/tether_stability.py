@@ -14,6 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .published import PROSEDS_MASS_RATIOS
 from .stability import Flow, linearize, periodic_orbit, state_names
 from .sweep import PeriodicOrbitProblem
 
@@ -48,10 +49,12 @@ ONE_BAR_ORDER = 10
 FD_STEP = 3e-5
 
 #: ProSEDS (paper, Fig. 3): L1 = 5 km conductive (10 kg), L2 = 10 km inert (2 kg),
-#: m_B = 20.4 kg; ε2 = 0. The unrounded mass ratios give the paper's ω* values.
+#: m_B = 20.4 kg; ε2 = 0. The unrounded mass ratios give the paper's ω* values and the
+#: digits of its periodic solution (eqs. 12-15; reproduction report, section 2).
 PROSEDS = {"Lambda": 1 / 3, "delta1": 10 / 20.4, "delta2": 2 / 20.4}
-#: the paper's rounded δ1 ≈ 0.49, δ2 ≈ 0.098: what its periodic-solution digits use
-PROSEDS_ROUNDED = {"Lambda": 1 / 3, "delta1": 0.49, "delta2": 0.098}
+#: the mass ratios as the paper prints them, δ1 ≃ 0.49, δ2 ≃ 0.098 (its ω2, ω4 example)
+PROSEDS_ROUNDED = {"Lambda": 1 / 3, "delta1": PROSEDS_MASS_RATIOS.values[0],
+                   "delta2": PROSEDS_MASS_RATIOS.values[1]}
 
 
 def uniform_tether(delta: float) -> dict:

@@ -14,15 +14,17 @@ import numpy as np
 import pytest
 
 from spintether_fmu import formation as fm
+from spintether_fmu.cosim.published import (FORMATION_HALF_CONE_ANGLE_DEG,
+                                            FORMATION_INERTIA_RATIO, FORMATION_INERTIAS_KG_KM2)
 
 REF = fm.THESIS_CASES["reference"]
 WC = fm.orbit_rate(8.0e6)
 ORBIT = 2.0 * math.pi / WC                           # s
-#: Phi in degrees as printed by the thesis
-PUBLISHED_PHI_DEG = {"reference": 88.1514,           # L3215-3223 (eq. 4.41)
-                     "spin -3": 87.2265,             # L3295
-                     "m_s/m_e = 3": 87.1810,         # L3355
-                     "L/D = 9": 88.5493}             # L3417
+#: Phi in degrees as printed by the thesis (cosim.published: eq. 4.41, L3215-3223; L3295;
+#: L3355; L3417)
+PUBLISHED_PHI_DEG = {case: p.value for case, p in FORMATION_HALF_CONE_ANGLE_DEG.items()}
+#: I_t, I_a of the reference formation (kg m^2; thesis eqs. 4.36-4.37, L3175-3186)
+PUBLISHED_INERTIAS = tuple(v * 1e6 for v in FORMATION_INERTIAS_KG_KM2.values)
 GEOMETRY = ("mass_sat", "mass_end", "length_L", "side_D")
 TENSIONS = [f"tension_{fm.BODIES[i]}_{fm.BODIES[j]}" for i, j in fm.TETHERS]
 LP_OUTPUTS = ["lp_axis_error", "axis_1", "axis_2", "axis_3", "energy", "angular_momentum_1",
@@ -43,13 +45,13 @@ def case_phi(case: dict) -> float:
 def test_inertias_reproduce_thesis():
     """I_t = 330,000 and I_a = 20,000 kg km^2 for the reference formation (L3175-3186)."""
     i_t, i_a = fm.inertias(*geometry(REF))
-    assert i_t == pytest.approx(330_000e6, rel=1e-12)
-    assert i_a == pytest.approx(20_000e6, rel=1e-12)
+    assert i_t == pytest.approx(PUBLISHED_INERTIAS[0], rel=1e-12)
+    assert i_a == pytest.approx(PUBLISHED_INERTIAS[1], rel=1e-12)
 
 
 def test_inertia_ratio_reproduces_thesis():
     """k_t = -0.9394 (L3201-3211), to the printed 4 decimals."""
-    assert round(fm.inertia_ratio(*geometry(REF)), 4) == -0.9394
+    assert round(fm.inertia_ratio(*geometry(REF)), 4) == FORMATION_INERTIA_RATIO.value
 
 
 @pytest.mark.parametrize("case", PUBLISHED_PHI_DEG)
@@ -223,8 +225,8 @@ def test_fmu_calculated_parameters_reproduce_thesis(case):
     assert got["inertia_transverse"] == pytest.approx(i_t, rel=1e-14)
     assert got["inertia_axial"] == pytest.approx(i_a, rel=1e-14)
     if case == "reference":
-        assert got["inertia_transverse"] == 330_000e6 and got["inertia_axial"] == 20_000e6
-        assert round(got["k_t"], 4) == -0.9394
+        assert (got["inertia_transverse"], got["inertia_axial"]) == PUBLISHED_INERTIAS
+        assert round(got["k_t"], 4) == FORMATION_INERTIA_RATIO.value
     assert math.degrees(got["half_cone_angle"]) == pytest.approx(PUBLISHED_PHI_DEG[case],
                                                                  abs=5e-5)
     k_t, phi = got["k_t"], got["half_cone_angle"]

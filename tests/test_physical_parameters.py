@@ -8,6 +8,7 @@ import math
 import pytest
 
 from spintether_fmu import two_bar
+from spintether_fmu.cosim.published import PROSEDS_CRITICAL, PROSEDS_LATERAL_FREQUENCIES
 
 
 def test_prosed_groups_and_frequencies():
@@ -16,10 +17,12 @@ def test_prosed_groups_and_frequencies():
     p = two_bar.prosed(rounded=False)
     assert p.Lambda == pytest.approx(1 / 3) and p.delta1 == pytest.approx(10 / 20.4)
     w2 = two_bar.lateral_frequency(p.Lambda, p.delta1, p.delta2)
-    assert round(w2, 2) == 8.81 and round(math.sqrt(1 + w2 ** 2), 2) == 8.87
+    w2_printed, w4_printed = PROSEDS_LATERAL_FREQUENCIES.values         # 8.81, 8.87
+    assert round(w2, 2) == w2_printed and round(math.sqrt(1 + w2 ** 2), 2) == w4_printed
     lam = two_bar.critical_length_ratio(p.delta1, p.delta2)
-    assert round(lam, 3) == 0.475
-    assert round(two_bar.lateral_frequency(lam, p.delta1, p.delta2), 3) == 8.437
+    lam_printed, w2_star_printed, _ = PROSEDS_CRITICAL.values           # 0.475, 8.437
+    assert round(lam, 3) == lam_printed
+    assert round(two_bar.lateral_frequency(lam, p.delta1, p.delta2), 3) == w2_star_printed
     assert "Lambda = L1/(L1+L2) = 0.333333" in p.explain()
 
 

@@ -10,13 +10,16 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 from spintether_fmu import spinning
+from spintether_fmu.cosim.published import SLIDES_CASES as PUBLISHED_CASES
+from spintether_fmu.cosim.published import SPIN_PLANE_ORBIT
 from spintether_fmu.fmi import FMIError
 from spinning_helpers import (DEG, angle_between, averaged_rhs, extracted, run_cs,
                               spin_normal)
 
 AVERAGED, FULL = "SpinPlaneAveraged", "SpinningTether"
 KB = ["kB_x", "kB_y", "kB_z"]
-SLIDES_ORBIT = dict(inclination=50 * DEG, eccentricity=0.75)
+SLIDES_ORBIT = dict(inclination=SPIN_PLANE_ORBIT.values[0] * DEG,       # 50 deg
+                    eccentricity=SPIN_PLANE_ORBIT.values[1])            # 0.75
 
 
 def _kB(r):
@@ -139,7 +142,9 @@ def test_averaging_error_grows_as_the_spin_slows():
 
 # -- the slides' three cases ---------------------------------------------------------------------
 
-SLIDES_CASES = {"I": (0.0, 51.0, 8.0), "II": (0.0, 51.0, -8.0), "III": (37.79, -123.55, 8.0)}
+#: (theta0 [deg], beta0 [deg], Omega) of the slides' cases I, II, III
+SLIDES_CASES = {name: (c.theta0_deg, c.beta0_deg, c.spin_rate)
+                for name, c in PUBLISHED_CASES.items()}
 
 
 def _slides_case(label, orbits=40):
@@ -185,8 +190,9 @@ def test_vector_form_matches_the_slides_theta_beta_equations():
     """The FMU's regular vector form dkB/dnu = -(Kt/2 Omega)(kB . i_O)(kB x i_O) and the
     slides' (theta, beta) equations with P, S, F (independent numpy code) agree to 1e-8
     over 3 orbits of case III (beta stays away from 0 and pi there)."""
-    inc, e, Om = 50 * DEG, 0.75, 8.0
-    th0, be0 = 37.79 * DEG, -123.55 * DEG
+    inc, e = SLIDES_ORBIT["inclination"], SLIDES_ORBIT["eccentricity"]
+    th0, be0, Om = SLIDES_CASES["III"]
+    th0, be0 = th0 * DEG, be0 * DEG
 
     def slides(nu, y):
         th, be = y

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from spintether_fmu.cosim.published import SLIDES_CASES
 from spintether_fmu.cosim.stability import ModelView
 from spintether_fmu.cosim.tether_stability import (TWO_PI, SpinPlaneMap, normal_of_euler, orbit_normal)
 
@@ -85,7 +86,8 @@ def test_slides_cases_are_classified_from_the_model():
     assert fp.classify() == "elliptic"
     minus = SpinPlaneMap(I50, 0.75, -8.0)
     assert minus.fixed_point(start).classify() == "hyperbolic"
-    k3 = normal_of_euler(math.radians(37.79), math.radians(-123.55))
+    case3 = SLIDES_CASES["III"]                              # θ0 = 37.79°, β0 = −123.55°
+    k3 = normal_of_euler(math.radians(case3.theta0_deg), math.radians(case3.beta0_deg))
     assert np.degrees(np.arccos(one(k3) @ k3)) > 30          # not one-orbit periodic
     two = SpinPlaneMap(I50, 0.75, 8.0, orbits=2)
     fp3 = two.fixed_point(k3, max_step=0.05)

@@ -10,8 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from spintether_fmu.app.report import (APPENDIX_TERMS, PROSEDS_PRINTED, paper_appendix,
-                          printed_decimals, truncation_agrees)
+from spintether_fmu.cosim.published import (APPENDIX_TERMS, PROSEDS_PERIODIC_SOLUTION,
+                                            paper_appendix, printed_decimals,
+                                            truncation_agrees, uniform_first_order)
 
 from spintether_fmu.cosim.stability import Flow, monodromy, periodic_orbit
 from spintether_fmu.cosim.tether_stability import (FD_STEP, PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
@@ -39,11 +40,15 @@ def proseds_expansion_check():
     return proseds_expansions(nodes=12)
 
 
-#: every printed term but the θ1 ε³ constant with the misprint −5.92 (tested on its own)
-PROSEDS_TERMS = [t for t in PROSEDS_PRINTED if -5.92 not in t[6]]
+#: the θ1 ε³ constant term of eq. (12), [276.8 s²i − 5.92 c²i] ci, whose c²i part is
+#: misprinted (tested on its own)
+THETA1_CUBIC = next(t for t in PROSEDS_PERIODIC_SOLUTION
+                    if (t.component, t.harmonic, t.kind, t.power) == ("theta1", 0, "cos", 3))
+PROSEDS_TERMS = [t for t in PROSEDS_PERIODIC_SOLUTION if t is not THETA1_CUBIC]
 
 
-@pytest.mark.parametrize("term", PROSEDS_TERMS, ids=lambda t: f"{t[1]}-{t[3]}{t[2]}-eps{t[4]}")
+@pytest.mark.parametrize("term", PROSEDS_TERMS,
+                         ids=lambda t: f"{t.component}-{t.kind}{t.harmonic}-eps{t.power}")
 def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, proseds_expansion_check,
                                                 term):
     """Paper eqs. (12)-(15): every printed coefficient of the ProSEDS perturbation solution
@@ -52,10 +57,10 @@ def test_proseds_expansion_matches_eqs_12_to_15(proseds_expansion, proseds_expan
     δ2 = 2/20.4), within our uncertainty (the spread of two fits, at most 1e-4 of the
     coefficient: 0.02 on the θ2 ε⁴ term 1127.00, whose truncation it straddles). For
     single-term coefficients both inclinations must give it."""
-    _, comp, n, kind, power, factors, printed, scale = term
-    ours = inclination_parts(proseds_expansion, comp, n, kind, power, factors, scale)
-    check = inclination_parts(proseds_expansion_check, comp, n, kind, power, factors, scale)
-    values = printed * (len(ours) if len(printed) == 1 else 1)
+    args = (term.component, term.harmonic, term.kind, term.power, term.factors, term.scale)
+    ours = inclination_parts(proseds_expansion, *args)
+    check = inclination_parts(proseds_expansion_check, *args)
+    values = term.printed * (len(ours) if len(term.printed) == 1 else 1)
     for v, w, value in zip(ours, check, values):
         spread = abs(v - w)
         assert spread <= 1e-4 * abs(v), (v, w)
@@ -67,12 +72,17 @@ def test_proseds_third_order_constant_in_theta1(proseds_expansion):
     """Eq. (12), ε³ term of θ1: [(…) s²i + 276.8 s²i − 5.92 c²i] ci. The s²i part is the
     printed 276.8; the c²i part is −59.23 (the printed "5.92" lost a digit: no value near
     −5.92 fits both inclinations)."""
-    a, b = inclination_parts(proseds_expansion, "theta1", 0, "cos", 3, [(1, 2), (3, 0)], 1e-5)
-    assert truncation_agrees(a, 0.0, 276.8, 1)        # cut, exactly
+    t = THETA1_CUBIC
+    s2i, c2i = t.printed                              # 276.8, -5.92 as printed
+    a, b = inclination_parts(proseds_expansion, t.component, t.harmonic, t.kind, t.power,
+                             t.factors, t.scale)
+    assert truncation_agrees(a, 0.0, s2i, printed_decimals(s2i))        # cut, exactly
     assert b == pytest.approx(-59.24, abs=0.01)
+    assert not truncation_agrees(b, 0.0, c2i, printed_decimals(c2i))
+    assert truncation_agrees(b, 0.0, round(10 * c2i, 1), printed_decimals(c2i) - 1)  # -59.2
 
 
-appendix = paper_appendix   # the paper's formulas, transcribed once (spintether_fmu.app.report)
+appendix = paper_appendix   # the paper's formulas, transcribed once (cosim.published)
 
 
 @pytest.mark.parametrize("delta, degrees", [(1.0, 45.0), (0.4, 30.0)])
@@ -82,12 +92,8 @@ def test_uniform_expansion_matches_appendix(delta, degrees):
     i = math.radians(degrees)
     ex = orbit_expansion("TwoBarTether", {**uniform_tether(delta), "inclination": i},
                          lambda e: {"eps1": e, "eps2": e}, order=3)
-    first1 = 4 * (delta + 3) / (11 * delta + 24)
-    first2 = 4 / 3 * (delta + 3) / (5 * delta + 24)
-    assert ex[("theta1", 0, "cos")][1] == pytest.approx(-first1 * math.cos(i), rel=1e-9)
-    assert ex[("phi1", 1, "cos")][1] == pytest.approx(first1 * math.sin(i), rel=1e-9)
-    assert ex[("theta2", 0, "cos")][1] == pytest.approx(-first2 * math.cos(i), rel=1e-9)
-    assert ex[("phi2", 1, "cos")][1] == pytest.approx(first2 * math.sin(i), rel=1e-9)
+    for key, value in uniform_first_order(delta, i).items():
+        assert ex[key][1] == pytest.approx(value, rel=1e-9), key
     for name, value in appendix(delta, i).items():
         comp, n, kind, power = APPENDIX_TERMS[name]
         assert ex[(comp, n, kind)][power] == pytest.approx(value, rel=1e-8), name

@@ -14,6 +14,9 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import spintether_fmu
+from spintether_fmu.cosim.published import (FIG2A_CRITICAL, FIG2A_MASS_RATIOS,
+                                            PROSEDS_CRITICAL, PROSEDS_LATERAL_FREQUENCIES,
+                                            PROSEDS_PERIODIC_SOLUTION, uniform_first_order)
 from spintether_fmu.fmi import ExtractedFMU, FMIError
 
 STATES = ["theta1", "phi1", "theta2", "phi2",
@@ -101,7 +104,8 @@ def test_free_frequencies_proseds_match_paper(fmu):
         w = free_frequencies(fmu, params)
         w2 = omega2_paper(params["Lambda"], params["delta1"], params["delta2"])
         np.testing.assert_allclose(w, [np.sqrt(3), 2, w2, np.sqrt(1 + w2**2)], rtol=1e-10)
-        assert abs(w[2] - 8.81) < 0.005 and abs(w[3] - 8.87) < 0.005, w
+        w2_printed, w4_printed = PROSEDS_LATERAL_FREQUENCIES.values     # 8.81, 8.87
+        assert abs(w[2] - w2_printed) < 0.005 and abs(w[3] - w4_printed) < 0.005, w
 
 
 def test_free_frequencies_follow_eq9_for_delta1_01_delta2_05(fmu):
@@ -123,8 +127,8 @@ def test_free_frequencies_uniform_tether_formula(fmu, delta):
 
 
 @pytest.mark.parametrize("d1, d2, Lam_star, w2_star, w4_star, digits", [
-    (10 / 20.4, 2 / 20.4, 0.475, 8.437, 8.496, 3),   # ProSEDS, unrounded deltas (spec)
-    (0.1, 0.5, 0.466, 9.42, 9.47, 2),                # paper, Fig. 2a case
+    (10 / 20.4, 2 / 20.4, *PROSEDS_CRITICAL.values, 3),         # ProSEDS, unrounded deltas
+    (*FIG2A_MASS_RATIOS.values, *FIG2A_CRITICAL.values, 2),     # paper, Fig. 2a case
 ])
 def test_critical_length_ratio(fmu, d1, d2, Lam_star, w2_star, w4_star, digits):
     """Lambda* (eq. 10) minimizes omega2 and omega4: the minimum of the FMU's omega2(Lambda)
@@ -168,11 +172,12 @@ def test_first_order_periodic_solution_uniform_tether(fmu):
     nu = np.linspace(0, 2 * np.pi, 9)
     for delta, inc in [(1.0, np.pi / 4), (0.4, 0.3)]:
         x = first_order_periodic_solution(fmu, uniform(delta, inc), 1.0, 1.0)(nu)
-        a1 = 4 * (delta + 3) / (11 * delta + 24)
-        a2 = 4 / 3 * (delta + 3) / (5 * delta + 24)
+        first = uniform_first_order(delta, inc)          # paper eqs. (16)-(19), order ε
         const = np.ones_like(nu)
-        expected = np.array([-a1 * np.cos(inc) * const, a1 * np.sin(inc) * np.cos(nu),
-                             -a2 * np.cos(inc) * const, a2 * np.sin(inc) * np.cos(nu)])
+        expected = np.array([first[("theta1", 0, "cos")] * const,
+                             first[("phi1", 1, "cos")] * np.cos(nu),
+                             first[("theta2", 0, "cos")] * const,
+                             first[("phi2", 1, "cos")] * np.cos(nu)])
         np.testing.assert_allclose(x[:4], expected, atol=1e-9)
 
 
@@ -183,7 +188,10 @@ def test_first_order_periodic_solution_proseds(fmu):
     inc = 0.6
     x = first_order_periodic_solution(fmu, dict(PROSEDS_ROUNDED, inclination=inc))
     theta1, phi1_amp = x(0.0)[0, 0] / np.cos(inc), x(0.0)[1, 0] / np.sin(inc)
-    assert abs(theta1 + 0.11867) < 0.5e-5 and abs(phi1_amp - 0.11867) < 0.5e-5
+    theta1_term, phi1_term = (t for t in PROSEDS_PERIODIC_SOLUTION if t.power == 1)
+    theta1_printed = theta1_term.printed[0] * theta1_term.scale       # -0.11867
+    phi1_printed = phi1_term.printed[0] * phi1_term.scale             # 0.11867
+    assert abs(theta1 - theta1_printed) < 0.5e-5 and abs(phi1_amp - phi1_printed) < 0.5e-5
     nu = np.linspace(0, 2 * np.pi, 7)
     assert np.max(np.abs(x(nu)[[2, 3, 6, 7]])) < 1e-10
 
