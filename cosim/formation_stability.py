@@ -17,12 +17,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
+from .progress import Progress, quiet
+from .published import FORMATION_HALF_CONE_ANGLE_DEG, FORMATION_HALF_CONE_CRITERION_DEG
 from .stability import Flow, ModelView, state_names
 
-__all__ = ["FormationFloquet", "formation_floquet", "rigid_body_multipliers"]
+__all__ = ["FormationFloquet", "formation_floquet", "rigid_body_multipliers",
+           "HalfConeAngle", "RigidModeMatch", "StabilityMap", "stability_map",
+           "FormationStudy", "formation_study"]
 
 MODEL = "TetheredFormation"
 
@@ -126,6 +131,228 @@ def _calculated(parameters: Mapping[str, float]) -> dict:
         return dict(zip(names, flow([], 0.0, 0.0)))
     finally:
         flow.close()
+
+
+@dataclass(frozen=True)
+class HalfConeAngle:
+    """The Likins-Pringle half-cone angle of a thesis case: the thesis's and the FMU's.
+
+    Attributes
+    ----------
+    case : str
+    thesis_deg, ours_deg : float
+    inertia_ratio : float
+        k_t of the case (FMU).
+    """
+
+    case: str
+    thesis_deg: float
+    ours_deg: float
+    inertia_ratio: float
+
+
+@dataclass(frozen=True)
+class RigidModeMatch:
+    """A rigid-body multiplier ``exp(2πi ω_k/|ν̂_s|)`` and the nearest five-body one.
+
+    Attributes
+    ----------
+    predicted, nearest : complex
+    frequency_predicted, frequency_five_body : float
+        ``ω_k`` (per ω_c) from the polynomial and from the five-body multiplier's angle.
+    """
+
+    predicted: complex
+    nearest: complex
+    frequency_predicted: float
+    frequency_five_body: float
+
+    @property
+    def distance(self) -> float:
+        return abs(self.nearest - self.predicted)
+
+
+@dataclass
+class StabilityMap:
+    """The thesis's stability map over spin ratio and L/D (m_s = 200 kg, m_e = 100 kg,
+    D = 10 km).
+
+    Attributes
+    ----------
+    spin_ratios, size_ratios : numpy.ndarray
+    code : numpy.ndarray
+        Per (L/D, spin): 0 no equilibrium, 1 rigid unstable, 2 stable but a tether slack,
+        3 stable and taut with Φ below the criterion, 4 every criterion met.
+    criterion_deg : float
+        Smallest Φ of the criterion (the thesis's 88°).
+    """
+
+    spin_ratios: np.ndarray
+    size_ratios: np.ndarray
+    code: np.ndarray
+    criterion_deg: float
+
+    def good_spans(self) -> list[tuple[float, float, float, int]]:
+        """Per L/D with a grid point meeting every criterion: (L/D, lowest spin ratio,
+        highest, number of grid points)."""
+        good = self.code == 4
+        return [(float(ld), float(self.spin_ratios[row].min()),
+                 float(self.spin_ratios[row].max()), int(row.sum()))
+                for ld, row in zip(self.size_ratios, good) if row.any()]
+
+    def slack_after_spans(self) -> list[bool]:
+        """Per span of :meth:`good_spans`: whether the next slower spin on the grid (the
+        next spin ratio toward zero) leaves a tether slack (code 2)."""
+        out = []
+        for row in self.code:
+            good = np.flatnonzero(row == 4)
+            if len(good):
+                k = good.max() + 1
+                out.append(bool(k < len(row) and row[k] == 2))
+        return out
+
+
+def stability_map(spin_ratios: np.ndarray, size_ratios: np.ndarray,
+                  criterion_deg: float = FORMATION_HALF_CONE_CRITERION_DEG.value
+                  ) -> StabilityMap:
+    """Rigid linear stability (b1 > 0, b2 > 0, b1² > 4b2), tautness of all nine tethers
+    at the equilibrium (five-body statics, 72 spin phases) and the half-cone criterion.
+
+    Parameters
+    ----------
+    spin_ratios : numpy.ndarray
+        ν_s/ω_c (spin relative to the orbit frame).
+    size_ratios : numpy.ndarray
+        L/D with D = 10 km.
+    criterion_deg : float
+        Smallest half-cone angle Φ accepted.
+
+    Returns
+    -------
+    StabilityMap
+    """
+    from spintether_fmu import formation as theory
+
+    code = np.zeros((len(size_ratios), len(spin_ratios)))
+    for a, ld in enumerate(size_ratios):
+        L, D = ld * 10e3, 10e3
+        k_t = theory.inertia_ratio(200, 100, L, D)
+        for b, r in enumerate(spin_ratios):
+            try:
+                phi = theory.half_cone_angle(k_t, r)
+            except ValueError:
+                continue                 # no equilibrium
+            stable = theory.is_linearly_stable(k_t, phi)
+            taut = theory.minimum_tension(200, 100, L, D, r, n_phase=72) > 0
+            near = abs(90 - math.degrees(phi)) <= 90 - criterion_deg   # axis near nadir
+            code[a, b] = 1 if not stable else 2 if not taut else 3 if not near else 4
+    return StabilityMap(np.asarray(spin_ratios), np.asarray(size_ratios), code, criterion_deg)
+
+
+@dataclass
+class FormationStudy:
+    """Section 7 of the reproduction report.
+
+    Attributes
+    ----------
+    half_cone : list of HalfConeAngle
+    reference : dict
+        The FMU's calculated parameters of the reference case.
+    mirrored_sum_deg : float
+        Φ(ν̂_s) + Φ(−ν̂_s) of the reference case.
+    approximate_minimum_spin, five_body_minimum_spin : float
+        The minimum spin for taut tethers (m_e/m_s = 0.5): √(1 + 2 m_e/m_s) and the
+        five-body statics (all nine tensions > 0 over a spin turn).
+    floquet : FormationFloquet
+    rigid_modes : list of RigidModeMatch
+    near_one : numpy.ndarray
+        The multipliers within 0.05 of +1.
+    near_one_alignment : float
+        |cos| of the angle between the eigenvectors of the two multipliers nearest +1
+        (1: a Jordan block).
+    largest_modulus_away : float
+        Largest |λ| of the multipliers farther than 0.05 from +1.
+    map : StabilityMap
+    cases : list of (str, float, float)
+        Full grid only: (case, largest rigid ↔ five-body distance, largest |λ| away from
+        +1) of the thesis's four cases.
+    """
+
+    half_cone: list[HalfConeAngle]
+    reference: dict
+    mirrored_sum_deg: float
+    approximate_minimum_spin: float
+    five_body_minimum_spin: float
+    floquet: FormationFloquet
+    rigid_modes: list[RigidModeMatch]
+    near_one: np.ndarray
+    near_one_alignment: float
+    largest_modulus_away: float
+    map: StabilityMap
+    cases: list[tuple[str, float, float]]
+
+
+def _away_from_one(lam: np.ndarray) -> np.ndarray:
+    return lam[np.abs(lam - 1) > 0.05]
+
+
+def formation_study(full: bool = False, progress: Progress | None = None
+                    ) -> FormationStudy:
+    """The thesis's half-cone angles, the five-body Floquet multipliers about the
+    Likins-Pringle motion against the rigid-body polynomial, and the stability map.
+
+    Parameters
+    ----------
+    full : bool
+        360 exponential steps, a 36 × 19 map and the Floquet analysis of all four thesis
+        cases (else 180 steps and a 15 × 10 map).
+    progress : callable, optional
+
+    Returns
+    -------
+    FormationStudy
+    """
+    from spintether_fmu import formation as theory
+
+    step = progress or quiet
+    cases = theory.THESIS_CASES
+    step("half-cone angles")
+    half_cone = []
+    for name, p in cases.items():
+        c = _calculated(p)
+        half_cone.append(HalfConeAngle(name, FORMATION_HALF_CONE_ANGLE_DEG[name].value,
+                                       math.degrees(c["half_cone_angle"]), c["k_t"]))
+    ref = _calculated(cases["reference"])
+    mirrored = _calculated({**cases["reference"], "spin_ratio": 2.0})
+    step("five-body Floquet multipliers")
+    fl = formation_floquet(cases["reference"], steps=360 if full else 180)
+    lam = fl.multipliers
+    spin = abs(fl.calculated["spin_ratio"])
+    rigid = []
+    for p in fl.predicted()[::2]:
+        j = int(np.argmin(np.abs(lam - p)))
+        rigid.append(RigidModeMatch(complex(p), complex(lam[j]),
+                                    abs(np.angle(p)) / (2 * np.pi) * spin,
+                                    abs(np.angle(lam[j])) / (2 * np.pi) * spin))
+    vals, vecs = np.linalg.eig(fl.monodromy)
+    near = np.argsort(np.abs(vals - 1))[:2]
+    v1, v2 = (vecs[:, k] / np.linalg.norm(vecs[:, k]) for k in near)
+    step("stability map")
+    grid = stability_map(np.linspace(-4.0, -0.5, 36 if full else 15),
+                         np.linspace(6, 15, 19 if full else 10))
+    per_case = []
+    if full:
+        for name, p in cases.items():
+            step(f"five-body Floquet multipliers, {name}")
+            f = formation_floquet(p, steps=360)
+            per_case.append((name, float(np.max(f.match())),
+                             float(np.max(np.abs(_away_from_one(f.multipliers))))))
+    return FormationStudy(
+        half_cone, ref, math.degrees(ref["half_cone_angle"] + mirrored["half_cone_angle"]),
+        theory.approximate_minimum_spin_ratio(200, 100),
+        abs(theory.minimum_spin_ratio(200, 100, 80e3, 10e3)), fl, rigid,
+        lam[np.abs(lam - 1) <= 0.05], float(abs(np.vdot(v1, v2))),
+        float(np.max(np.abs(_away_from_one(lam)))), grid, per_case)
 
 
 def report_section(rep) -> None:
