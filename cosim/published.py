@@ -1,7 +1,7 @@
 """The published numbers and statements our results are compared with, each with its source.
 
-Three sources (``DOCUMENTS``): the two-bar paper (Peláez et al., "Two-bar model for the
-dynamics and stability of electrodynamic tethers"), the UC3M slides on the spin-plane
+Three sources (``DOCUMENTS``): the two-bar paper (Peláez et al., "Two-Bar Model for the
+Dynamics and Stability of Electrodynamic Tethers"), the UC3M slides on the spin-plane
 dynamics of spinning electrodynamic tethers, and the MS thesis on the tethered satellite
 formation about the Likins-Pringle equilibrium. Every number the reproduction report or a
 test compares with a source is transcribed here once, as printed, with the equation,
@@ -41,13 +41,13 @@ __all__ = [
 
 #: short name -> full reference of the three sources
 DOCUMENTS = {
-    "paper": "J. Peláez et al., \"Two-bar model for the dynamics and stability of "
-             "electrodynamic tethers\"",
-    "slides": "J. Simón Aznar, G. Sánchez Arriaga, B. Vatankhahghadim, \"Dynamics and "
-              "control of spinning electrodynamic tethers applied to space sustainability\" "
-              "(UC3M slides)",
-    "thesis": "MS thesis \"Tethered satellite formation about the Likins-Pringle "
-              "equilibrium\"",
+    "paper": "Peláez et al., \"Two-Bar Model for the Dynamics and Stability of "
+             "Electrodynamic Tethers\"",
+    "slides": "J. Simón Aznar (supervisors G. Sánchez Arriaga, B. Vatankhahghadim), "
+              "\"Dynamics and Control of Spinning ElectroDynamic Tethers Applied to Space "
+              "Sustainability\", UC3M slides",
+    "thesis": "MS thesis on a tethered satellite formation about the Likins-Pringle "
+              "relative equilibrium",
 }
 
 

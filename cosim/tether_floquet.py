@@ -383,7 +383,8 @@ class UniformChain:
         dict or None
             ``peak_eps``, ``peak_sigma``, ``peak_at_end`` (no smaller σ after it),
             ``rigid_sigma`` (median over the first third), ``rigid_spread`` ((max − min)/
-            |median| of the rigid σ up to half the paper's range: moderate currents),
+            |median| of the rigid σ at moderate currents, ε sin i ≤ 0.1, a sixth of the
+            paper's range; NaN with fewer than three such points),
             ``last_eps`` (largest ε with an orbit), ``failed`` (points without); None if no
             point has an orbit.
         """
@@ -393,8 +394,8 @@ class UniformChain:
             return None
         k = int(np.nanargmax(s_lat))
         after = s_lat[k + 1:]
-        moderate = s_rig[(e <= self.paper_range_end / 2) & np.isfinite(s_rig)]
-        spread = (float(np.ptp(moderate) / abs(np.median(moderate))) if len(moderate) >= 2
+        moderate = s_rig[(e <= self.paper_range_end / 6 * (1 + 1e-9)) & np.isfinite(s_rig)]
+        spread = (float(np.ptp(moderate) / abs(np.median(moderate))) if len(moderate) >= 3
                   else float("nan"))
         return dict(peak_eps=float(e[k]), peak_sigma=float(s_lat[k]),
                     peak_at_end=not bool(np.any(after[np.isfinite(after)] < s_lat[k])),

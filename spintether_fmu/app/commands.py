@@ -10,7 +10,7 @@ Examples::
     spintether stability SpinPlaneAveraged --set inclination=50deg --set eccentricity=0.75 \\
         --set spin_rate0=-8
     spintether stability TetheredFormation --set spin_ratio=-3
-    spintether reproduce --out out/reproduce [--full]
+    spintether reproduce --out out/reproduce [--full] [--sections frequencies one-bar]
 """
 
 from __future__ import annotations
@@ -173,11 +173,19 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report import reproduce
+    """``spintether reproduce``: write the reproduction report; 2 for unknown sections."""
+    from .report import check_sections, reproduce
 
-    path = reproduce(args.out, full=args.full, sections=args.sections)
+    try:
+        check_sections(args.sections)
+    except ValueError as exc:
+        print(f"spintether reproduce: {exc}", file=sys.stderr)
+        return 2
+    path = reproduce(args.out, full=args.full, sections=args.sections,
+                     progress=not args.no_progress)
     print(f"report written to {path}")
     return 0
+
 
 
 def add_commands(subparsers) -> None:
@@ -205,10 +213,25 @@ def add_commands(subparsers) -> None:
     p.add_argument("--out", default=None, help="also write the results as JSON")
     p.set_defaults(func=cmd_stability)
 
-    p = subparsers.add_parser("reproduce", help="regenerate the reproduction report "
-                              "(Markdown + PNG) against the papers")
-    p.add_argument("--out", default="out/reproduce", help="output folder")
-    p.add_argument("--full", action="store_true", help="the papers' full grids (minutes)")
-    p.add_argument("--sections", nargs="*", default=None, help="only these sections")
+    from .report import SECTIONS
+
+    listing = "\n".join(f"  {s.name:22s}{s.summary}" for s in SECTIONS)
+    p = subparsers.add_parser(
+        "reproduce", help="regenerate the reproduction report (Markdown + PNG) against the "
+        "papers", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Compute every comparison with the published numbers and write "
+        "report.md and its figures.",
+        epilog=f"sections:\n{listing}\n\nexample:\n  spintether reproduce --out "
+        "out/reproduce --sections frequencies one-bar")
+    p.add_argument("--out", default="out/reproduce",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--full", action="store_true",
+                   help="the papers' full grids (minutes; default: the reduced CI grid, "
+                   "under a minute)")
+    p.add_argument("--sections", nargs="+", default=None, metavar="NAME",
+                   choices=[s.name for s in SECTIONS],
+                   help="only these sections (listed below; default: all)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars on stderr")
     p.set_defaults(func=cmd_reproduce)
 
