@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
-from spintether_fmu.app.report import PROSEDS
 from spintether_fmu.cosim.sweep import sweep
-from spintether_fmu.cosim.tether_stability import TWO_BAR_ORDER, TWO_BAR_STEP, two_bar_problem
+from spintether_fmu.cosim.tether_stability import (PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
+                                                   two_bar_problem)
 
 from common import Row
 
