@@ -145,7 +145,7 @@ def test_report_stands_alone(report):
     scripts, specs or READMEs."""
     _, text = report
     for pattern in (r"tests/", r"test_\w+\.py", r"derive\.py", r"\bspec\b", r"README",
-                    r"/work/", r"\.md\b"):
+                    r"(^|\s)/[a-z]+/\w", r"\.md\b"):
         assert not re.search(pattern, text), pattern
 
 
