@@ -19,7 +19,7 @@ import zipfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from .codegen import config_header, documentation_html, model_description_xml
+from .codegen import config_header, constants_header, documentation_html, model_description_xml
 from .declaration import ModelDeclaration, read_declaration
 
 __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "compiler",
@@ -31,7 +31,7 @@ __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "
 #: of one angle become one sincos call.
 COMPILE_FLAGS = ["-std=c11", "-O2", "-fno-math-errno", "-fPIC", "-shared",
                  "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wpedantic"]
-_BUILD_FORMAT = "3"   # bump when the build itself changes what it produces
+_BUILD_FORMAT = "4"   # bump when the build itself changes what it produces
 
 
 class BuildError(RuntimeError):
@@ -64,23 +64,32 @@ def compiler() -> str:
 
 
 def _source_files(decl: ModelDeclaration, src_root: Path) -> list[Path]:
+    """The C files copied into the FMU's ``sources/``: the common layer, the shared modules
+    the model includes, the model's own folder."""
     files = []
-    for folder in (common_dir(src_root), decl.folder):
-        files += sorted(p for p in folder.iterdir()
-                        if p.is_file() and p.suffix in (".c", ".h"))
+    for folder in (common_dir(src_root), *decl.shared, decl.folder):
+        for p in sorted(folder.iterdir()):
+            if p.suffix not in (".c", ".h"):
+                continue
+            if p.is_symlink():
+                raise BuildError(f"{p} is a link: share C files through a module of "
+                                 f"{src_root / 'shared'} (include = [...] in [model])")
+            if p.is_file():
+                files.append(p)
     return files
 
 
 def source_digest(decl: ModelDeclaration, src_root: Path) -> str:
-    """SHA-256 over the declaration, the C sources and the build format."""
+    """SHA-256 over the declaration (with its included fragments and the constants), the C
+    sources (with the shared modules' headers), the build's own code and format."""
     h = hashlib.sha256()
     h.update(_BUILD_FORMAT.encode())
     h.update(" ".join(COMPILE_FLAGS).encode())
-    from . import codegen, declaration
+    from . import codegen, constants, declaration, units
 
-    for path in [decl.folder / "variables.toml", *_source_files(decl, src_root),
-                 Path(codegen.__file__), Path(declaration.__file__)]:
-        h.update(path.name.encode())
+    for path in [*decl.files, *_source_files(decl, src_root),
+                 *(Path(m.__file__) for m in (codegen, constants, declaration, units))]:
+        h.update(f"{path.parent.name}/{path.name}".encode())
         h.update(path.read_bytes())
     readme = decl.folder / "README.md"
     if readme.is_file():
@@ -218,7 +227,7 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
     src_root = Path(src_root).resolve() if src_root else folder.parent
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    decl = read_declaration(folder)
+    decl = read_declaration(folder, src_root)
     digest = source_digest(decl, src_root)
     guid = fmu_guid(digest)
     cc = compiler()
@@ -229,12 +238,19 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
         docs = root / "documentation"
         for d in (sources, binaries, docs):
             d.mkdir(parents=True)
+        generated = {"config.h", "constants.h"}
+        copied: dict[str, Path] = {}
         for path in _source_files(decl, src_root):
-            if (sources / path.name).exists():
-                raise BuildError(f"{path.name} exists in both common/ and {folder.name}/")
+            if path.name in copied or path.name in generated:
+                other = copied.get(path.name, "the generated files")
+                raise BuildError(f"{path.name}: {path} and {other} would both be "
+                                 "sources/" + path.name)
+            copied[path.name] = path
             shutil.copy2(path, sources / path.name)
         c_files = sorted(p.name for p in sources.glob("*.c"))
         (sources / "config.h").write_text(config_header(decl, guid, c_files), encoding="utf-8")
+        (sources / "constants.h").write_text(constants_header(decl.constants),
+                                             encoding="utf-8")
         library = binaries / f"{decl.name}.so"
         _compile(cc, [sources / f for f in c_files], [sources, fmi_headers_dir()], library,
                  extra_flags)

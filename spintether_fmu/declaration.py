@@ -3,6 +3,11 @@
 Everything generated for a model -- the C value-reference header, ``modelDescription.xml``,
 the documentation's variable table, the Python variable descriptions -- is derived from the
 :class:`ModelDeclaration` returned by :func:`read_declaration`, so C and XML cannot drift.
+
+Variables that several models share are declared once, in the ``variables.toml`` fragment
+of a shared module ``fmu_src/shared/<module>/``, which a model takes in with
+``include = ["<module>"]`` in its ``[model]`` table; physical constants are declared once,
+in ``fmu_src/common/constants.toml``, and a declaration refers to them by name.
 """
 
 from __future__ import annotations
@@ -13,9 +18,14 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .constants import Constant, ConstantsError, read_constants, substitute
 from .units import per_time
 
-__all__ = ["Variable", "ModelDeclaration", "DeclarationError", "read_declaration"]
+__all__ = ["Variable", "ModelDeclaration", "DeclarationError", "read_declaration",
+           "SHARED_DIR"]
+
+#: the folder of the shared modules, relative to the FMU sources' root (``fmu_src/``)
+SHARED_DIR = "shared"
 
 # The tables of a declaration, in value-reference order, with the FMI attributes they imply.
 _KINDS = {
@@ -30,6 +40,8 @@ _KINDS = {
 _KEYS = {"name", "start", "unit", "description", "nominal", "min", "max", "min_exclusive",
          "max_exclusive", "type", "initial"}
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_MODEL_KEYS = {"name", "description", "time", "time_unit", "cs_integrator", "event_indicators",
+               "default_experiment", "test_stop_time", "test_parameters", "include"}
 
 # Appended to every model: the settings of the Co-Simulation integrator.
 _COMMON_PARAMETERS = [
@@ -55,6 +67,10 @@ _EXTRAPOLATION_PARAMETERS = [
                      "Gragg-Bulirsch-Stoer extrapolation (an even integer 2k: k columns, "
                      "1 + k^2 right-hand-side evaluations per step)"),
 ]
+
+
+#: where the Co-Simulation settings come from, in error messages
+GENERATOR_PARAMETERS = "spintether_fmu.declaration (Co-Simulation settings)"
 
 
 class DeclarationError(ValueError):
@@ -113,6 +129,14 @@ class ModelDeclaration:
     test_stop_time: float | None = None
     test_parameters: dict[str, float] = field(default_factory=dict)
     variables: list[Variable] = field(default_factory=list)
+    #: the folder holding ``common/`` and ``shared/`` (``fmu_src/``)
+    src_root: Path | None = None
+    #: the shared modules the model includes (folders under ``fmu_src/shared/``)
+    shared: list[Path] = field(default_factory=list)
+    #: every file the declaration was read from: variables.toml, the included fragments,
+    #: constants.toml
+    files: list[Path] = field(default_factory=list)
+    constants: dict[str, Constant] = field(default_factory=dict)
 
     def by_kind(self, *kinds: str) -> list[Variable]:
         return [v for v in self.variables if v.kind in kinds]
@@ -133,10 +157,16 @@ class ModelDeclaration:
                        f"{', '.join(v.name for v in self.variables)}")
 
 
-def _number(entry: dict, key: str, where: str) -> float | None:
+def _number(entry: dict, key: str, where: str,
+            constants: dict[str, Constant]) -> float | None:
     value = entry.get(key)
     if value is None:
         return None
+    if isinstance(value, str):          # the name of a constant of constants.toml
+        if value not in constants:
+            raise DeclarationError(f"{where}: {key} = {value!r} is neither a number nor a "
+                                   f"constant (known: {', '.join(sorted(constants))})")
+        return constants[value].value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise DeclarationError(f"{where}: {key} = {value!r} is not a number")
     if not math.isfinite(value):
@@ -144,7 +174,8 @@ def _number(entry: dict, key: str, where: str) -> float | None:
     return float(value)
 
 
-def _make(kind: str, entry: dict, vr: int, where: str) -> Variable:
+def _make(kind: str, entry: dict, vr: int, where: str,
+          constants: dict[str, Constant]) -> Variable:
     unknown = set(entry) - _KEYS
     if unknown:
         raise DeclarationError(f"{where}: unknown keys {sorted(unknown)}")
@@ -167,7 +198,7 @@ def _make(kind: str, entry: dict, vr: int, where: str) -> Variable:
             raise DeclarationError(f"{where} ({name}): 'initial' is for states, "
                                    "'exact' or 'calculated'")
         attrs["initial"] = entry["initial"]
-    start = _number(entry, "start", where)
+    start = _number(entry, "start", where, constants)
     needs_start = kind in ("parameter", "input") or (kind == "state"
                                                      and attrs["initial"] == "exact")
     if needs_start and start is None:
@@ -175,16 +206,20 @@ def _make(kind: str, entry: dict, vr: int, where: str) -> Variable:
     if not needs_start and start is not None:
         raise DeclarationError(f"{where} ({name}): a {kind} with initial="
                                f"{attrs['initial']} takes no start value")
-    nominal = _number(entry, "nominal", where)
+    nominal = _number(entry, "nominal", where, constants)
     if kind == "state" and nominal is None:
         raise DeclarationError(f"{where} ({name}): every state needs a nominal")
     if nominal is not None and not nominal > 0:
         raise DeclarationError(f"{where} ({name}): nominal must be > 0")
-    lo, hi = _number(entry, "min", where), _number(entry, "max", where)
+    lo, hi = _number(entry, "min", where, constants), _number(entry, "max", where, constants)
     if lo is not None and hi is not None and lo > hi:
         raise DeclarationError(f"{where} ({name}): min > max")
+    try:
+        description = substitute(entry["description"], constants, f"{where} ({name})")
+    except ConstantsError as exc:
+        raise DeclarationError(str(exc)) from exc
     var = Variable(name=name, value_reference=vr, kind=kind, unit=entry["unit"],
-                   description=entry["description"], type=vtype, start=start,
+                   description=description, type=vtype, start=start,
                    nominal=nominal, min=lo, max=hi,
                    min_exclusive=bool(entry.get("min_exclusive", False)),
                    max_exclusive=bool(entry.get("max_exclusive", False)), **attrs)
@@ -201,32 +236,86 @@ def _in_range(var: Variable, value: float) -> bool:
     return True
 
 
-def read_declaration(folder: str | Path) -> ModelDeclaration:
+def _source_root(folder: Path, src_root: str | Path | None) -> Path:
+    if src_root is not None:
+        return Path(src_root)
+    if (folder.parent / "common").is_dir():
+        return folder.parent
+    from .registry import source_root     # a model outside fmu_src/ (e.g. a test model)
+
+    return source_root()
+
+
+def _load(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise DeclarationError(f"{path}: {exc}") from exc
+
+
+def _included(path: Path, model: dict, src_root: Path) -> list[Path]:
+    """The folders of the shared modules named by ``include``."""
+    names = model.get("include", [])
+    if not isinstance(names, list) or not all(isinstance(n, str) and _NAME.match(n)
+                                              for n in names):
+        raise DeclarationError(f"{path}: include must be a list of module names (folders "
+                               f"of {SHARED_DIR}/)")
+    if len(set(names)) != len(names):
+        raise DeclarationError(f"{path}: include names a module twice")
+    folders = []
+    for name in names:
+        module = src_root / SHARED_DIR / name
+        if not module.is_dir():
+            known = sorted(p.name for p in (src_root / SHARED_DIR).glob("*") if p.is_dir())
+            raise DeclarationError(f"{path}: include {name!r}: there is no {SHARED_DIR}/"
+                                   f"{name}/ (shared modules: {', '.join(known) or 'none'})")
+        folders.append(module)
+    return folders
+
+
+def read_declaration(folder: str | Path, src_root: str | Path | None = None
+                     ) -> ModelDeclaration:
     """Read and check ``variables.toml`` in a model folder.
 
     Parameters
     ----------
     folder : path
-        A folder under ``fmu_src/`` holding ``variables.toml`` and ``model.c``.
+        A folder holding ``variables.toml`` and ``model.c`` (under ``fmu_src/``, or
+        elsewhere with ``src_root``).
+    src_root : path, optional
+        The folder holding ``common/`` and ``shared/`` (default: the parent of ``folder``
+        if it has ``common/``, else the installed sources).
 
     Returns
     -------
     ModelDeclaration
         Variables with value references assigned in declaration order, a ``der(x)``
         local for each state, and the common Co-Simulation parameters appended.
+
+    Notes
+    -----
+    Value references are numbered table by table (parameters, calculated parameters,
+    inputs, states, derivatives, outputs, locals); within a table, the entries of the
+    included fragments come first, in the order of ``include`` and each in file order, then
+    the model's own entries in file order, then (parameters) the Co-Simulation settings.
     """
     folder = Path(folder)
-    path = folder / "variables.toml"
+    src_root = _source_root(folder, src_root)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise DeclarationError(f"{path}: {exc}") from exc
+        constants = read_constants(src_root)
+    except (ConstantsError, OSError) as exc:
+        raise DeclarationError(str(exc)) from exc
+    path = folder / "variables.toml"
+    data = _load(path)
     model = data.get("model")
     if not isinstance(model, dict) or "name" not in model:
         raise DeclarationError(f"{path}: a [model] table with a name is required")
     unknown = set(data) - set(_KINDS) - {"model"}
     if unknown:
         raise DeclarationError(f"{path}: unknown tables {sorted(unknown)}")
+    unknown = set(model) - _MODEL_KEYS
+    if unknown:
+        raise DeclarationError(f"{path}: unknown keys of [model] {sorted(unknown)}")
     experiment = dict(model.get("default_experiment", {}))
     decl = ModelDeclaration(
         name=model["name"], folder=folder, description=model.get("description", ""),
@@ -236,19 +325,41 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
         n_event_indicators=int(model.get("event_indicators", 0)),
         default_experiment=experiment,
         test_stop_time=model.get("test_stop_time"),
-        test_parameters=dict(model.get("test_parameters", {})))
+        test_parameters=dict(model.get("test_parameters", {})),
+        src_root=src_root, shared=_included(path, model, src_root), constants=constants)
     if decl.cs_integrator not in ("dopri5", "gbs"):
         raise DeclarationError(f"{path}: cs_integrator must be 'dopri5' or 'gbs'")
 
-    entries: dict[str, list[dict]] = {k: list(data.get(k, [])) for k in _KINDS}
-    entries["parameter"] += _COMMON_PARAMETERS
+    # (file, its tables): the included fragments, then the model's own declaration
+    sources: list[tuple[Path, dict]] = []
+    for module in decl.shared:
+        fragment = module / "variables.toml"
+        if not fragment.is_file():
+            continue
+        fragment_data = _load(fragment)
+        unknown = set(fragment_data) - set(_KINDS)
+        if unknown:
+            raise DeclarationError(f"{fragment}: a shared fragment holds only variable "
+                                   f"tables; unknown tables {sorted(unknown)}")
+        sources.append((fragment, fragment_data))
+    sources.append((path, data))
+    decl.files = [p for p, _ in sources] + [src_root / "common" / "constants.toml"]
+
+    entries: dict[str, list[tuple[dict, str]]] = {k: [] for k in _KINDS}
+    for source, tables in sources:
+        for kind in _KINDS:
+            entries[kind] += [(e, f"{source}: [[{kind}]] #{k + 1}")
+                              for k, e in enumerate(tables.get(kind, []))]
+    entries["parameter"] += [(e, f"{GENERATOR_PARAMETERS}: {e['name']}")
+                             for e in _COMMON_PARAMETERS]
     if decl.cs_integrator == "gbs":
-        entries["parameter"] += _EXTRAPOLATION_PARAMETERS
+        entries["parameter"] += [(e, f"{GENERATOR_PARAMETERS}: {e['name']}")
+                                 for e in _EXTRAPOLATION_PARAMETERS]
     vr = 0
     variables: list[Variable] = []
     for kind in ("parameter", "calculated_parameter", "input", "state"):
-        for k, entry in enumerate(entries[kind]):
-            variables.append(_make(kind, entry, vr, f"{path}: [[{kind}]] #{k + 1}"))
+        for entry, where in entries[kind]:
+            variables.append(_make(kind, entry, vr, where, constants))
             vr += 1
     for state in [v for v in variables if v.kind == "state"]:
         variables.append(Variable(
@@ -259,12 +370,13 @@ def read_declaration(folder: str | Path) -> ModelDeclaration:
             derivative_of=state.name))
         vr += 1
     for kind in ("output", "local"):
-        for k, entry in enumerate(entries[kind]):
-            variables.append(_make(kind, entry, vr, f"{path}: [[{kind}]] #{k + 1}"))
+        for entry, where in entries[kind]:
+            variables.append(_make(kind, entry, vr, where, constants))
             vr += 1
     names = [v.name for v in variables]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
-        raise DeclarationError(f"{path}: duplicate variable names {duplicates}")
+        raise DeclarationError(f"{path}: duplicate variable names {duplicates} (declared "
+                               "in the model and in an included fragment?)")
     decl.variables = variables
     return decl

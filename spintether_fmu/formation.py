@@ -21,6 +21,10 @@ import math
 
 import numpy as np
 
+# Earth's gravitational parameter (m^3/s^2), spec formation.md (declared once, in
+# fmu_src/common/constants.toml)
+from .constants import MU_EARTH
+
 __all__ = [
     "MU_EARTH", "BODIES", "TETHERS", "orbit_rate", "inertias", "inertia_ratio",
     "half_cone_angle", "stability_coefficients", "is_linearly_stable", "modal_frequencies",
@@ -28,9 +32,6 @@ __all__ = [
     "minimum_tension", "taut_spin_range", "minimum_spin_ratio", "approximate_minimum_spin_ratio",
     "tether_mode_frequencies", "THESIS_CASES", "simulate",
 ]
-
-#: Earth's gravitational parameter (m^3/s^2), spec formation.md
-MU_EARTH = 3.986004418e14
 
 #: body order of the FMU's states
 BODIES = ("e1", "e2", "s1", "s2", "s3")

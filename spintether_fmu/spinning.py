@@ -14,20 +14,16 @@ from __future__ import annotations
 
 import math
 
+# Earth's gravitational parameter mu [m^3/s^2] (the spec's value), geomagnetic dipole
+# strength mu_m [T m^3] (B = (mu_m/r^3)(u_m - 3 (u_m . u_r) u_r)), Earth's sidereal rotation
+# rate [rad/s] and equatorial radius [m] (declared once, in fmu_src/common/constants.toml)
+from .constants import DIPOLE_MOMENT_EARTH, EARTH_RADIUS, EARTH_ROTATION_RATE, MU_EARTH
+
 __all__ = ["MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE", "EARTH_RADIUS",
            "center_of_mass_fraction", "inertia_c", "current_moment", "eps_per_ampere",
            "mean_motion", "torque_scale", "spin_rate_dimensionless", "spin_rate_rad_s",
            "orbit_from_altitudes", "gravity_gradient_factor", "fast_spin_ratio_at_perigee",
            "spin_rate_change_per_orbit", "spinning_tether_parameters"]
-
-#: Earth's gravitational parameter mu [m^3/s^2] (the spec's value)
-MU_EARTH = 3.986004418e14
-#: Geomagnetic dipole strength mu_m [T m^3]: B = (mu_m/r^3)(u_m - 3 (u_m . u_r) u_r)
-DIPOLE_MOMENT_EARTH = 8.0e15
-#: Earth's sidereal rotation rate [rad/s]
-EARTH_ROTATION_RATE = 7.2921159e-5
-#: Earth's equatorial radius [m]
-EARTH_RADIUS = 6378137.0
 
 
 def _total_mass(mass_S: float, mass_B: float, mass_tether: float) -> float:

@@ -14,14 +14,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+# Earth's gravitational parameter mu [m^3/s^2], geomagnetic dipole strength mu_m [T m^3]
+# (declared once, in fmu_src/common/constants.toml)
+from .constants import DIPOLE_MOMENT_EARTH, MU_EARTH
+
 __all__ = ["MU_EARTH", "DIPOLE_MOMENT_EARTH", "TwoBarParameters", "two_bar_parameters",
            "eps_from_current", "current_from_eps", "prosed", "uniform_tether",
            "lateral_frequency", "critical_length_ratio"]
-
-#: Earth's gravitational parameter mu [m^3/s^2]
-MU_EARTH = 3.986004418e14
-#: Geomagnetic dipole strength mu_m [T m^3]
-DIPOLE_MOMENT_EARTH = 8.0e15
 
 
 def _positive(**values: float) -> None:

@@ -9,6 +9,7 @@
 
 #include "scalar.h"
 #include "config.h"
+#include "constants.h"    /* MU_EARTH, ...: generated from common/constants.toml */
 
 enum { MODEL_OK = 0, MODEL_DISCARD = 1, MODEL_ERROR = 2 };
 

@@ -15,7 +15,6 @@ enum { E1, E2, S1, S2, S3 };                 /* declaration order of the states 
 static const int TETHER[N_TETHERS][2] = {    /* declaration order of the tensions */
     {S1, S2}, {S2, S3}, {S3, S1}, {E1, S1}, {E1, S2}, {E1, S3}, {E2, S1}, {E2, S2}, {E2, S3}};
 static const char *const BODY_NAME[N_BODIES] = {"e1", "e2", "s1", "s2", "s3"};
-static const double MU_EARTH = 3.986004418e14;   /* m^3/s^2 */
 
 /* the loops below rely on consecutive value references */
 _Static_assert(VR_r_s3_3 == VR_r_e1_1 + 14, "positions are declared e1, e2, s1, s2, s3");

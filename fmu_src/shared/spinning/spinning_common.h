@@ -1,12 +1,12 @@
 /* Orbit, geomagnetic field, inertia and Euler-angle helpers shared by SpinningTether and
- * SpinPlaneAveraged (fmu_src/spin_plane_averaged/spinning_common.h is a link to this file).
- * Everything here is generic over real_t except the MODEL_COMPLEX_STEP-guarded part. */
+ * SpinPlaneAveraged (the shared module fmu_src/shared/spinning/: the build copies it into
+ * the sources of every model that includes "spinning"). Everything here is generic over
+ * real_t except the MODEL_COMPLEX_STEP-guarded part. */
 #ifndef SPINNING_COMMON_H
 #define SPINNING_COMMON_H
 
 #include "model_api.h"
 
-#define SPIN_MU_EARTH 3.986004418e14   /* m^3/s^2 (the spec's mu) */
 #define SPIN_PI 3.141592653589793238462643
 
 static inline real_t dot3(const real_t *a, const real_t *b)
@@ -135,8 +135,8 @@ static inline int system_constants(double mS, double mB, double mt, double L, do
     /* C_I per ampere: int_0^L (s - s_G) I(s) ds with I(s) = 1 + kappa (s/L - 1/2) */
     const double ci = L * L * ((mS - mB) / (2.0 * m) + kappa / 12.0);
     c->inertia_c = ic;
-    c->eps_per_ampere = ci * mu_m / (ic * SPIN_MU_EARTH);
-    c->mean_motion = sqrt(SPIN_MU_EARTH / (a * a * a));
+    c->eps_per_ampere = ci * mu_m / (ic * MU_EARTH);
+    c->mean_motion = sqrt(MU_EARTH / (a * a * a));
     c->torque_scale = c->mean_motion * c->mean_motion * ic;
     c->earth_rotation_ratio = omega_E / c->mean_motion;
     return MODEL_OK;
