@@ -5,26 +5,49 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 from .constants import Constant, format_number, substitute
 from .declaration import ModelDeclaration, Variable
 from .units import BASE_UNITS, parse_unit
 
 __all__ = ["config_header", "constants_header", "model_description_xml",
-           "documentation_html", "LOG_CATEGORIES", "GENERATOR"]
+           "documentation_html", "LogCategory", "LOG_CATEGORIES", "GENERATOR"]
 
 GENERATOR = "spintether-fmu"
 
-# (name, description); the order is the bit order of the mask in the FMI layer.
+
+class LogCategory(NamedTuple):
+    name: str
+    description: str
+    #: reported whatever fmi2SetDebugLogging enabled (they say why a call failed)
+    always: bool = False
+
+    @property
+    def c_name(self) -> str:
+        """The C enumerator of the category: ``logStatusError`` -> ``LOG_STATUS_ERROR``."""
+        words = re.findall(r"[A-Z][a-z0-9]*", self.name[3:])
+        return "LOG_" + "_".join(w.upper() for w in words)
+
+    @property
+    def text(self) -> str:
+        """The description in ``modelDescription.xml``."""
+        return self.description + (" (always reported)" if self.always else "")
+
+
+#: The log categories of the FMI layer, declared once: config.h gets their C enumerators
+#: (LOG_STATUS_WARNING, ...: the bit order of the debug-logging mask), LOG_ALWAYS_MASK and
+#: their names; modelDescription.xml gets names and descriptions.
 LOG_CATEGORIES = [
-    ("logStatusWarning", "Warnings (always reported)"),
-    ("logStatusDiscard", "Calls that returned fmi2Discard and why (always reported)"),
-    ("logStatusError", "Calls that returned fmi2Error and why (always reported)"),
-    ("logEvents", "Initialization, events, mode changes, resets"),
-    ("logCalls", "Every FMI function call with its arguments"),
-    ("logIntegrator", "Co-Simulation integrator statistics per step"),
+    LogCategory("logStatusWarning", "Warnings", always=True),
+    LogCategory("logStatusDiscard", "Calls that returned fmi2Discard and why", always=True),
+    LogCategory("logStatusError", "Calls that returned fmi2Error and why", always=True),
+    LogCategory("logEvents", "Initialization, events, mode changes, resets"),
+    LogCategory("logCalls", "Every FMI function call with its arguments"),
+    LogCategory("logIntegrator", "Co-Simulation integrator statistics per step"),
 ]
 
 _CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS"}
@@ -60,7 +83,13 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         f"#define N_EVENT_INDICATORS {decl.n_event_indicators}",
         f"#define CS_METHOD {_CS_METHOD[decl.cs_integrator]}",
         f"#define CS_EXTRAPOLATION {int(decl.cs_integrator == 'gbs')}",
-        f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}",
+        "",
+        "/* log categories (spintether_fmu.codegen.LOG_CATEGORIES), in the bit order of the "
+        "mask */",
+        "enum { " + ", ".join(c.c_name for c in LOG_CATEGORIES) + ", N_LOG_CATEGORIES };",
+        "/* the categories reported whatever fmi2SetDebugLogging enabled */",
+        "#define LOG_ALWAYS_MASK "
+        + hex(sum(1 << k for k, c in enumerate(LOG_CATEGORIES) if c.always)) + "u",
         "",
         "enum {",
     ]
@@ -107,7 +136,7 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
     lines.append("static const double NOMINAL[N_STATES > 0 ? N_STATES : 1] = {"
                  + (", ".join(repr(float(s.nominal)) for s in states) or pad) + "};")
     lines.append("static const char *const LOG_CATEGORY[N_LOG_CATEGORIES] = {"
-                 + ", ".join(_c_string(n) for n, _ in LOG_CATEGORIES) + "};")
+                 + ", ".join(_c_string(c.name) for c in LOG_CATEGORIES) + "};")
     lines += ["#endif", "", "#endif", ""]
     return "\n".join(lines)
 
@@ -174,8 +203,8 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
             ET.SubElement(files, "File", name=name)
     root.append(_unit_definitions({v.unit for v in decl.variables if v.type == "Real"}))
     cats = ET.SubElement(root, "LogCategories")
-    for name, text in LOG_CATEGORIES:
-        ET.SubElement(cats, "Category", name=name, description=text)
+    for category in LOG_CATEGORIES:
+        ET.SubElement(cats, "Category", name=category.name, description=category.text)
     keys = {"start": "startTime", "stop": "stopTime", "tolerance": "tolerance",
             "step": "stepSize"}
     exp = {keys.get(k, k): x for k, x in decl.default_experiment.items()}

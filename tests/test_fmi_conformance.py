@@ -420,3 +420,41 @@ def test_wrong_guid_is_refused_with_a_message(case):
     fmu.model_description.guid = "{00000000-0000-0000-0000-000000000000}"
     with pytest.raises(FMIError, match="GUID does not match"):
         fmu.instantiate("ModelExchange")
+
+
+def test_log_categories_are_declared_once(case):
+    """The log categories of codegen.LOG_CATEGORIES are, in order, the C enumerators and
+    names of the FMU's generated config.h and the categories of modelDescription.xml;
+    fmi2_layer.c writes none by hand. Behaviour: with debug logging off an error is still
+    reported (logStatusError); logCalls messages come only once enabled."""
+    import re
+
+    from spintether_fmu.codegen import LOG_CATEGORIES
+
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        header = zf.read("sources/config.h").decode()
+        layer = zf.read("sources/fmi2_layer.c").decode()
+    enum = re.search(r"enum \{ (LOG_\w+(?:, LOG_\w+)*), N_LOG_CATEGORIES \};", header)
+    assert enum.group(1).split(", ") == [c.c_name for c in LOG_CATEGORIES]
+    names = re.search(r"LOG_CATEGORY\[N_LOG_CATEGORIES\] = \{(.*)\};", header).group(1)
+    assert re.findall(r'"(\w+)"', names) == [c.name for c in LOG_CATEGORIES]
+    always = int(re.search(r"#define LOG_ALWAYS_MASK (0x[0-9a-f]+)u", header).group(1), 16)
+    assert always == sum(1 << k for k, c in enumerate(LOG_CATEGORIES) if c.always)
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        xml = zf.read("modelDescription.xml").decode()
+    assert re.findall(r'<Category name="(\w+)"', xml) == [c.name for c in LOG_CATEGORIES]
+    assert not re.search(r'"log[A-Z]\w*"', layer) and "enum { LOG_" not in layer
+
+    inst = _fresh(case)
+    with pytest.raises(FMIError):
+        inst.do_step(0.0, 0.1)
+    assert inst.messages[-1].category == "logStatusError"
+    inst.reset()
+    inst.initialize()
+    inst.getReal([0])                                  # not logged: debug logging is off
+    assert not any(m.category == "logCalls" for m in inst.messages)
+    inst.setDebugLogging(True, ["logCalls"])
+    inst.getReal([0])
+    assert [m.text for m in inst.messages if m.category == "logCalls"][-1] == "fmi2GetReal"
+    assert not any(m.category == "logEvents" for m in inst.messages)
+    inst.free()

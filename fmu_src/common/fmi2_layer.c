@@ -38,8 +38,6 @@ typedef enum {
                     S_STEP_FAILED | S_TERMINATED | S_ERROR)
 #define S_AFTER_INIT (S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
 
-enum { LOG_WARNING, LOG_DISCARD, LOG_ERROR, LOG_EVENTS, LOG_CALLS, LOG_INTEGRATOR };
-
 #define SNAPSHOT_MAGIC 0x53544631u    /* "STF1", combined with the model's GUID: */
 #define SNAPSHOT_MAGIC_OF_MODEL (SNAPSHOT_MAGIC ^ (uint32_t)model_hash())
 /* an FMU state of another model (or build) has another size and is refused by its magic */
@@ -98,12 +96,13 @@ static void log_message(Instance *inst, fmi2Status status, int category, const c
 #endif
     ;
 
-/* Warnings, discards and errors are always reported (they say why a call failed);
- * the other categories only when debug logging is on and the category enabled. */
+/* The categories of LOG_ALWAYS_MASK (warnings, discards, errors: they say why a call
+ * failed) are always reported; the others only when debug logging is on and the category
+ * enabled. The categories are generated into config.h from spintether_fmu.codegen. */
 static void log_message(Instance *inst, fmi2Status status, int category, const char *format, ...)
 {
     if (!inst || !inst->cb.logger) return;
-    const int always = category <= LOG_ERROR;
+    const int always = (LOG_ALWAYS_MASK >> category) & 1u;
     if (!always && !(inst->logging_on && (inst->log_mask & (1u << category)))) return;
     char buffer[1024];
     va_list args;
@@ -139,7 +138,7 @@ static fmi2Status fail_call(Instance *inst, const char *format, ...)
     va_start(args, format);
     vsnprintf(buffer, sizeof buffer, format, args);
     va_end(args);
-    log_message(inst, fmi2Error, LOG_ERROR, "%s", buffer);
+    log_message(inst, fmi2Error, LOG_STATUS_ERROR, "%s", buffer);
     inst->s.machine = S_ERROR;
     return fmi2Error;
 }
@@ -171,7 +170,7 @@ static int allowed(Instance *inst, const char *function, int states)
 /* A status that an instance without asynchronous steps cannot give (fmi2Discard). */
 static fmi2Status no_status(Instance *inst, const char *function, int kind)
 {
-    log_message(inst, fmi2Discard, LOG_DISCARD, "%s: status kind %d is not available (steps "
+    log_message(inst, fmi2Discard, LOG_STATUS_DISCARD, "%s: status kind %d is not available (steps "
                 "are synchronous; only fmi2LastSuccessfulTime and fmi2Terminated are given)",
                 function, kind);
     return fmi2Discard;
@@ -188,7 +187,7 @@ static fmi2Status model_status(Instance *inst, int status, const char *where)
 {
     if (status == MODEL_OK) return fmi2OK;
     if (status == MODEL_DISCARD) {
-        log_message(inst, fmi2Discard, LOG_DISCARD, "%s at t = %.17g: %s", where,
+        log_message(inst, fmi2Discard, LOG_STATUS_DISCARD, "%s at t = %.17g: %s", where,
                     inst->s.time, inst->diag.message);
         return fmi2Discard;
     }
@@ -220,7 +219,7 @@ static fmi2Status evaluate_derivatives(Instance *inst, const char *where)
     if (status != MODEL_OK) return model_status(inst, status, where);
     for (int i = 0; i < N_STATES; i++) {
         if (!isfinite(inst->s.v[DERIVATIVE_VR[i]])) {
-            log_message(inst, fmi2Discard, LOG_DISCARD,
+            log_message(inst, fmi2Discard, LOG_STATUS_DISCARD,
                         "%s at t = %.17g: %s is not finite (the state left the model's domain)",
                         where, inst->s.time, VAR_INFO[DERIVATIVE_VR[i]].name);
             return fmi2Discard;
@@ -243,7 +242,7 @@ static fmi2Status evaluate(Instance *inst, const char *where)
     const char *bad = NULL;
     if (!check_finite(inst, (1 << KIND_OUTPUT) | (1 << KIND_LOCAL) | (1 << KIND_CALCULATED),
                       &bad)) {
-        log_message(inst, fmi2Discard, LOG_DISCARD,
+        log_message(inst, fmi2Discard, LOG_STATUS_DISCARD,
                     "%s at t = %.17g: %s is not finite (the state left the model's domain)",
                     where, inst->s.time, bad);
         return fmi2Discard;
@@ -334,18 +333,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     void *env = functions ? functions->componentEnvironment : NULL;
     if (!functions || !logger) return NULL;   /* the standard requires a logger */
     if (!instanceName || !*instanceName) {
-        logger(env, name, fmi2Error, "logStatusError",
+        logger(env, name, fmi2Error, LOG_CATEGORY[LOG_STATUS_ERROR],
                "fmi2Instantiate: instanceName must be a non-empty string");
         return NULL;
     }
     if (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation) {
-        logger(env, name, fmi2Error, "logStatusError",
+        logger(env, name, fmi2Error, LOG_CATEGORY[LOG_STATUS_ERROR],
                "fmi2Instantiate: fmuType is neither fmi2ModelExchange (0) nor "
                "fmi2CoSimulation (1)");
         return NULL;
     }
     if (!fmuGUID || strcmp(fmuGUID, MODEL_GUID) != 0) {
-        logger(env, name, fmi2Error, "logStatusError",
+        logger(env, name, fmi2Error, LOG_CATEGORY[LOG_STATUS_ERROR],
                "fmi2Instantiate: the GUID does not match this binary's " MODEL_GUID
                " (the modelDescription.xml belongs to another build)");
         return NULL;
@@ -358,7 +357,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(inst);
         free(ode_work);
         free(copy);
-        logger(env, name, fmi2Error, "logStatusError", "fmi2Instantiate: out of memory");
+        logger(env, name, fmi2Error, LOG_CATEGORY[LOG_STATUS_ERROR], "fmi2Instantiate: out of memory");
         return NULL;
     }
     strcpy(copy, instanceName);
@@ -536,7 +535,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     /* in the Error state values are not re-evaluated: never pass on a failed evaluation */
     for (size_t k = 0; k < nvr && status == fmi2OK; k++)
         if (!isfinite(value[k])) {
-            log_message(inst, fmi2Discard, LOG_DISCARD, "fmi2GetReal: %s is not finite (its "
+            log_message(inst, fmi2Discard, LOG_STATUS_DISCARD, "fmi2GetReal: %s is not finite (its "
                         "last evaluation failed)", vr_name(vr[k]));
             return fmi2Discard;
         }
@@ -1091,7 +1090,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     if (!(set.h_fixed > 0) && set.h_max > 0 &&
         communicationStepSize / set.h_max > (double)set.max_steps) {
         inst->s.machine = S_STEP_FAILED;
-        log_message(inst, fmi2Discard, LOG_DISCARD, "fmi2DoStep: a step of %g with cs_max_step"
+        log_message(inst, fmi2Discard, LOG_STATUS_DISCARD, "fmi2DoStep: a step of %g with cs_max_step"
                     " = %g needs more than %ld internal steps: use smaller communication steps"
                     " or a larger cs_max_step (state kept at t = %.17g)", communicationStepSize,
                     set.h_max, set.max_steps, t0);
@@ -1122,7 +1121,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
             return FAIL(inst, "fmi2DoStep: %s: %s (state kept at t = %.17g)", message, said,
                         t_reached);
         inst->s.machine = S_STEP_FAILED;
-        log_message(inst, fmi2Discard, LOG_DISCARD,
+        log_message(inst, fmi2Discard, LOG_STATUS_DISCARD,
                     "fmi2DoStep: %s%s%s; the state is kept at the last accepted time t = %.17g",
                     message, why.message[0] ? "; the model: " : "", why.message, t_reached);
         return fmi2Discard;
