@@ -458,3 +458,120 @@ def test_log_categories_are_declared_once(case):
     assert [m.text for m in inst.messages if m.category == "logCalls"][-1] == "fmi2GetReal"
     assert not any(m.category == "logEvents" for m in inst.messages)
     inst.free()
+
+
+def _raw(inst, function, call):
+    """Call an FMI function of the instance's library directly with ``call`` = (argument
+    types, arguments) after the component; returns the status and the last message logged
+    by the call (or None)."""
+    argtypes, args = call
+    f = getattr(inst._fmu.dll, function)
+    f.argtypes, f.restype = [ctypes.c_void_p, *argtypes], ctypes.c_int
+    before = len(inst.messages)
+    status = f(inst.component, *args)
+    new = inst.messages[before:]
+    return status, (new[-1].text if new else None)
+
+
+_ME_ONLY = {  # the four Model Exchange entry points that checked the interface by hand
+    "fmi2EnterEventMode": ([], ()),
+    "fmi2EnterContinuousTimeMode": ([], ()),
+    "fmi2SetTime": ([ctypes.c_double], (0.0,)),
+    "fmi2SetContinuousStates": ([ctypes.c_void_p, ctypes.c_size_t], (None, 0)),
+}
+_DO_STEP = ([ctypes.c_double, ctypes.c_double, ctypes.c_int], (0.0, 0.1, 1))
+
+
+def _me_in(inst, state):
+    inst.reset()
+    if state == "Instantiated":
+        return
+    inst.setupExperiment(startTime=0.0)
+    inst.enterInitializationMode()
+    if state == "InitializationMode":
+        return
+    inst.exitInitializationMode()                          # EventMode
+    if state == "ContinuousTimeMode":
+        inst.event_update()
+        inst.enterContinuousTimeMode()
+    elif state == "Terminated":
+        inst.terminate()
+
+
+def test_entry_points_that_bypassed_the_guard_refuse_wrong_states(case):
+    """fmi2EnterEventMode, fmi2EnterContinuousTimeMode, fmi2SetTime,
+    fmi2SetContinuousStates and fmi2DoStep (once guarded by the states only, the interface
+    checked by hand) return fmi2Error in every state the standard forbids them, with the
+    message "<function>: not allowed in state <state>", naming the interface the function
+    belongs to when called on an instance of the other one."""
+    me_forbidden = {"fmi2EnterEventMode": ["Instantiated", "InitializationMode", "Terminated"],
+                    "fmi2EnterContinuousTimeMode": ["Instantiated", "InitializationMode",
+                                                    "ContinuousTimeMode", "Terminated"],
+                    "fmi2SetTime": ["Instantiated", "InitializationMode", "Terminated"],
+                    "fmi2SetContinuousStates": ["Instantiated", "InitializationMode",
+                                                "Terminated"]}
+    me = _fresh(case, "ModelExchange")
+    for function, states in me_forbidden.items():
+        for state in states:
+            _me_in(me, state)
+            assert _raw(me, function, _ME_ONLY[function]) == (
+                3, f"{function}: not allowed in state {state}"), (function, state)
+    for state in ("Instantiated", "EventMode", "ContinuousTimeMode", "Terminated"):
+        _me_in(me, state)
+        assert _raw(me, "fmi2DoStep", _DO_STEP) == (
+            3, f"fmi2DoStep: not allowed in state {state} (a Co-Simulation function; this "
+               "is a Model Exchange instance)"), state
+    me.free()
+
+    cs = _fresh(case, "CoSimulation")
+    for state in ("Instantiated", "InitializationMode", "StepComplete", "Terminated"):
+        for function, call in _ME_ONLY.items():
+            cs.reset()
+            if state != "Instantiated":
+                cs.setupExperiment(startTime=0.0)
+                cs.enterInitializationMode()
+            if state in ("StepComplete", "Terminated"):
+                cs.exitInitializationMode()
+            if state == "Terminated":
+                cs.terminate()
+            assert _raw(cs, function, call) == (
+                3, f"{function}: not allowed in state {state} (a Model Exchange function; "
+                   "this is a Co-Simulation instance)"), (function, state)
+    for state in ("Instantiated", "InitializationMode", "Terminated", "Error"):
+        cs.reset()
+        if state != "Instantiated":
+            cs.setupExperiment(startTime=0.0)
+            cs.enterInitializationMode()
+        if state == "Terminated":
+            cs.exitInitializationMode()
+            cs.terminate()
+        if state == "Error":
+            _raw(cs, "fmi2SetTime", _ME_ONLY["fmi2SetTime"])
+        assert _raw(cs, "fmi2DoStep", _DO_STEP) == (
+            3, f"fmi2DoStep: not allowed in state {state}"), state
+    cs.free()
+
+
+def test_every_entry_point_passes_the_guard_of_the_table(case):
+    """Each fmi2* function of the shipped fmi2_layer.c that takes an instance starts with
+    the guard of its own row of the state-machine table (one row per such function, no
+    other), and no function checks the interface by hand."""
+    import re
+
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        layer = zf.read("sources/fmi2_layer.c").decode()
+    table = layer[layer.index("#define FMI2_ENTRY_POINTS(X)"):]
+    table = table[:table.index("\n\n")]
+    rows = re.findall(r"^    X\((\w+),", table, re.M)
+    defined = re.findall(r"^(?:fmi2Status|void) fmi2(\w+)\(fmi2Component c\b", layer, re.M)
+    assert sorted(rows) == sorted(defined) and len(rows) == len(set(rows)) == 41
+    for name in defined:
+        body = layer[layer.index(f" fmi2{name}(fmi2Component c"):]
+        body = body[body.index("{"):body.index("\n}\n")]
+        code = [line.split("/*")[0].strip() for line in body.splitlines()[1:]]
+        first = [line for line in code                               # not: unused arguments
+                 if line and not re.fullmatch(r"(\(void\)\w+; ?)+", line)]
+        expected = (f"(void)enter_call(inst, FN_{name});" if name == "FreeInstance"
+                    else f"GUARD(c, {name});")
+        assert expected in first[:3], (name, first[:3])
+    assert "s.type != fmi2" not in layer and "only for" not in layer

@@ -16,6 +16,7 @@
 
 #define FMI_LAYER_TABLES 1
 #include "config.h"
+#include "fmi_machine.h"
 #include "integrators.h"
 
 #include "model_api.h"     /* the model's functions (model.c and model_cplx.c) */
@@ -34,9 +35,83 @@ typedef enum {
     S_FATAL = 1 << 8
 } MachineState;
 
-#define S_ANY_LIVE (S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE | \
-                    S_STEP_FAILED | S_TERMINATED | S_ERROR)
-#define S_AFTER_INIT (S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+static const char *const STATE_NAME[] = {"Instantiated", "InitializationMode", "EventMode",
+                                         "ContinuousTimeMode", "StepComplete", "StepFailed",
+                                         "Terminated", "Error", "Fatal"};
+static const char *const INTERFACE_NAME[] = {"Model Exchange", "Co-Simulation"};
+_Static_assert(fmi2ModelExchange == 0 && fmi2CoSimulation == 1,
+               "the interface numbers index INTERFACE_NAME and EntryRule.allowed");
+
+/* the states of each interface, and groups of them that many rows share */
+#define ME_LIVE (S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR)
+#define CS_LIVE (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | \
+                 S_ERROR)
+#define ME_GET (S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR)
+#define CS_GET (S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR)
+#define ME_SET (S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS)
+#define CS_SET (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE)
+#define CS_STEP (S_STEP_COMPLETE | S_STEP_FAILED)
+#define CS_STATUS (CS_STEP | S_TERMINATED)
+#define NONE 0u    /* not a function of this interface */
+
+/* Where the FMI 2.0 state machine (figures 6 and 7, the tables of sections 3.2.3 and 4.2.4)
+ * allows each entry point that takes an instance: one row per entry point, the Model
+ * Exchange and the Co-Simulation states. fmi2GetTypesPlatform, fmi2GetVersion and
+ * fmi2Instantiate have no instance, hence no state. */
+#define FMI2_ENTRY_POINTS(X)                                                                   \
+    /* entry point                 Model Exchange                 Co-Simulation */             \
+    X(FreeInstance,                ME_LIVE | S_FATAL,             CS_LIVE | S_FATAL)           \
+    X(SetDebugLogging,             ME_LIVE,                       CS_LIVE)                     \
+    X(SetupExperiment,             S_INSTANTIATED,                S_INSTANTIATED)              \
+    X(EnterInitializationMode,     S_INSTANTIATED,                S_INSTANTIATED)              \
+    X(ExitInitializationMode,      S_INIT,                        S_INIT)                      \
+    X(Terminate,                   S_EVENT | S_CONTINUOUS,        CS_STEP)                     \
+    X(Reset,                       ME_LIVE,                       CS_LIVE)                     \
+    X(GetReal,                     ME_GET,                        CS_GET)                      \
+    X(GetInteger,                  ME_GET,                        CS_GET)                      \
+    X(GetBoolean,                  ME_GET,                        CS_GET)                      \
+    X(GetString,                   ME_GET,                        CS_GET)                      \
+    X(SetReal,                     ME_SET,                        CS_SET)                      \
+    X(SetInteger,                  ME_SET,                        CS_SET)                      \
+    X(SetBoolean,                  ME_SET,                        CS_SET)                      \
+    X(SetString,                   ME_SET,                        CS_SET)                      \
+    X(GetFMUstate,                 ME_LIVE & ~S_ERROR,            CS_LIVE & ~S_ERROR)          \
+    X(SetFMUstate,                 ME_LIVE,                       CS_LIVE)                     \
+    X(FreeFMUstate,                ME_LIVE,                       CS_LIVE)                     \
+    X(SerializedFMUstateSize,      ME_LIVE,                       CS_LIVE)                     \
+    X(SerializeFMUstate,           ME_LIVE,                       CS_LIVE)                     \
+    X(DeSerializeFMUstate,         ME_LIVE,                       CS_LIVE)                     \
+    X(GetDirectionalDerivative,    ME_GET & ~S_ERROR,             CS_GET & ~S_ERROR)           \
+    X(EnterEventMode,              S_EVENT | S_CONTINUOUS,        NONE)                        \
+    X(NewDiscreteStates,           S_EVENT,                       NONE)                        \
+    X(EnterContinuousTimeMode,     S_EVENT,                       NONE)                        \
+    X(CompletedIntegratorStep,     S_CONTINUOUS,                  NONE)                        \
+    X(SetTime,                     S_EVENT | S_CONTINUOUS,        NONE)                        \
+    X(SetContinuousStates,         S_EVENT | S_CONTINUOUS,        NONE)                        \
+    X(GetDerivatives,              ME_GET & ~S_INIT,              NONE)                        \
+    X(GetEventIndicators,          ME_GET,                        NONE)                        \
+    X(GetContinuousStates,         ME_GET,                        NONE)                        \
+    X(GetNominalsOfContinuousStates, ME_LIVE,                     NONE)                        \
+    X(SetRealInputDerivatives,     NONE,                          CS_SET)                      \
+    X(GetRealOutputDerivatives,    NONE,                          CS_STATUS | S_ERROR)         \
+    X(DoStep,                      NONE,                          S_STEP_COMPLETE)             \
+    X(CancelStep,                  NONE,                          CS_STEP)                     \
+    X(GetStatus,                   NONE,                          CS_STATUS)                   \
+    X(GetRealStatus,               NONE,                          CS_STATUS)                   \
+    X(GetIntegerStatus,            NONE,                          CS_STATUS)                   \
+    X(GetBooleanStatus,            NONE,                          CS_STATUS)                   \
+    X(GetStringStatus,             NONE,                          CS_STATUS)
+
+#define ENTRY_NUMBER(name, me, cs) FN_##name,
+#define ENTRY_RULE(name, me, cs) {"fmi2" #name, {(me), (cs), 0u}},
+enum { FMI2_ENTRY_POINTS(ENTRY_NUMBER) N_ENTRY_POINTS };
+static const EntryRule ENTRY_RULES[N_ENTRY_POINTS] = {FMI2_ENTRY_POINTS(ENTRY_RULE)};
+#undef ENTRY_NUMBER
+#undef ENTRY_RULE
+
+static const Machine FMI2_MACHINE = {ENTRY_RULES, N_ENTRY_POINTS, STATE_NAME,
+                                     (int)(sizeof STATE_NAME / sizeof STATE_NAME[0]),
+                                     INTERFACE_NAME, 2};
 
 #define SNAPSHOT_MAGIC 0x53544631u    /* "STF1", combined with the model's GUID: */
 #define SNAPSHOT_MAGIC_OF_MODEL (SNAPSHOT_MAGIC ^ (uint32_t)model_hash())
@@ -71,22 +146,6 @@ typedef struct Instance {
     double *ode_work;
     double scratch_x[N_STATES > 0 ? N_STATES : 1];
 } Instance;
-
-static const char *state_name(int machine)
-{
-    switch (machine) {
-    case S_INSTANTIATED: return "Instantiated";
-    case S_INIT: return "InitializationMode";
-    case S_EVENT: return "EventMode";
-    case S_CONTINUOUS: return "ContinuousTimeMode";
-    case S_STEP_COMPLETE: return "StepComplete";
-    case S_STEP_FAILED: return "StepFailed";
-    case S_TERMINATED: return "Terminated";
-    case S_ERROR: return "Error";
-    case S_FATAL: return "Fatal";
-    default: return "?";
-    }
-}
 
 /* ---- logging ----------------------------------------------------------------------- */
 
@@ -143,29 +202,26 @@ static fmi2Status fail_call(Instance *inst, const char *format, ...)
     return fmi2Error;
 }
 
-/* A call in a state where the standard does not allow it. */
-static int allowed(Instance *inst, const char *function, int states)
+/* The guard every entry point with an instance passes first: logs the call and refuses it,
+ * with fmi2Error and a message, where ENTRY_RULES does not allow it for the instance's
+ * interface and state. A refusal enters the Error state (Fatal stays Fatal). */
+static int enter_call(Instance *inst, int fn)
 {
-    if (!inst) return 0;
-    if (inst->s.machine & states) return 1;
-    if (inst->s.machine == S_FATAL) return 0;
-    const int was = inst->s.machine;
-    fail_call(inst, "%s: not allowed in state %s", function, state_name(was));
+    log_message(inst, fmi2OK, LOG_CALLS, "%s", ENTRY_RULES[fn].name);
+    if (machine_allows(&FMI2_MACHINE, fn, inst->s.type, (unsigned)inst->s.machine)) return 1;
+    char why[200];
+    machine_refusal(&FMI2_MACHINE, fn, inst->s.type, (unsigned)inst->s.machine, why, sizeof why);
+    if (inst->s.machine == S_FATAL)
+        log_message(inst, fmi2Error, LOG_STATUS_ERROR, "%s", why);
+    else
+        fail_call(inst, "%s", why);
     return 0;
 }
 
-#define GUARD(c, function, states)                                      \
+#define GUARD(c, fn)                                                    \
     Instance *inst = (Instance *)(c);                                    \
     if (!inst) return fmi2Error;                                         \
-    log_message(inst, fmi2OK, LOG_CALLS, "%s", function);               \
-    if (!allowed(inst, function, states)) return fmi2Error
-
-/* GUARD for a function of one interface only (Model Exchange or Co-Simulation). */
-#define GUARD_FOR(c, function, states, fmu_type)                                  \
-    GUARD(c, function, states);                                                  \
-    if (inst->s.type != (fmu_type))                                              \
-        return FAIL(inst, "%s: only for %s", function,                           \
-                    (fmu_type) == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation")
+    if (!enter_call(inst, FN_##fn)) return fmi2Error
 
 /* A status that an instance without asynchronous steps cannot give (fmi2Discard). */
 static fmi2Status no_status(Instance *inst, const char *function, int kind)
@@ -379,7 +435,7 @@ void fmi2FreeInstance(fmi2Component c)
 {
     Instance *inst = (Instance *)c;
     if (!inst) return;
-    log_message(inst, fmi2OK, LOG_CALLS, "fmi2FreeInstance");
+    (void)enter_call(inst, FN_FreeInstance);    /* allowed in every state: logs the call */
     free(inst->ode_work);
     free(inst->name);
     free(inst);
@@ -388,7 +444,7 @@ void fmi2FreeInstance(fmi2Component c)
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
-    GUARD(c, "fmi2SetDebugLogging", S_ANY_LIVE);
+    GUARD(c, SetDebugLogging);
     if (nCategories > 0 && !categories)
         return FAIL(inst, "fmi2SetDebugLogging: categories is NULL with nCategories = %zu",
                     nCategories);
@@ -410,7 +466,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
-    GUARD(c, "fmi2SetupExperiment", S_INSTANTIATED);
+    GUARD(c, SetupExperiment);
     if (!isfinite(startTime))
         return FAIL(inst, "fmi2SetupExperiment: startTime = %g is not finite", startTime);
     if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime))
@@ -429,7 +485,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    GUARD(c, "fmi2EnterInitializationMode", S_INSTANTIATED);
+    GUARD(c, EnterInitializationMode);
     inst->s.machine = S_INIT;
     inst->s.values_valid = 0;
     return fmi2OK;
@@ -459,7 +515,7 @@ static fmi2Status initialize_values(Instance *inst, const char *function)
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    GUARD(c, "fmi2ExitInitializationMode", S_INIT);
+    GUARD(c, ExitInitializationMode);
     const fmi2Status status = initialize_values(inst, "fmi2ExitInitializationMode");
     if (status != fmi2OK) return status;
     inst->s.last_successful_time = inst->s.time;
@@ -471,14 +527,14 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    GUARD(c, "fmi2Terminate", S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE | S_STEP_FAILED);
+    GUARD(c, Terminate);
     inst->s.machine = S_TERMINATED;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    GUARD(c, "fmi2Reset", S_ANY_LIVE);
+    GUARD(c, Reset);
     const int32_t type = inst->s.type;
     memset(&inst->s, 0, sizeof inst->s);
     inst->s.magic = SNAPSHOT_MAGIC_OF_MODEL;
@@ -504,9 +560,6 @@ static int check_vrs(Instance *inst, const char *function, const fmi2ValueRefere
     return 1;
 }
 
-#define GETTER_STATES (S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE | S_STEP_FAILED | \
-                       S_TERMINATED | S_ERROR)
-
 /* Values a getter returns must be consistent with the current inputs and states. */
 static fmi2Status refresh_for_get(Instance *inst, const char *function)
 {
@@ -522,7 +575,7 @@ static fmi2Status refresh_for_get(Instance *inst, const char *function)
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    GUARD(c, "fmi2GetReal", GETTER_STATES);
+    GUARD(c, GetReal);
     if (!check_vrs(inst, "fmi2GetReal", vr, nvr, value)) return fmi2Error;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_REAL)
@@ -545,7 +598,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[])
 {
-    GUARD(c, "fmi2GetInteger", GETTER_STATES);
+    GUARD(c, GetInteger);
     if (!check_vrs(inst, "fmi2GetInteger", vr, nvr, value)) return fmi2Error;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
@@ -561,7 +614,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[])
 {
-    GUARD(c, "fmi2GetBoolean", GETTER_STATES);
+    GUARD(c, GetBoolean);
     if (!check_vrs(inst, "fmi2GetBoolean", vr, nvr, value)) return fmi2Error;
     if (nvr > 0) return FAIL(inst, "fmi2GetBoolean: %u: %s has no Boolean variables", vr[0],
                              MODEL_IDENTIFIER);
@@ -571,7 +624,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[])
 {
-    GUARD(c, "fmi2GetString", GETTER_STATES);
+    GUARD(c, GetString);
     if (!check_vrs(inst, "fmi2GetString", vr, nvr, value)) return fmi2Error;
     if (nvr > 0) return FAIL(inst, "fmi2GetString: %u: %s has no String variables", vr[0],
                              MODEL_IDENTIFIER);
@@ -608,7 +661,7 @@ static const char *why_not_settable(const Instance *inst, int vr)
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[])
 {
-    GUARD(c, "fmi2SetReal", S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE);
+    GUARD(c, SetReal);
     if (!check_vrs(inst, "fmi2SetReal", vr, nvr, value)) return fmi2Error;
     /* check everything first: a rejected call changes nothing */
     for (size_t k = 0; k < nvr; k++) {
@@ -630,7 +683,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    GUARD(c, "fmi2SetInteger", S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE);
+    GUARD(c, SetInteger);
     if (!check_vrs(inst, "fmi2SetInteger", vr, nvr, value)) return fmi2Error;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
@@ -644,7 +697,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
-    GUARD(c, "fmi2SetBoolean", S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE);
+    GUARD(c, SetBoolean);
     if (!check_vrs(inst, "fmi2SetBoolean", vr, nvr, value)) return fmi2Error;
     if (nvr > 0) return FAIL(inst, "fmi2SetBoolean: %u: %s has no Boolean variables", vr[0],
                              MODEL_IDENTIFIER);
@@ -654,7 +707,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[])
 {
-    GUARD(c, "fmi2SetString", S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_STEP_COMPLETE);
+    GUARD(c, SetString);
     if (!check_vrs(inst, "fmi2SetString", vr, nvr, value)) return fmi2Error;
     if (nvr > 0) return FAIL(inst, "fmi2SetString: %u: %s has no String variables", vr[0],
                              MODEL_IDENTIFIER);
@@ -684,7 +737,7 @@ static int snapshot_valid(const Snapshot *s, char *why, size_t size)
     if (s->machine & (s->type == fmi2ModelExchange ? (S_STEP_COMPLETE | S_STEP_FAILED)
                                                    : (S_EVENT | S_CONTINUOUS))) {
         snprintf(why, size, "machine state %s does not exist for this FMU type",
-                 state_name(s->machine));
+                 machine_state_name(&FMI2_MACHINE, (unsigned)s->machine));
         return 0;
     }
     if (!isfinite(s->time) || !isfinite(s->last_successful_time)) {
@@ -713,8 +766,7 @@ static int snapshot_valid(const Snapshot *s, char *why, size_t size)
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    GUARD(c, "fmi2GetFMUstate", S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS |
-                                    S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD(c, GetFMUstate);
     if (!FMUstate) return FAIL(inst, "fmi2GetFMUstate: FMUstate is NULL");
     Snapshot *snap = (Snapshot *)*FMUstate;
     if (!snap) {
@@ -730,7 +782,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
-    GUARD(c, "fmi2SetFMUstate", S_ANY_LIVE);
+    GUARD(c, SetFMUstate);
     const Snapshot *snap = (const Snapshot *)FMUstate;
     char why[200];
     if (!snap) return FAIL(inst, "fmi2SetFMUstate: FMUstate is NULL");
@@ -746,7 +798,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    GUARD(c, "fmi2FreeFMUstate", S_ANY_LIVE);
+    GUARD(c, FreeFMUstate);
     if (!FMUstate) return FAIL(inst, "fmi2FreeFMUstate: FMUstate is NULL");
     free(*FMUstate);
     *FMUstate = NULL;
@@ -779,7 +831,7 @@ static uint64_t model_hash(void)
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
-    GUARD(c, "fmi2SerializedFMUstateSize", S_ANY_LIVE);
+    GUARD(c, SerializedFMUstateSize);
     if (!FMUstate || !size) return FAIL(inst, "fmi2SerializedFMUstateSize: NULL argument");
     *size = sizeof(SerialHeader) + sizeof(Snapshot);
     return fmi2OK;
@@ -788,7 +840,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
                                  size_t size)
 {
-    GUARD(c, "fmi2SerializeFMUstate", S_ANY_LIVE);
+    GUARD(c, SerializeFMUstate);
     if (!FMUstate || !serializedState) return FAIL(inst, "fmi2SerializeFMUstate: NULL argument");
     if (size < sizeof(SerialHeader) + sizeof(Snapshot))
         return FAIL(inst, "fmi2SerializeFMUstate: buffer of %zu bytes is too small (%zu needed)",
@@ -811,7 +863,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    GUARD(c, "fmi2DeSerializeFMUstate", S_ANY_LIVE);
+    GUARD(c, DeSerializeFMUstate);
     if (!serializedState || !FMUstate)
         return FAIL(inst, "fmi2DeSerializeFMUstate: NULL argument");
     if (size != sizeof(SerialHeader) + sizeof(Snapshot))
@@ -853,8 +905,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[])
 {
-    GUARD(c, "fmi2GetDirectionalDerivative", S_INIT | S_EVENT | S_CONTINUOUS |
-                                                 S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED);
+    GUARD(c, GetDirectionalDerivative);
     if ((nUnknown > 0 && (!vUnknown_ref || !dvUnknown)) || (nKnown > 0 && (!vKnown_ref || !dvKnown)))
         return FAIL(inst, "fmi2GetDirectionalDerivative: NULL array with a nonzero length");
     int need_outputs = 0;
@@ -899,9 +950,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
-    GUARD(c, "fmi2EnterEventMode", S_EVENT | S_CONTINUOUS);
-    if (inst->s.type != fmi2ModelExchange)
-        return FAIL(inst, "fmi2EnterEventMode: only for Model Exchange");
+    GUARD(c, EnterEventMode);
     inst->s.machine = S_EVENT;
     log_message(inst, fmi2OK, LOG_EVENTS, "event mode at t = %.17g", inst->s.time);
     return fmi2OK;
@@ -909,7 +958,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c)
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 {
-    GUARD(c, "fmi2NewDiscreteStates", S_EVENT);
+    GUARD(c, NewDiscreteStates);
     if (!eventInfo) return FAIL(inst, "fmi2NewDiscreteStates: eventInfo is NULL");
     /* the models have no discrete states and no time events: outputs such as slack
      * counts are functions of the continuous states */
@@ -926,9 +975,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
-    GUARD(c, "fmi2EnterContinuousTimeMode", S_EVENT);
-    if (inst->s.type != fmi2ModelExchange)
-        return FAIL(inst, "fmi2EnterContinuousTimeMode: only for Model Exchange");
+    GUARD(c, EnterContinuousTimeMode);
     inst->s.machine = S_CONTINUOUS;
     return fmi2OK;
 }
@@ -937,7 +984,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    GUARD(c, "fmi2CompletedIntegratorStep", S_CONTINUOUS);
+    GUARD(c, CompletedIntegratorStep);
     if (!enterEventMode || !terminateSimulation)
         return FAIL(inst, "fmi2CompletedIntegratorStep: NULL argument");
     *enterEventMode = fmi2False;
@@ -948,8 +995,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
 {
-    GUARD(c, "fmi2SetTime", S_EVENT | S_CONTINUOUS);
-    if (inst->s.type != fmi2ModelExchange) return FAIL(inst, "fmi2SetTime: only for Model Exchange");
+    GUARD(c, SetTime);
     if (!isfinite(time)) return FAIL(inst, "fmi2SetTime: time = %g is not finite", time);
     if (time != inst->s.time) inst->s.values_valid = 0;
     inst->s.time = time;
@@ -958,9 +1004,7 @@ fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
 {
-    GUARD(c, "fmi2SetContinuousStates", S_EVENT | S_CONTINUOUS);
-    if (inst->s.type != fmi2ModelExchange)
-        return FAIL(inst, "fmi2SetContinuousStates: only for Model Exchange");
+    GUARD(c, SetContinuousStates);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2SetContinuousStates: nx = %zu, the model has %d states", nx, N_STATES);
     if (nx > 0 && !x) return FAIL(inst, "fmi2SetContinuousStates: x is NULL");
@@ -975,8 +1019,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
 {
-    GUARD_FOR(c, "fmi2GetDerivatives", S_EVENT | S_CONTINUOUS | S_TERMINATED | S_ERROR,
-              fmi2ModelExchange);
+    GUARD(c, GetDerivatives);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetDerivatives: nx = %zu, the model has %d states", nx, N_STATES);
     if (nx > 0 && !derivatives) return FAIL(inst, "fmi2GetDerivatives: derivatives is NULL");
@@ -988,8 +1031,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
-    GUARD_FOR(c, "fmi2GetEventIndicators", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED |
-                                               S_ERROR, fmi2ModelExchange);
+    GUARD(c, GetEventIndicators);
     if (ni != N_EVENT_INDICATORS)
         return FAIL(inst, "fmi2GetEventIndicators: ni = %zu, the model has %d event indicators",
                     ni, N_EVENT_INDICATORS);
@@ -1006,8 +1048,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
-    GUARD_FOR(c, "fmi2GetContinuousStates", S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED |
-                                                S_ERROR, fmi2ModelExchange);
+    GUARD(c, GetContinuousStates);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetContinuousStates: nx = %zu, the model has %d states", nx, N_STATES);
     if (nx > 0 && !x) return FAIL(inst, "fmi2GetContinuousStates: x is NULL");
@@ -1021,9 +1062,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
 {
-    GUARD_FOR(c, "fmi2GetNominalsOfContinuousStates", S_INSTANTIATED | S_INIT | S_EVENT |
-                                                          S_CONTINUOUS | S_TERMINATED | S_ERROR,
-              fmi2ModelExchange);
+    GUARD(c, GetNominalsOfContinuousStates);
     if (nx != N_STATES)
         return FAIL(inst, "fmi2GetNominalsOfContinuousStates: nx = %zu, the model has %d states",
                     nx, N_STATES);
@@ -1038,8 +1077,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[])
 {
     (void)vr; (void)order; (void)value;
-    GUARD_FOR(c, "fmi2SetRealInputDerivatives", S_INSTANTIATED | S_INIT | S_STEP_COMPLETE,
-              fmi2CoSimulation);
+    GUARD(c, SetRealInputDerivatives);
     if (nvr == 0) return fmi2OK;
     return FAIL(inst, "fmi2SetRealInputDerivatives: canInterpolateInputs is false (inputs are "
                 "held constant over a communication step)");
@@ -1049,8 +1087,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2Integer order[], fmi2Real value[])
 {
     (void)vr; (void)order; (void)value;
-    GUARD_FOR(c, "fmi2GetRealOutputDerivatives", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED |
-                                                     S_ERROR, fmi2CoSimulation);
+    GUARD(c, GetRealOutputDerivatives);
     if (nvr == 0) return fmi2OK;
     return FAIL(inst, "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
 }
@@ -1059,8 +1096,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    GUARD(c, "fmi2DoStep", S_STEP_COMPLETE);
-    if (inst->s.type != fmi2CoSimulation) return FAIL(inst, "fmi2DoStep: only for Co-Simulation");
+    GUARD(c, DoStep);
     const double t0 = inst->s.time;
     if (!isfinite(currentCommunicationPoint) ||
         fabs(currentCommunicationPoint - t0) > 1e-12 * fmax(1.0, fabs(t0)))
@@ -1139,13 +1175,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    GUARD(c, "fmi2CancelStep", S_STEP_COMPLETE | S_STEP_FAILED);
+    GUARD(c, CancelStep);
     return FAIL(inst, "fmi2CancelStep: steps are synchronous (canRunAsynchronuously is false)");
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    GUARD_FOR(c, "fmi2GetStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
+    GUARD(c, GetStatus);
     (void)s;
     if (!value) return FAIL(inst, "fmi2GetStatus: value is NULL");
     /* no asynchronous steps: there is never a pending status */
@@ -1154,7 +1190,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    GUARD_FOR(c, "fmi2GetRealStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
+    GUARD(c, GetRealStatus);
     if (!value) return FAIL(inst, "fmi2GetRealStatus: value is NULL");
     if (s != fmi2LastSuccessfulTime) return no_status(inst, "fmi2GetRealStatus", (int)s);
     *value = inst->s.last_successful_time;
@@ -1164,14 +1200,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     (void)s;
-    GUARD_FOR(c, "fmi2GetIntegerStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
+    GUARD(c, GetIntegerStatus);
     if (!value) return FAIL(inst, "fmi2GetIntegerStatus: value is NULL");
     return no_status(inst, "fmi2GetIntegerStatus", (int)s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    GUARD_FOR(c, "fmi2GetBooleanStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
+    GUARD(c, GetBooleanStatus);
     if (!value) return FAIL(inst, "fmi2GetBooleanStatus: value is NULL");
     if (s != fmi2Terminated) return no_status(inst, "fmi2GetBooleanStatus", (int)s);
     *value = fmi2False;
@@ -1181,7 +1217,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
     (void)s;
-    GUARD_FOR(c, "fmi2GetStringStatus", S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED, fmi2CoSimulation);
+    GUARD(c, GetStringStatus);
     if (!value) return FAIL(inst, "fmi2GetStringStatus: value is NULL");
     return no_status(inst, "fmi2GetStringStatus", (int)s);
 }
