@@ -4,17 +4,13 @@
  * States are positions and velocities relative to the reference orbit point R = -r c3, in
  * the reference orbit frame (c1 along-track, c2 = -orbit normal, c3 = nadir) that rotates
  * at orbit_rate w about -c2. Relative coordinates keep km-scale motion at full precision;
- * gravity enters as the exact difference g(R + rho) - g(R). */
-#include "model_api.h"
-#include "linalg.h"
-
-#define N_BODIES 5
-#define N_TETHERS 9
-
-enum { E1, E2, S1, S2, S3 };                 /* declaration order of the states */
-static const int TETHER[N_TETHERS][2] = {    /* declaration order of the tensions */
-    {S1, S2}, {S2, S3}, {S3, S1}, {E1, S1}, {E1, S2}, {E1, S3}, {E2, S1}, {E2, S2}, {E2, S3}};
-static const char *const BODY_NAME[N_BODIES] = {"e1", "e2", "s1", "s2", "s3"};
+ * gravity enters as the exact difference g(R + rho) - g(R).
+ *
+ * Every equation of the model is here: forces, tethers, derivatives, outputs, the
+ * rigid-body theory of the calculated parameters. The solver that places the formation at
+ * its initial state, from these forces, is initial_state.c. */
+#include "formation.h"
+#include "vec3.h"
 
 /* the loops below rely on consecutive value references */
 _Static_assert(VR_r_s3_3 == VR_r_e1_1 + 14, "positions are declared e1, e2, s1, s2, s3");
@@ -22,11 +18,6 @@ _Static_assert(VR_v_e1_1 == VR_r_e1_1 + 15 && VR_v_s3_3 == VR_v_e1_1 + 14,
                "velocities follow the positions");
 _Static_assert(VR_der_v_s3_3 == VR_der_r_e1_1 + 29, "derivatives in state order");
 _Static_assert(VR_tension_e2_s3 == VR_tension_s1_s2 + 8, "tensions in TETHER order");
-
-static real_t mass_of(const real_t *v, int body)
-{
-    return body <= E2 ? v[VR_mass_end] : v[VR_mass_sat];
-}
 
 /* Unstretched length: the nominal distance of the tether's ends. */
 static real_t rest_length(const real_t *v, int k)
@@ -138,30 +129,12 @@ int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
     return MODEL_OK;
 }
 
-static void cross(const real_t a[3], const real_t b[3], real_t out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static real_t dot(const real_t a[3], const real_t b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void normalize(real_t a[3])
-{
-    const real_t n = sqrt(dot(a, a));
-    for (int c = 0; c < 3; c++) a[c] /= n;
-}
-
 /* angle between two unit vectors, accurate near 0 and pi */
 static real_t angle_between(const real_t a[3], const real_t b[3])
 {
     real_t c[3];
-    cross(a, b, c);
-    return atan2_s(sqrt(dot(c, c)), dot(a, b));
+    cross3(a, b, c);
+    return atan2_s(sqrt(dot3(c, c)), dot3(a, b));
 }
 
 int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
@@ -190,11 +163,11 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     const real_t r_cm[3] = {p[0], p[1], p[2] - r};
     const real_t v_cm[3] = {pd[0] - w * r_cm[2], pd[1], pd[2] + w * r_cm[0]};
     real_t c1[3], c2[3], c3[3] = {-r_cm[0], -r_cm[1], -r_cm[2]};
-    normalize(c3);
-    cross(r_cm, v_cm, c2);
+    normalize3(c3);
+    cross3(r_cm, v_cm, c2);
     for (int a = 0; a < 3; a++) c2[a] = -c2[a];
-    normalize(c2);
-    cross(c2, c3, c1);
+    normalize3(c2);
+    cross3(c2, c3, c1);
 
     const real_t phi = v[VR_half_cone_angle];
     real_t lp[3];
@@ -206,15 +179,15 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
         d31[a] = rho[S3][a] - rho[S1][a];
         d21[a] = rho[S2][a] - rho[S1][a];
     }
-    normalize(axis);
-    cross(d31, d21, n);                      /* toward e2 for the nominal layout */
-    normalize(n);
-    v[VR_axis_1] = dot(axis, c1);
-    v[VR_axis_2] = dot(axis, c2);
-    v[VR_axis_3] = dot(axis, c3);
-    v[VR_normal_1] = dot(n, c1);
-    v[VR_normal_2] = dot(n, c2);
-    v[VR_normal_3] = dot(n, c3);
+    normalize3(axis);
+    cross3(d31, d21, n);                      /* toward e2 for the nominal layout */
+    normalize3(n);
+    v[VR_axis_1] = dot3(axis, c1);
+    v[VR_axis_2] = dot3(axis, c2);
+    v[VR_axis_3] = dot3(axis, c3);
+    v[VR_normal_1] = dot3(n, c1);
+    v[VR_normal_2] = dot3(n, c2);
+    v[VR_normal_3] = dot3(n, c3);
     v[VR_off_nadir_angle] = angle_between(axis, c3);
     v[VR_lp_axis_error] = angle_between(axis, lp);
     v[VR_triangle_normal_error] = angle_between(n, lp);
@@ -241,9 +214,9 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
             return model_fail(diag, MODEL_DISCARD, "body %s reached the Earth's centre",
                               BODY_NAME[i]);
         const real_t s = sqrt(1.0 + q);
-        energy += m * (0.5 * dot(u, u) + w * r * u[0] + MU_EARTH / r * q / (s * (1.0 + s)));
+        energy += m * (0.5 * dot3(u, u) + w * r * u[0] + MU_EARTH / r * q / (s * (1.0 + s)));
         real_t xu[3];
-        cross(x, u, xu);
+        cross3(x, u, xu);
         /* R x u + rho x (Omega x R) + rho x u */
         H[0] += m * (r * u[1] + xu[0]);
         H[1] += m * (-r * u[0] + w * r * x[2] + xu[1]);
@@ -260,112 +233,20 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
 
 #ifndef MODEL_COMPLEX_STEP
 
-/* Nominal body-frame positions (b2 from e1 toward e2), spec formation.md. */
-static void body_frame_positions(double L, double D, double b[N_BODIES][3])
+/* The forces of the dynamics for the initial-state solver (formation.h). */
+int formation_gravity_difference(const double rho[3], double r, double out[3])
 {
-    const double s3 = sqrt(3.0);
-    const double pos[N_BODIES][3] = {{0.0, -L / 2, 0.0}, {0.0, L / 2, 0.0},
-                                     {-D / 2, 0.0, D / (2 * s3)}, {0.0, 0.0, -D / s3},
-                                     {D / 2, 0.0, D / (2 * s3)}};
-    for (int i = 0; i < N_BODIES; i++)
-        for (int a = 0; a < 3; a++) b[i][a] = pos[i][a];
+    return gravity_difference(rho, r, out, NULL);
 }
 
-/* The 15 x 9 equilibrium matrix A of the tethers (column k: +e_k on the tether's first
- * body, -e_k on its second: A T is the tether force on every body; -A^T u is the stretch
- * of every tether for small displacements u). Solves (A^T A) z = y in place. */
-static void equilibrium_matrix(double e[N_TETHERS][3], double A[3 * N_BODIES][N_TETHERS])
+int formation_free_acceleration(const double *v, const double rho[3], const double vel[3],
+                                double acc[3])
 {
-    for (int row = 0; row < 3 * N_BODIES; row++)
-        for (int k = 0; k < N_TETHERS; k++) A[row][k] = 0.0;
-    for (int k = 0; k < N_TETHERS; k++)
-        for (int a = 0; a < 3; a++) {
-            A[3 * TETHER[k][0] + a][k] = e[k][a];
-            A[3 * TETHER[k][1] + a][k] = -e[k][a];
-        }
+    return free_acceleration(v, rho, vel, acc);
 }
 
-static int solve_gram(double A[3 * N_BODIES][N_TETHERS], double y[N_TETHERS])
-{
-    double N[N_TETHERS * N_TETHERS];
-    for (int k = 0; k < N_TETHERS; k++)
-        for (int l = 0; l < N_TETHERS; l++) {
-            double s = 0.0;
-            for (int row = 0; row < 3 * N_BODIES; row++) s += A[row][k] * A[row][l];
-            N[k * N_TETHERS + l] = s;
-        }
-    return lu_solve_s(N_TETHERS, N, y, 1e-12);
-}
-
-/* Tensions that keep the rigid motion rigid: formation at CM-relative positions d, centre
- * of mass at p2 c2, spinning at `spin` relative to the frame. Its rigid-body accelerations
- * follow from the total force and the torque about the centre of mass; the tethers supply
- * the rest (least squares on the 15 x 9 statically determinate system). */
-static int rigid_motion_tensions(double *v, double d[N_BODIES][3], double p2,
-                                 const double spin[3], double A[3 * N_BODIES][N_TETHERS],
-                                 double T[N_TETHERS])
-{
-    double rho[N_BODIES][3], vel[N_BODIES][3], f[N_BODIES][3], m[N_BODIES], M = 0.0;
-    double F[3] = {0.0, 0.0, 0.0}, tau[3] = {0.0, 0.0, 0.0}, Icm[9] = {0.0};
-    for (int i = 0; i < N_BODIES; i++) {
-        m[i] = mass_of(v, i);
-        M += m[i];
-        for (int a = 0; a < 3; a++) rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
-        cross(spin, d[i], vel[i]);
-        if (free_acceleration(v, rho[i], vel[i], f[i]) != MODEL_OK) return -1;
-    }
-    for (int i = 0; i < N_BODIES; i++) {
-        double t[3];
-        cross(d[i], f[i], t);
-        const double dd = dot(d[i], d[i]);
-        for (int a = 0; a < 3; a++) {
-            F[a] += m[i] * f[i][a] / M;
-            tau[a] += m[i] * t[a];
-            for (int c = 0; c < 3; c++)
-                Icm[3 * a + c] += m[i] * ((a == c ? dd : 0.0) - d[i][a] * d[i][c]);
-        }
-    }
-    double Iw[3], gyro[3], alpha[3];
-    for (int a = 0; a < 3; a++)
-        Iw[a] = Icm[3 * a] * spin[0] + Icm[3 * a + 1] * spin[1] + Icm[3 * a + 2] * spin[2];
-    cross(spin, Iw, gyro);
-    for (int a = 0; a < 3; a++) alpha[a] = tau[a] - gyro[a];
-    if (lu_solve_s(3, Icm, alpha, 1e-12) != 0) return -1;
-    double need[3 * N_BODIES], e[N_TETHERS][3];
-    for (int i = 0; i < N_BODIES; i++) {
-        double ad[3], wd[3], wwd[3];
-        cross(alpha, d[i], ad);
-        cross(spin, d[i], wd);
-        cross(spin, wd, wwd);
-        for (int a = 0; a < 3; a++)          /* tether force = m (acceleration - free) */
-            need[3 * i + a] = m[i] * (F[a] + ad[a] + wwd[a] - f[i][a]);
-    }
-    for (int k = 0; k < N_TETHERS; k++) {
-        for (int a = 0; a < 3; a++) e[k][a] = d[TETHER[k][1]][a] - d[TETHER[k][0]][a];
-        normalize(e[k]);
-    }
-    equilibrium_matrix(e, A);
-    for (int k = 0; k < N_TETHERS; k++) {
-        T[k] = 0.0;
-        for (int row = 0; row < 3 * N_BODIES; row++) T[k] += A[row][k] * need[row];
-    }
-    return solve_gram(A, T);
-}
-
-/* d turned by angle about the unit vector k (Rodrigues) */
-static void rotate_about(double d[N_BODIES][3], const double k[3], double angle,
-                         double out[N_BODIES][3])
-{
-    const double c = cos(angle), s = sin(angle);
-    for (int i = 0; i < N_BODIES; i++) {
-        double kd[3];
-        cross(k, d[i], kd);
-        const double kk = dot(k, d[i]);
-        for (int a = 0; a < 3; a++)
-            out[i][a] = c * d[i][a] + s * kd[a] + (1.0 - c) * kk * k[a];
-    }
-}
-
+/* Cross-parameter checks and the rigid-body theory (spec formation.md): the calculated
+ * parameters; then the initial state. */
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
     (void)time;
@@ -404,96 +285,8 @@ int model_initialize(double time, double *v, ModelDiag *diag)
     v[VR_axis_mode_freq_low] = stable ? sqrt((b1 - sqrt(disc)) / 2.0) : 0.0;
     v[VR_axis_mode_freq_high] = stable ? sqrt((b1 + sqrt(disc)) / 2.0) : 0.0;
 
-    /* rigid formation at half-cone angle Phi0: b1 = c1, b2 = cos c2 + sin c3 */
-    const double phi0 = phi + v[VR_tilt0];
-    const double axes[3][3] = {{1.0, 0.0, 0.0}, {0.0, cos(phi0), sin(phi0)},
-                               {0.0, -sin(phi0), cos(phi0)}};     /* b1, b2, b3 in c */
-    double b[N_BODIES][3], d[N_BODIES][3], m[N_BODIES], M = 0.0;
-    body_frame_positions(L, D, b);
-    for (int i = 0; i < N_BODIES; i++) {
-        m[i] = mass_of(v, i);
-        M += m[i];
-        for (int a = 0; a < 3; a++)
-            d[i][a] = b[i][0] * axes[0][a] + b[i][1] * axes[1][a] + b[i][2] * axes[2][a];
-    }
-    double spin[3];                                /* relative to the orbit frame */
-    for (int a = 0; a < 3; a++) spin[a] = nu_hat * wc * axes[1][a];
-
-    /* centre of mass on a circle of radius r: choose the frame rate w so that the radial
-     * gravity balances, and a cross-track offset p2 for the small cross-track force */
-    double p2 = 0.0, w = wc;
-    for (int iter = 0; iter < 4; iter++) {
-        double F2 = 0.0, F3 = 0.0;
-        for (int i = 0; i < N_BODIES; i++) {
-            const double x[3] = {d[i][0], p2 + d[i][1], d[i][2]};
-            double g[3];
-            gravity_difference(x, r, g, NULL);
-            F2 += m[i] * g[1];
-            F3 += m[i] * g[2];
-        }
-        p2 += F2 / (M * wc * wc);
-        w = sqrt(wc * wc + F3 / (M * r));
-    }
-    v[VR_orbit_rate] = w;
-
-    double rho[N_BODIES][3], vel[N_BODIES][3];
-    for (int i = 0; i < N_BODIES; i++) {
-        for (int a = 0; a < 3; a++) rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
-        cross(spin, d[i], vel[i]);
-    }
-
-    /* Pre-tension: stretch delta = frac T/E and its rate frac T'/E (T' from the motion a
-     * moment before and after, so that no axial oscillation starts), none where the motion
-     * would need a push; displacements u = -A (A^T A)^-1 delta of least norm, moved back
-     * to the centre of mass. */
-    const double frac = v[VR_pretension_fraction];
-    if (frac > 0.0) {
-        double A[3 * N_BODIES][N_TETHERS], T[N_TETHERS], Tp[N_TETHERS], Tm[N_TETHERS];
-        double dp[N_BODIES][3], dm[N_BODIES][3], Ap[3 * N_BODIES][N_TETHERS];
-        const double dt = 1e-3 / (fabs(nu_hat * wc) + wc);
-        rotate_about(d, axes[1], nu_hat * wc * dt, dp);
-        rotate_about(d, axes[1], -nu_hat * wc * dt, dm);
-        if (rigid_motion_tensions(v, dp, p2, spin, Ap, Tp) != 0 ||
-            rigid_motion_tensions(v, dm, p2, spin, Ap, Tm) != 0 ||
-            rigid_motion_tensions(v, d, p2, spin, A, T) != 0)
-            return model_fail(diag, MODEL_ERROR, "the tether statics are singular for this "
-                              "geometry (length_L = %g m, side_D = %g m)", L, D);
-        double z[N_TETHERS], zd[N_TETHERS];
-        for (int k = 0; k < N_TETHERS; k++) {
-            const int taut = T[k] > 0.0;
-            z[k] = taut ? frac * T[k] / v[VR_stiffness] : 0.0;
-            zd[k] = taut ? frac * (Tp[k] - Tm[k]) / (2.0 * dt * v[VR_stiffness]) : 0.0;
-        }
-        if (solve_gram(A, z) != 0 || solve_gram(A, zd) != 0)
-            return model_fail(diag, MODEL_ERROR, "singular tether compatibility matrix");
-        double u[3 * N_BODIES], ud[3 * N_BODIES], shift[3] = {0.0}, shiftd[3] = {0.0};
-        for (int row = 0; row < 3 * N_BODIES; row++) {
-            u[row] = ud[row] = 0.0;
-            for (int k = 0; k < N_TETHERS; k++) {
-                u[row] -= A[row][k] * z[k];
-                ud[row] -= A[row][k] * zd[k];
-            }
-        }
-        for (int i = 0; i < N_BODIES; i++)
-            for (int a = 0; a < 3; a++) {
-                shift[a] += m[i] * u[3 * i + a] / M;
-                shiftd[a] += m[i] * ud[3 * i + a] / M;
-            }
-        for (int i = 0; i < N_BODIES; i++) {
-            for (int a = 0; a < 3; a++) {
-                d[i][a] += u[3 * i + a] - shift[a];
-                rho[i][a] = d[i][a] + (a == 1 ? p2 : 0.0);
-            }
-            cross(spin, d[i], vel[i]);
-            for (int a = 0; a < 3; a++) vel[i][a] += ud[3 * i + a] - shiftd[a];
-        }
-    }
-    for (int i = 0; i < N_BODIES; i++)
-        for (int a = 0; a < 3; a++) {
-            v[VR_r_e1_1 + 3 * i + a] = rho[i][a];
-            v[VR_v_e1_1 + 3 * i + a] = vel[i][a];
-        }
-    return MODEL_OK;
+    /* the states: rigid motion on the balanced orbit, pre-tension (initial_state.c) */
+    return formation_initial_state(v, diag);
 }
 
 /* l_ij - l0_ij: negative while the tether is slack (the kink of the force law) */

@@ -6,20 +6,9 @@
 #define SPINNING_COMMON_H
 
 #include "model_api.h"
+#include "vec3.h"
 
 #define SPIN_PI 3.141592653589793238462643
-
-static inline real_t dot3(const real_t *a, const real_t *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static inline void cross3(const real_t *a, const real_t *b, real_t *c)
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 /* Zenith u = i_O = (cos nu, cos i sin nu, sin i sin nu), orbit normal k_O = (0, -sin i, cos i)
  * (node and perigee on i_I), and a/r = (1 + e cos nu)/(1 - e^2). */
