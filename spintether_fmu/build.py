@@ -23,7 +23,8 @@ from .codegen import config_header, constants_header, documentation_html, model_
 from .declaration import ModelDeclaration, read_declaration
 
 __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "compiler",
-           "COMPILE_FLAGS", "fmi_headers_dir", "common_dir"]
+           "cxx_compiler", "trace_dependencies", "COMPILE_FLAGS", "fmi_headers_dir",
+           "common_dir"]
 
 #: Flags every FMU is compiled with (warnings are errors: the sources must stay clean).
 #: -fno-math-errno: the models never read errno (a domain error is caught as a non-finite
@@ -31,7 +32,7 @@ __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "
 #: of one angle become one sincos call.
 COMPILE_FLAGS = ["-std=c11", "-O2", "-fno-math-errno", "-fPIC", "-shared",
                  "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wpedantic"]
-_BUILD_FORMAT = "4"   # bump when the build itself changes what it produces
+_BUILD_FORMAT = "5"   # bump when the build itself changes what it produces
 
 
 class BuildError(RuntimeError):
@@ -88,6 +89,7 @@ def source_digest(decl: ModelDeclaration, src_root: Path) -> str:
     from . import codegen, constants, declaration, units
 
     for path in [*decl.files, *_source_files(decl, src_root),
+                 *(common_dir(src_root) / name for name in TRACE_FILES),
                  *(Path(m.__file__) for m in (codegen, constants, declaration, units))]:
         h.update(f"{path.parent.name}/{path.name}".encode())
         h.update(path.read_bytes())
@@ -114,92 +116,103 @@ def is_stale(fmu: Path, decl: ModelDeclaration, src_root: Path) -> bool:
 
 
 def _compile(cc: str, sources: Sequence[Path], include_dirs: Iterable[Path], output: Path,
-             extra_flags: Sequence[str] = ()) -> None:
-    cmd = [cc, *COMPILE_FLAGS, *extra_flags, *(f"-I{d}" for d in include_dirs),
-           *map(str, sources), "-o", str(output), "-lm"]
+             extra_flags: Sequence[str] = (), flags: Sequence[str] = COMPILE_FLAGS,
+             libraries: Sequence[str] = ("-lm",)) -> None:
+    cmd = [cc, *flags, *extra_flags, *(f"-I{d}" for d in include_dirs),
+           *map(str, sources), "-o", str(output), *libraries]
     result = subprocess.run(cmd, capture_output=True, text=True)
     if result.returncode != 0:
         raise BuildError(f"compiling {output.name} failed:\n{' '.join(cmd)}\n"
                          f"{result.stdout}{result.stderr}")
 
 
-# -- dependency probe: which states/inputs each output and derivative depends on ----------
+# -- ModelStructure dependencies: which states/inputs each output and derivative uses ------
 
-def _perturbed(var, rng) -> float:
-    """A random value near the start value, inside the variable's range."""
-    x = var.start
-    for _ in range(20):
-        y = x * (1.0 + 0.05 * rng.standard_normal()) + 0.01 * rng.standard_normal()
-        lo_ok = var.min is None or (y > var.min or (not var.min_exclusive and y == var.min))
-        hi_ok = var.max is None or (y < var.max or (not var.max_exclusive and y == var.max))
-        if lo_ok and hi_ok:
-            return y
-    return x
+#: The C++ translation unit of the dependency analysis and its scalar type (common/): not
+#: part of an FMU's sources, but of its digest.
+TRACE_FILES = ("dependency_trace.cpp", "dependency_scalar.hpp")
+TRACE_FLAGS = ["-std=c++17", "-O1", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
-def probe_dependencies(decl: ModelDeclaration, library: Path, guid: str,
-                       n_points: int = 4, seed: int = 1) -> dict[str, list[str]]:
-    """Sparsity of the Jacobian, from the FMU's exact directional derivatives.
+def cxx_compiler() -> str:
+    """The C++ compiler of the dependency analysis: ``$CXX`` or the first of c++, g++,
+    clang++ on the PATH."""
+    cxx = os.environ.get("CXX")
+    for name in [cxx] if cxx else ["c++", "g++", "clang++"]:
+        found = shutil.which(name)
+        if found:
+            return found
+    raise BuildError("no C++ compiler found: the exact ModelStructure dependencies are "
+                     "traced through model.c compiled as C++ (install g++, or set CXX)")
 
-    Evaluates d(outputs, derivatives)/d(states, inputs) at the start point and at
-    ``n_points - 1`` random points near it, with the parameters perturbed too (so that a
-    term that vanishes for the default parameters, e.g. zero damping, is still found); a
-    dependency is kept if any evaluation is nonzero.
+
+def _evaluation_points(decl: ModelDeclaration) -> list[tuple[str, dict[str, float]]]:
+    return [("the start point", {})] + [(p.why, p.parameters) for p in decl.dependency_points]
+
+
+def trace_dependencies(decl: ModelDeclaration, root: Path, guid: str, tracer: Path
+                       ) -> dict[str, list[str]]:
+    """The states and inputs each derivative and output depends on, exactly.
+
+    ``tracer`` is model.c compiled as C++ with real_t carrying the set of knowns a value
+    depends on (common/dependency_scalar.hpp): at a point, the sets of the unknowns are
+    their data dependence in the branch region of that point. The union over the start
+    point and the declaration's ``[[dependency_point]]`` (one per region the start point
+    does not reach) is the dependency of each unknown. The points themselves come from the
+    FMU just built (``root``: its unpacked folder): start values, initialization,
+    calculated parameters and states. Integer outputs, which change through comparisons
+    only, depend on every known that a comparison saw while the outputs were computed.
     """
     import numpy as np
-    from fmpy.fmi2 import FMU2Model
+
+    from .fmi import ExtractedFMU, FMIError
 
     knowns = decl.by_kind("state", "input")
-    unknowns = [u for u in decl.by_kind("output", "derivative") if u.type == "Real"]
+    unknowns = decl.by_kind("derivative", "output")
     deps: dict[str, set[str]] = {u.name: set() for u in unknowns}
     if not knowns or not unknowns:
         return {name: [] for name in deps}
-    rng = np.random.default_rng(seed)
-    states, inputs = decl.states, decl.by_kind("input")
-    parameters = [p for p in decl.by_kind("parameter") if not p.name.startswith("cs_")]
-    known_vrs = [k.value_reference for k in knowns]
-    unknown_vrs = [u.value_reference for u in unknowns]
-    fmu = FMU2Model(guid=guid, unzipDirectory=str(library.parent.parent.parent),
-                    modelIdentifier=decl.name, instanceName="probe")
-    fmu.instantiate()
-    try:
-        evaluated = 0
-        for point in range(n_points):
-            try:
-                fmu.reset()
-                fmu.setupExperiment(startTime=0.0)
-                fmu.enterInitializationMode()
-                if point > 0 and parameters:
-                    fmu.setReal([p.value_reference for p in parameters],
-                                [_perturbed(p, rng) for p in parameters])
-                fmu.exitInitializationMode()
-                if point > 0 and states:
-                    x0 = np.array(fmu.getReal([v.value_reference for v in states]))
-                    nominal = np.array([v.nominal for v in states])
-                    x = x0 + 1e-3 * nominal * rng.standard_normal(len(states))
-                    fmu.setContinuousStates((ctypes.c_double * len(x))(*x), len(x))
-                if point > 0 and inputs:
-                    u0 = np.array(fmu.getReal([v.value_reference for v in inputs]))
-                    u = u0 + 1e-3 * (np.abs(u0) + 1.0) * rng.standard_normal(len(inputs))
-                    fmu.setReal([v.value_reference for v in inputs], list(u))
-                columns = []
-                for j in range(len(knowns)):
-                    seed_vec = [0.0] * len(knowns)
-                    seed_vec[j] = 1.0
-                    columns.append(fmu.getDirectionalDerivative(unknown_vrs, known_vrs,
-                                                                seed_vec))
-            except Exception:
-                if point == 0:
-                    raise
-                continue      # a perturbed point outside the model's domain: skip it
-            evaluated += 1
-            for j, known in enumerate(knowns):
-                for i, unk in enumerate(unknowns):
-                    if columns[j][i] != 0.0:
-                        deps[unk.name].add(known.name)
-    finally:
-        fmu.freeInstance()
-    return {name: sorted(d) for name, d in deps.items()}
+    lib = ctypes.CDLL(str(tracer))
+    trace = lib.spintether_trace
+    int_p = ctypes.POINTER(ctypes.c_int)
+    trace.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_double), ctypes.c_int, int_p,
+                      ctypes.c_int, int_p, int_p, ctypes.POINTER(ctypes.c_ubyte),
+                      ctypes.c_char_p, ctypes.c_int]
+    trace.restype = ctypes.c_int
+    ints = lambda xs: (ctypes.c_int * len(xs))(*xs)
+    known_vr = ints([k.value_reference for k in knowns])
+    unknown_vr = ints([u.value_reference for u in unknowns])
+    by_comparison = ints([int(u.type == "Integer") for u in unknowns])
+    reals = [v for v in decl.variables if v.type == "Real"]
+    integers = [v for v in decl.variables if v.type == "Integer"]
+    fmu = ExtractedFMU(root)
+    if fmu.model_description.guid != guid:
+        raise BuildError(f"{root}: modelDescription.xml is not that of this build")
+    start = decl.default_experiment.get("start", 0.0)
+    for why, parameters in _evaluation_points(decl):
+        values = np.zeros(len(decl.variables))
+        try:
+            with fmu.instantiate("ModelExchange", name="dependencies") as inst:
+                inst.initialize(parameters, start_time=start)
+                values[[v.value_reference for v in reals]] = inst.get([v.name for v in reals])
+                if integers:
+                    values[[v.value_reference for v in integers]] = inst.getInteger(
+                        [v.value_reference for v in integers])
+        except FMIError as exc:
+            raise BuildError(f"{decl.name}: the dependency point '{why}' ({parameters}) "
+                             f"cannot be initialized: {exc}") from exc
+        depends = (ctypes.c_ubyte * (len(knowns) * len(unknowns)))()
+        message = ctypes.create_string_buffer(600)
+        status = trace(start, values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                       len(knowns), known_vr, len(unknowns), unknown_vr, by_comparison,
+                       depends, message, len(message))
+        if status != 0:
+            raise BuildError(f"{decl.name}: the dependency trace at '{why}' failed "
+                             f"(status {status}): {message.value.decode()}")
+        table = np.frombuffer(depends, dtype=np.uint8).reshape(len(unknowns), len(knowns))
+        for i, unknown in enumerate(unknowns):
+            deps[unknown.name].update(knowns[j].name for j in np.flatnonzero(table[i]))
+    return {name: [k.name for k in knowns if k.name in d] for name, d in deps.items()}
 
 
 def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | None = None,
@@ -254,7 +267,13 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
         library = binaries / f"{decl.name}.so"
         _compile(cc, [sources / f for f in c_files], [sources, fmi_headers_dir()], library,
                  extra_flags)
-        deps = probe_dependencies(decl, library, guid)
+        tracer = Path(tmp) / f"{decl.name}_trace.so"
+        _compile(cxx_compiler(), [common_dir(src_root) / TRACE_FILES[0]],
+                 [sources, common_dir(src_root), fmi_headers_dir()], tracer,
+                 flags=TRACE_FLAGS, libraries=())
+        # the FMU as it is so far (without dependencies) gives the points of the trace
+        (root / "modelDescription.xml").write_bytes(model_description_xml(decl, guid, c_files))
+        deps = trace_dependencies(decl, root, guid, tracer)
         (root / "modelDescription.xml").write_bytes(
             model_description_xml(decl, guid, c_files, deps))
         readme = folder / "README.md"

@@ -180,7 +180,7 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
         The C files under ``sources/`` that an importer compiles.
     dependencies : mapping, optional
         For each output and derivative name, the names of the states and inputs it depends
-        on (from :func:`spintether_fmu.build.probe_dependencies`). Without it the
+        on (from :func:`spintether_fmu.build.trace_dependencies`). Without it the
         ``dependencies`` attributes are left out (meaning: depends on all knowns).
     """
     root = ET.Element("fmiModelDescription", {

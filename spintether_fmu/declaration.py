@@ -21,8 +21,8 @@ from pathlib import Path
 from .constants import Constant, ConstantsError, read_constants, substitute
 from .units import per_time
 
-__all__ = ["Variable", "ModelDeclaration", "DeclarationError", "read_declaration",
-           "SHARED_DIR"]
+__all__ = ["Variable", "ModelDeclaration", "DeclarationError", "DependencyPoint",
+           "read_declaration", "SHARED_DIR"]
 
 #: the folder of the shared modules, relative to the FMU sources' root (``fmu_src/``)
 SHARED_DIR = "shared"
@@ -114,6 +114,16 @@ class Variable:
         return f"{left}{lo}, {hi}{right}"
 
 
+@dataclass(frozen=True)
+class DependencyPoint:
+    """A point at which the build evaluates the model's dependencies (``[[dependency_point]]``
+    of variables.toml): the start point with ``parameters`` set before initialization, in
+    a branch region of the model that the default start point does not reach."""
+
+    why: str
+    parameters: dict[str, float]
+
+
 @dataclass
 class ModelDeclaration:
     """A model as declared in its folder under ``fmu_src/``."""
@@ -137,6 +147,8 @@ class ModelDeclaration:
     #: constants.toml
     files: list[Path] = field(default_factory=list)
     constants: dict[str, Constant] = field(default_factory=dict)
+    #: where the dependency analysis evaluates the model, besides the start point
+    dependency_points: list[DependencyPoint] = field(default_factory=list)
 
     def by_kind(self, *kinds: str) -> list[Variable]:
         return [v for v in self.variables if v.kind in kinds]
@@ -310,7 +322,7 @@ def read_declaration(folder: str | Path, src_root: str | Path | None = None
     model = data.get("model")
     if not isinstance(model, dict) or "name" not in model:
         raise DeclarationError(f"{path}: a [model] table with a name is required")
-    unknown = set(data) - set(_KINDS) - {"model"}
+    unknown = set(data) - set(_KINDS) - {"model", "dependency_point"}
     if unknown:
         raise DeclarationError(f"{path}: unknown tables {sorted(unknown)}")
     unknown = set(model) - _MODEL_KEYS
@@ -379,4 +391,34 @@ def read_declaration(folder: str | Path, src_root: str | Path | None = None
         raise DeclarationError(f"{path}: duplicate variable names {duplicates} (declared "
                                "in the model and in an included fragment?)")
     decl.variables = variables
+    decl.dependency_points = _dependency_points(path, data.get("dependency_point", []), decl)
     return decl
+
+
+def _dependency_points(path: Path, entries: list, decl: ModelDeclaration
+                       ) -> list[DependencyPoint]:
+    """``[[dependency_point]]`` tables: ``why`` (the branch region the point reaches) and
+    ``parameters`` (values set before initialization: parameters, inputs, exact states)."""
+    points = []
+    settable = {v.name: v for v in decl.variables if v.kind in ("parameter", "input")
+                or (v.kind == "state" and v.initial == "exact")}
+    for k, entry in enumerate(entries):
+        where = f"{path}: [[dependency_point]] #{k + 1}"
+        if not isinstance(entry, dict) or set(entry) - {"why", "parameters"} or \
+                not isinstance(entry.get("why"), str) or not entry["why"]:
+            raise DeclarationError(f"{where}: needs 'why' (text) and optional 'parameters'")
+        values = entry.get("parameters", {})
+        if not isinstance(values, dict):
+            raise DeclarationError(f"{where}: parameters must be a table name = value")
+        checked = {}
+        for name, value in values.items():
+            if name not in settable:
+                raise DeclarationError(f"{where}: {name!r} is not a parameter, input or "
+                                       "state with a start value of the model")
+            x = _number(values, name, where, decl.constants)
+            if not _in_range(settable[name], x):
+                raise DeclarationError(f"{where}: {name} = {x:g} outside "
+                                       f"{settable[name].range_text()}")
+            checked[name] = x
+        points.append(DependencyPoint(entry["why"], checked))
+    return points

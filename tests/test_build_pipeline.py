@@ -114,3 +114,54 @@ def test_cli_list_and_build(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "spintether_fmu.cli", "build", "Nope"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown models ['Nope']" in bad.stderr
+
+
+def _x_out_dependencies(fmu) -> set[str]:
+    import xml.etree.ElementTree as ET
+
+    with zipfile.ZipFile(fmu) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    names = {str(k + 1): sv.get("name") for k, sv in enumerate(root.find("ModelVariables"))}
+    x_out = next(k for k, n in names.items() if n == "x_out")
+    unknown = next(u for u in root.iter("Unknown") if u.get("index") == x_out)
+    return {names[i] for i in unknown.get("dependencies").split()}
+
+
+def test_dependencies_are_traced_and_united_over_the_dependency_points(src_copy, tmp_path):
+    """With a branch on a parameter (x_out = v if omega > 2, else x), the traced
+    dependencies of x_out are those of the start point's branch ({x}); a
+    [[dependency_point]] at omega = 3 adds the other branch's ({x, v}). A point outside
+    the declared ranges, or one naming no settable variable, is a declaration error."""
+    folder = src_copy / "harmonic"
+    model = folder / "model.c"
+    text = model.read_text()
+    assert "    v[VR_x_out] = v[VR_x];\n" in text
+    model.write_text(text.replace("    v[VR_x_out] = v[VR_x];\n",
+                                  "    v[VR_x_out] = RE(w) > 2.0 ? v[VR_v] : v[VR_x];\n"))
+    assert _x_out_dependencies(build_fmu(folder, tmp_path / "a", src_copy)) == {"x"}
+    toml = folder / "variables.toml"
+    original = toml.read_text()
+    toml.write_text(original + '\n[[dependency_point]]\nwhy = "the fast branch"\n'
+                               'parameters = { omega = 3.0 }\n')
+    assert _x_out_dependencies(build_fmu(folder, tmp_path / "b", src_copy)) == {"x", "v"}
+    for bad, message in (("omega = -3.0", r"omega = -3 outside \(0, inf\)"),
+                         ("energy = 1.0", "'energy' is not a parameter, input or state")):
+        toml.write_text(original + f'\n[[dependency_point]]\nwhy = "bad"\nparameters = '
+                                   f'{{ {bad} }}\n')
+        with pytest.raises(DeclarationError, match=message):
+            read_declaration(folder, src_copy)
+
+
+def test_a_dependency_point_that_fails_is_a_build_error(src_copy, tmp_path):
+    """A point where the model cannot be initialized stops the build, naming the point."""
+    folder = src_copy / "harmonic"
+    model = folder / "model.c"
+    model.write_text(model.read_text().replace(
+        "    (void)time; (void)v; (void)diag;\n    return MODEL_OK;",
+        "    (void)time;\n    if (v[VR_zeta] > 5.0) return model_fail(diag, MODEL_ERROR, "
+        "\"zeta too large\");\n    return MODEL_OK;", 1))
+    toml = folder / "variables.toml"
+    toml.write_text(toml.read_text() + '\n[[dependency_point]]\nwhy = "overdamped"\n'
+                                       'parameters = { zeta = 6.0 }\n')
+    with pytest.raises(BuildError, match="dependency point 'overdamped'.*zeta too large"):
+        build_fmu(folder, tmp_path / "out", src_copy)

@@ -30,8 +30,10 @@ static inline int lu_solve_s(int n, real_t *A, real_t *b, double tiny)
             real_t t = b[k]; b[k] = b[p]; b[p] = t;
         }
         for (int r = k + 1; r < n; r++) {
+            /* an entry that is exactly zero, derivative included (in the dependency build:
+             * that depends on nothing), needs no elimination */
+            if (RE(A[r * n + k]) == 0.0 && IM(A[r * n + k]) == 0.0) continue;
             const real_t f = A[r * n + k] / A[k * n + k];
-            if (RE(f) == 0.0 && IM(f) == 0.0) continue;
             for (int c = k; c < n; c++) A[r * n + c] -= f * A[k * n + c];
             b[r] -= f * b[k];
         }

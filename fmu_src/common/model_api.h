@@ -5,7 +5,9 @@
 #include <stdarg.h>
 #include <stdio.h>
 
+#ifndef MODEL_DEPENDENCY_TRACE
 #include <complex.h>
+#endif
 
 #include "scalar.h"
 #include "config.h"
@@ -36,14 +38,17 @@ static inline int model_fail(ModelDiag *diag, int status, const char *format, ..
     return status;
 }
 
-/* Generic over real_t: defined twice, as *_real and *_cplx. */
+#ifndef MODEL_DEPENDENCY_TRACE
+/* Generic over real_t: defined twice, as *_real and *_cplx (and, in the build's dependency
+ * analysis only, as *_trace). */
 int derivatives_real(double time, double *v, ModelDiag *diag);
 int outputs_real(double time, double *v, ModelDiag *diag);
 int derivatives_cplx(double time, double complex *v, ModelDiag *diag);
 int outputs_cplx(double time, double complex *v, ModelDiag *diag);
 
-/* double only (write them inside #ifndef MODEL_COMPLEX_STEP). */
+/* double only (write them inside #if MODEL_REAL_ONLY). */
 int model_initialize(double time, double *v, ModelDiag *diag);
 int model_event_indicators(double time, const double *v, double *z, ModelDiag *diag);
+#endif
 
 #endif

@@ -1,26 +1,34 @@
 /* The scalar type that model physics is written in.
  *
- * model.c is compiled twice: with real_t = double, and (MODEL_COMPLEX_STEP defined, see
- * model_cplx.c) with real_t = double complex, which gives exact Jacobians by complex-step
- * differentiation. Everything here works for both. */
+ * model.c is compiled twice into the FMU: with real_t = double, and (MODEL_COMPLEX_STEP
+ * defined, see model_cplx.c) with real_t = double complex, which gives exact Jacobians by
+ * complex-step differentiation. The build compiles it a third time, as C++ with
+ * MODEL_DEPENDENCY_TRACE defined (dependency_trace.cpp; not part of the FMU): real_t is then
+ * a value with the set of knowns it depends on, which gives the ModelStructure
+ * dependencies. Everything here works for all three. MODEL_REAL_ONLY is 1 in the double
+ * build only: the double-only functions (model_initialize, model_event_indicators) are
+ * written inside #if MODEL_REAL_ONLY. */
 #ifndef SPINTETHER_SCALAR_H
 #define SPINTETHER_SCALAR_H
 
-#ifdef MODEL_COMPLEX_STEP
+#if defined(MODEL_DEPENDENCY_TRACE)
+#include "dependency_scalar.hpp"    /* C++: real_t, RE, IM, MODEL_FN(name) = name##_trace */
+#define MODEL_REAL_ONLY 0
+#elif defined(MODEL_COMPLEX_STEP)
 #include <complex.h>
-#endif
 #include <tgmath.h>
-
-#ifdef MODEL_COMPLEX_STEP
 typedef double complex real_t;
 #define MODEL_FN(name) name##_cplx
 #define RE(x) creal(x)
 #define IM(x) cimag(x)
+#define MODEL_REAL_ONLY 0
 #else
+#include <tgmath.h>
 typedef double real_t;
 #define MODEL_FN(name) name##_real
 #define RE(x) (x)
 #define IM(x) (0.0)
+#define MODEL_REAL_ONLY 1
 #endif
 
 /* Functions that are not complex-analytic or not type-generic in <tgmath.h>: each keeps

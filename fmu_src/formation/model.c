@@ -231,7 +231,7 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     return MODEL_OK;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 
 /* The forces of the dynamics for the initial-state solver (formation.h). */
 int formation_gravity_difference(const double rho[3], double r, double out[3])

@@ -133,7 +133,7 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     return MODEL_OK;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
     (void)time;

@@ -1,7 +1,7 @@
 /* Orbit, geomagnetic field, inertia and Euler-angle helpers shared by SpinningTether and
  * SpinPlaneAveraged (the shared module fmu_src/shared/spinning/: the build copies it into
  * the sources of every model that includes "spinning"). Everything here is generic over
- * real_t except the MODEL_COMPLEX_STEP-guarded part. */
+ * real_t except the MODEL_REAL_ONLY part. */
 #ifndef SPINNING_COMMON_H
 #define SPINNING_COMMON_H
 
@@ -83,7 +83,7 @@ static inline real_t tau_of_true_anomaly(real_t nu, real_t e)
     return E - e * sin(E) + 2.0 * SPIN_PI * turns;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 /* Accumulated true anomaly at tau (Kepler's equation, Newton's method kept in its bracket). */
 static inline double true_anomaly_at(double tau, double e)
 {
