@@ -108,6 +108,7 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         "    const char *unit;",
         "    int causality, kind, type, flags;",
         "    double start, min, max;",
+        "    double multiple;   /* > 0: the value must be an integer multiple of it */",
         "} VarInfo;",
         "",
         "static const VarInfo VAR_INFO[N_VARS] = {",
@@ -125,7 +126,8 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
             f"{_CAUSALITY_C[var.causality]}, {_KIND_C[var.kind]}, "
             f"{'TYPE_INTEGER' if var.type == 'Integer' else 'TYPE_REAL'}, "
             f"{' | '.join(flags) or '0'}, {_c_double(var.start, '0.0')}, "
-            f"{_c_double(var.min, '-HUGE_VAL')}, {_c_double(var.max, 'HUGE_VAL')}}},")
+            f"{_c_double(var.min, '-HUGE_VAL')}, {_c_double(var.max, 'HUGE_VAL')}, "
+            f"{_c_double(var.multiple_of, '0.0')}}},")
     lines += ["};", ""]
     states = decl.states
     pad = "" if states else "0"

@@ -38,7 +38,7 @@ _KINDS = {
     "local": dict(causality="local", variability="continuous", initial="calculated"),
 }
 _KEYS = {"name", "start", "unit", "description", "nominal", "min", "max", "min_exclusive",
-         "max_exclusive", "type", "initial"}
+         "max_exclusive", "multiple_of", "type", "initial"}
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _MODEL_KEYS = {"name", "description", "time", "time_unit", "cs_integrator", "event_indicators",
                "default_experiment", "test_stop_time", "test_parameters", "include"}
@@ -63,6 +63,7 @@ _COMMON_PARAMETERS = [
 #: Appended to models integrated by extrapolation (cs_integrator = "gbs").
 _EXTRAPOLATION_PARAMETERS = [
     dict(name="cs_extrapolation_order", start=12.0, unit="1", min=2.0, max=18.0,
+         multiple_of=2.0,
          description="Co-Simulation only, with cs_fixed_step > 0: order of the "
                      "Gragg-Bulirsch-Stoer extrapolation (an even integer 2k: k columns, "
                      "1 + k^2 right-hand-side evaluations per step)"),
@@ -96,6 +97,7 @@ class Variable:
     max: float | None = None
     min_exclusive: bool = False
     max_exclusive: bool = False
+    multiple_of: float | None = None   # the value must be an integer multiple of this
     derivative_of: str | None = None   # for der(x): the state x
 
     @property
@@ -226,6 +228,9 @@ def _make(kind: str, entry: dict, vr: int, where: str,
     lo, hi = _number(entry, "min", where, constants), _number(entry, "max", where, constants)
     if lo is not None and hi is not None and lo > hi:
         raise DeclarationError(f"{where} ({name}): min > max")
+    multiple = _number(entry, "multiple_of", where, constants)
+    if multiple is not None and not (multiple > 0 and kind == "parameter"):
+        raise DeclarationError(f"{where} ({name}): multiple_of must be > 0, for a parameter")
     try:
         description = substitute(entry["description"], constants, f"{where} ({name})")
     except ConstantsError as exc:
@@ -234,7 +239,8 @@ def _make(kind: str, entry: dict, vr: int, where: str,
                    description=description, type=vtype, start=start,
                    nominal=nominal, min=lo, max=hi,
                    min_exclusive=bool(entry.get("min_exclusive", False)),
-                   max_exclusive=bool(entry.get("max_exclusive", False)), **attrs)
+                   max_exclusive=bool(entry.get("max_exclusive", False)),
+                   multiple_of=multiple, **attrs)
     if start is not None and not _in_range(var, start):
         raise DeclarationError(f"{where} ({name}): start {start:g} outside {var.range_text()}")
     return var
@@ -245,7 +251,7 @@ def _in_range(var: Variable, value: float) -> bool:
         return False
     if var.max is not None and (value > var.max or (var.max_exclusive and value == var.max)):
         return False
-    return True
+    return var.multiple_of is None or math.fmod(value, var.multiple_of) == 0.0
 
 
 def _source_root(folder: Path, src_root: str | Path | None) -> Path:

@@ -309,23 +309,36 @@ def test_non_finite_parameters_are_rejected_by_name(case):
     inst.free()
 
 
+def _expected_rejection(par, value: float) -> str:
+    """The message of a rejected value, from the declaration: function, name, the value to
+    17 digits, what it must be, the interval (Variable.range_text) and the unit."""
+    rule = f"an integer multiple of {par.multiple_of:g}" if par.multiple_of else "finite"
+    return (f"fmi2SetReal: {par.name} = {value:.17g} is invalid: it must be {rule} and in "
+            f"{par.range_text()} {par.unit}")
+
+
 def test_out_of_range_parameters_are_rejected_with_range(case):
-    """A parameter just outside its declared range gives fmi2Error naming the variable and
-    the allowed range, both at fmi2SetReal and (if set before) at exitInitializationMode."""
+    """A parameter just outside its declared range (or, where it must be a multiple of a
+    step, between two multiples) gives fmi2Error at fmi2SetReal with exactly the message
+    that names the variable, the value, the rule, the allowed interval and the unit; the
+    instance is then in the Error state."""
     decl = declaration(case)
     inst = _fresh(case)
     checked = 0
     for par in decl.by_kind("parameter"):
-        for bound, sign, excl in ((par.min, -1, par.min_exclusive), (par.max, 1, par.max_exclusive)):
-            if bound is None:
-                continue
-            value = bound if excl else bound + sign * (abs(bound) * 1e-3 + 1e-3)
+        values = [bound if excl else bound + sign * (abs(bound) * 1e-3 + 1e-3)
+                  for bound, sign, excl in ((par.min, -1, par.min_exclusive),
+                                            (par.max, 1, par.max_exclusive))
+                  if bound is not None]
+        if par.multiple_of:
+            values.append(par.start + 0.5 * par.multiple_of)
+        for value in values:
             inst.reset()
             inst.setupExperiment(startTime=0.0)
             with pytest.raises(FMIError) as err:
                 inst.set({par.name: value})
-            message = str(err.value)
-            assert par.name in message and par.range_text() .replace("inf", "") [:2] in message
+            assert [m.text for m in err.value.messages] == [_expected_rejection(par, value)]
+            assert err.value.status == 3
             checked += 1
     inst.free()
     assert checked > 0 or not any(p.min is not None or p.max is not None

@@ -313,9 +313,7 @@ static int value_in_range(int vr, double x)
     if (!isfinite(x)) return 0;
     if (x < vi->min || ((vi->flags & VAR_MIN_EXCLUSIVE) && x == vi->min)) return 0;
     if (x > vi->max || ((vi->flags & VAR_MAX_EXCLUSIVE) && x == vi->max)) return 0;
-#if CS_EXTRAPOLATION
-    if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;  /* 2k */
-#endif
+    if (vi->multiple > 0.0 && x != vi->multiple * floor(x / vi->multiple)) return 0;
     return 1;
 }
 
@@ -332,15 +330,12 @@ static void range_text(int vr, char *out, size_t size)
 
 static fmi2Status reject_value(Instance *inst, const char *function, int vr, double x)
 {
-    char range[80];
+    const VarInfo *vi = &VAR_INFO[vr];
+    char range[80], kind[64] = "finite";
     range_text(vr, range, sizeof range);
-#if CS_EXTRAPOLATION
-    const char *kind = vr == VR_cs_extrapolation_order ? "an even integer" : "finite";
-#else
-    const char *kind = "finite";
-#endif
+    if (vi->multiple > 0.0) snprintf(kind, sizeof kind, "an integer multiple of %g", vi->multiple);
     return fail_call(inst, "%s: %s = %.17g is invalid: it must be %s and in %s %s",
-                     function, VAR_INFO[vr].name, x, kind, range, VAR_INFO[vr].unit);
+                     function, vi->name, x, kind, range, vi->unit);
 }
 
 static void set_start_values(Instance *inst)

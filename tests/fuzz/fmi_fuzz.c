@@ -4,8 +4,10 @@
  * call sequences and hostile arguments: calls in the wrong state, unknown value references,
  * wrong array sizes, NaN/Inf/huge values for parameters, inputs, states and times, repeated
  * instantiate/free, reset mid-run, corrupted, truncated and forged serialized FMU states,
- * FMU states of another model. Built against the FMU's own sources/config.h (for the
- * variable table) and, in the tests, with AddressSanitizer and UndefinedBehaviorSanitizer.
+ * FMU states of another model. Built against fuzz_model.h, which tests/fuzz/harness.py
+ * writes from the model's declaration (variables.toml), never against the FMU's config.h:
+ * the oracles below share no table and no check with the FMI layer they test. In the
+ * tests it runs with AddressSanitizer and UndefinedBehaviorSanitizer.
  *
  * Oracles (a failure prints "VIOLATION" and makes the exit code 1):
  *   - a call that the FMI 2.0 state machine forbids, or whose arguments are definitely
@@ -41,8 +43,7 @@
 
 #include "fmi2Functions.h"
 
-#define FMI_LAYER_TABLES 1
-#include "config.h"
+#include "fuzz_model.h"     /* VARS[], N_VARS, STATE_VR[], ...: from the declaration */
 
 /* ---- the API, loaded by name ------------------------------------------------------- */
 
@@ -428,7 +429,7 @@ static double hostile_double(void)
 /* A value near the variable's declared start or inside its declared range. */
 static double plausible(unsigned vr)
 {
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     const int lo = isfinite(vi->min), hi = isfinite(vi->max);
     if (lo && hi && chance(70)) return vi->min + (vi->max - vi->min) * unif();
     const double scale = (fabs(vi->start) + 1.0) * pow(10.0, -2.0 + 3.0 * unif());
@@ -441,7 +442,7 @@ static double plausible(unsigned vr)
 static double value_for(unsigned vr)
 {
     if (vr >= N_VARS) return normal();
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     const unsigned r = rnd(100);
     if (vr == VR_cs_max_step || vr == VR_cs_fixed_step) {
         /* a tiny positive step is refused at once; a merely small one would only make
@@ -451,9 +452,7 @@ static double value_for(unsigned vr)
         if (r < 90) return 1e-10 * g_step * unif();
         return hostile_double();
     }
-#if CS_EXTRAPOLATION
-    if (vr == VR_cs_extrapolation_order && r < 60) return 2.0 * (double)(1 + rnd(9));
-#endif
+    if (vi->multiple > 0.0 && r < 60) return vi->multiple * (double)(1 + rnd(9));
     if (r < 55) return plausible(vr);
     if (r < 67) return vi->start;
     if (r < 74) return chance(50) ? vi->min : vi->max;
@@ -461,16 +460,14 @@ static double value_for(unsigned vr)
     return (chance(50) ? 1 : -1) * pow(10.0, -12.0 + 24.0 * unif());
 }
 
+/* Does the declaration accept x for this variable? The closed interval [accept_lo,
+ * accept_hi] holds finite numbers only (NaN and +-Inf fall outside), open ends already
+ * moved to the next double by the harness. */
 static int in_declared_range(unsigned vr, double x)
 {
-    const VarInfo *vi = &VAR_INFO[vr];
-    if (!isfinite(x)) return 0;
-    if (x < vi->min || ((vi->flags & VAR_MIN_EXCLUSIVE) && x == vi->min)) return 0;
-    if (x > vi->max || ((vi->flags & VAR_MAX_EXCLUSIVE) && x == vi->max)) return 0;
-#if CS_EXTRAPOLATION
-    if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;   /* 2k */
-#endif
-    return 1;
+    const FuzzVar *vi = &VARS[vr];
+    return vi->accept_lo <= x && x <= vi->accept_hi &&
+           (vi->multiple == 0.0 || fmod(x, vi->multiple) == 0.0);
 }
 
 /* A value that the FMU accepts but that makes the physics stiff or fast: integrating it
@@ -478,7 +475,7 @@ static int in_declared_range(unsigned vr, double x)
 static int extreme_value(unsigned vr, double x)
 {
     if (vr >= N_VARS) return 0;
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     if (vr == VR_cs_tolerance) return x < 1e-12;
     if (vi->kind != KIND_PARAMETER && vi->kind != KIND_STATE && vi->kind != KIND_INPUT) return 0;
     return fabs(x) > 1e3 * (fabs(vi->start) + 1.0) ||
@@ -495,17 +492,13 @@ static unsigned random_vr(void)
     return 0x80000000u + rnd(1000);
 }
 
-/* Would the standard let fmi2SetReal change this variable in this state? */
+/* Would the standard let fmi2SetReal change this variable in this state? (the harness
+ * derives the two flags from causality, variability and initial) */
 static int settable(const Slot *s, unsigned vr)
 {
-    if (vr >= N_VARS || VAR_INFO[vr].type != TYPE_REAL) return 0;
+    if (vr >= N_VARS) return 0;
     const unsigned before_init = M_INST | M_INIT | M_UNKNOWN;   /* unknown: cannot tell */
-    switch (VAR_INFO[vr].kind) {
-    case KIND_INPUT: return 1;
-    case KIND_PARAMETER: return (s->mirror & before_init) != 0;
-    case KIND_STATE: return (VAR_INFO[vr].flags & VAR_HAS_START) && (s->mirror & before_init);
-    default: return 0;       /* calculated parameters, derivatives, outputs, locals */
-    }
+    return VARS[vr].set_running || (VARS[vr].set_before_init && (s->mirror & before_init));
 }
 
 static unsigned random_vr_of_kind(int kind)
@@ -513,7 +506,7 @@ static unsigned random_vr_of_kind(int kind)
     unsigned found[N_VARS];
     int n = 0;
     for (unsigned k = 0; k < N_VARS; k++)
-        if (VAR_INFO[k].kind == kind && VAR_INFO[k].type == TYPE_REAL) found[n++] = k;
+        if (VARS[k].kind == kind && VARS[k].type == TYPE_REAL) found[n++] = k;
     return n ? found[rnd((unsigned)n)] : rnd(N_VARS);
 }
 
@@ -738,8 +731,8 @@ static void act_set_real(Slot *s)
                 for (size_t k = 0; k < n; k++) {
                     int later = 0;      /* a later duplicate vr overrides */
                     for (size_t j = k + 1; j < n; j++) later |= vr[j] == vr[k];
-                    if (!later && VAR_INFO[vr[k]].kind != KIND_STATE && y[k] != x[k])
-                        violation("%s set to %.17g reads back as %.17g", VAR_INFO[vr[k]].name,
+                    if (!later && VARS[vr[k]].kind != KIND_STATE && y[k] != x[k])
+                        violation("%s set to %.17g reads back as %.17g", VARS[vr[k]].name,
                                   x[k], y[k]);
                 }
             free(y);
@@ -756,8 +749,8 @@ static void act_get(Slot *s, int fn)
     int misuse = wrong_state(s, fn);
     for (size_t k = 0; k < n; k++) {
         vr[k] = random_vr();
-        const int real = vr[k] < N_VARS && VAR_INFO[vr[k]].type == TYPE_REAL;
-        const int integer = vr[k] < N_VARS && VAR_INFO[vr[k]].type == TYPE_INTEGER;
+        const int real = vr[k] < N_VARS && VARS[vr[k]].type == TYPE_REAL;
+        const int integer = vr[k] < N_VARS && VARS[vr[k]].type == TYPE_INTEGER;
         if ((fn == F_GetReal && !real) || (fn == F_GetInteger && !integer) ||
             fn == F_GetBoolean || fn == F_GetString)
             misuse = 1;
@@ -843,7 +836,7 @@ static void check_states_kept(Slot *s, const char *after)
     if (st > fmi2Discard)
         violation("the states cannot be read after %s", after);
     for (int i = 0; i < N_STATES && st <= fmi2Warning; i++)
-        if (!isfinite(x[i])) violation("state %s = %g after %s", VAR_INFO[STATE_VR[i]].name, x[i],
+        if (!isfinite(x[i])) violation("state %s = %g after %s", VARS[STATE_VR[i]].name, x[i],
                                       after);
 }
 
@@ -999,7 +992,7 @@ static void act_do_step(Slot *s)
         unsigned all[N_VARS];
         for (unsigned k = 0; k < N_VARS; k++) all[k] = k;
         api.GetReal(s->c, all, N_VARS, v);
-        for (unsigned k = 0; k < N_VARS; k++) fprintf(stderr, "  %s = %.17g\n", VAR_INFO[k].name, v[k]);
+        for (unsigned k = 0; k < N_VARS; k++) fprintf(stderr, "  %s = %.17g\n", VARS[k].name, v[k]);
         fprintf(stderr, "  step t = %.17g, h = %.17g\n", t, h);
     }
     begin(F_DoStep);
@@ -1086,12 +1079,12 @@ static void act_directional(Slot *s)
     for (size_t j = 0; j < nu; j++) {
         u[j] = chance(80) ? random_vr_of_kind(chance(50) ? KIND_DERIVATIVE : KIND_OUTPUT)
                           : random_vr();
-        if (u[j] >= N_VARS || VAR_INFO[u[j]].type != TYPE_REAL) misuse = 1;
+        if (u[j] >= N_VARS || VARS[u[j]].type != TYPE_REAL) misuse = 1;
     }
     for (size_t j = 0; j < nk; j++) {
         k[j] = chance(80) ? random_vr_of_kind(chance(70) ? KIND_STATE : KIND_INPUT) : random_vr();
         dk[j] = chance(90) ? normal() : hostile_double();
-        if (k[j] >= N_VARS || (VAR_INFO[k[j]].kind != KIND_STATE && VAR_INFO[k[j]].kind != KIND_INPUT))
+        if (k[j] >= N_VARS || (VARS[k[j]].kind != KIND_STATE && VARS[k[j]].kind != KIND_INPUT))
             misuse = 1;
         if (!isfinite(dk[j])) misuse = 1;
     }
