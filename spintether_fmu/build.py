@@ -34,6 +34,11 @@ COMPILE_FLAGS = ["-std=c11", "-O2", "-fno-math-errno", "-fPIC", "-shared",
                  "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wpedantic"]
 _BUILD_FORMAT = "5"   # bump when the build itself changes what it produces
 
+#: The C++ translation unit of the dependency analysis and its scalar type (common/): not
+#: part of an FMU's sources, but of its digest.
+TRACE_FILES = ("dependency_trace.cpp", "dependency_scalar.hpp")
+TRACE_FLAGS = ["-std=c++17", "-O1", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+
 
 class BuildError(RuntimeError):
     """The model could not be built; the message includes the compiler's output."""
@@ -85,12 +90,13 @@ def source_digest(decl: ModelDeclaration, src_root: Path) -> str:
     sources (with the shared modules' headers), the build's own code and format."""
     h = hashlib.sha256()
     h.update(_BUILD_FORMAT.encode())
-    h.update(" ".join(COMPILE_FLAGS).encode())
+    h.update(" ".join(COMPILE_FLAGS + TRACE_FLAGS).encode())
     from . import codegen, constants, declaration, units
 
     for path in [*decl.files, *_source_files(decl, src_root),
                  *(common_dir(src_root) / name for name in TRACE_FILES),
-                 *(Path(m.__file__) for m in (codegen, constants, declaration, units))]:
+                 *(Path(m.__file__) for m in (codegen, constants, declaration, units)),
+                 Path(__file__)]:
         h.update(f"{path.parent.name}/{path.name}".encode())
         h.update(path.read_bytes())
     readme = decl.folder / "README.md"
@@ -127,12 +133,6 @@ def _compile(cc: str, sources: Sequence[Path], include_dirs: Iterable[Path], out
 
 
 # -- ModelStructure dependencies: which states/inputs each output and derivative uses ------
-
-#: The C++ translation unit of the dependency analysis and its scalar type (common/): not
-#: part of an FMU's sources, but of its digest.
-TRACE_FILES = ("dependency_trace.cpp", "dependency_scalar.hpp")
-TRACE_FLAGS = ["-std=c++17", "-O1", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
-
 
 def cxx_compiler() -> str:
     """The C++ compiler of the dependency analysis: ``$CXX`` or the first of c++, g++,
