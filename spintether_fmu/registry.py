@@ -31,7 +31,11 @@ def source_root() -> Path:
     raise FileNotFoundError("the FMU sources (fmu_src/) are not installed with spintether_fmu")
 
 
-_CACHE: dict[Path, tuple[int, ModelDeclaration]] = {}
+_CACHE: dict[Path, tuple[tuple[int, ...], ModelDeclaration]] = {}
+
+
+def _stamps(files) -> tuple[int, ...]:
+    return tuple(f.stat().st_mtime_ns if f.exists() else -1 for f in files)
 
 
 def _declarations() -> dict[str, ModelDeclaration]:
@@ -39,10 +43,11 @@ def _declarations() -> dict[str, ModelDeclaration]:
     for folder in sorted(source_root().iterdir()):
         toml = folder / "variables.toml"
         if toml.is_file() and (folder / "model.c").is_file():
-            stamp = toml.stat().st_mtime_ns
             cached = _CACHE.get(toml)
-            if cached is None or cached[0] != stamp:     # re-read only what changed
-                cached = _CACHE[toml] = (stamp, read_declaration(folder))
+            # re-read only what changed: the declaration, an included fragment, constants
+            if cached is None or cached[0] != _stamps(cached[1].files):
+                decl = read_declaration(folder)
+                cached = _CACHE[toml] = (_stamps(decl.files), decl)
             found[cached[1].name] = cached[1]
     return found
 
