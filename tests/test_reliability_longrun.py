@@ -10,6 +10,7 @@ conserved:
 | TwoBarTether, OneBarTether | `jacobi` | eps = 0, no damping | < 1e-7 per 100 orbits (as the spinning models; READMEs: conserved at eps = 0) |
 | SpinningTether | `jacobi` | e = 0, no current | < 1e-7 over 100 orbits (README, tests/test_spinning_tether.py) |
 | SpinPlaneAveraged | `jacobi` | e = 0, no current | < 1e-7 over 100 orbits (README, tests/test_spin_plane_averaged.py) |
+| SpinningTetherOrbit | `specific_energy` | no current, J2 on, e = 0.01 | < 1e-4 J/kg per orbit (3.6e-12 of it; README) |
 | TetheredFormation | `energy`, `angular_momentum_1..3` | damping 0, pre-tensioned LP start | < 1e-8 of the spin's over 60 orbits (README, tests/test_formation.py) |
 
 A non-symplectic integrator's error grows with the run, so the stated drift is scaled
@@ -57,6 +58,8 @@ LONG_RUNS = {
                                    phi0=1.0, spin_rate0=5.0), ["jacobi"], 1e-9),
     "SpinPlaneAveraged": LongRun(dict(eccentricity=0.0, theta0=40 * DEG, beta0=70 * DEG,
                                       spin_rate0=5.0), ["jacobi"], 1e-9),
+    "SpinningTetherOrbit": LongRun(dict(j2=1.08263e-3, eccentricity0=0.01, spin_rate0=5.0),
+                                   ["specific_energy"], 1e-4),
     "TetheredFormation": LongRun(dict(pretension_fraction=1.0), ["energy", "angular_momentum_1",
                                                                  "angular_momentum_2",
                                                                  "angular_momentum_3"],

@@ -1,0 +1,1 @@
+../spinning_tether/spinning_common.h
