@@ -40,7 +40,9 @@ static void vec3(const real_t *v, int vr, real_t *out)
     out[2] = v[vr + 2];
 }
 
-static int evaluate(double tau, const real_t *v, State *s, ModelDiag *diag)
+/* guard: refuse an altitude below reentry_altitude (the event indicator, which the solver
+ * also evaluates at interpolated points past the guard, does not) */
+static int evaluate(double tau, const real_t *v, State *s, int guard, ModelDiag *diag)
 {
     vec3(v, VR_r_x, s->r);
     vec3(v, VR_v_x, s->v);
@@ -51,7 +53,7 @@ static int evaluate(double tau, const real_t *v, State *s, ModelDiag *diag)
     if (status != MODEL_OK) return status;
     s->rn = sqrt(dot3(s->r, s->r));
     const double altitude = RE(s->rn) - RE(v[VR_earth_radius]);
-    if (!(altitude > RE(v[VR_reentry_altitude])))
+    if (guard && !(altitude > RE(v[VR_reentry_altitude])))
         return model_fail(diag, MODEL_DISCARD, "altitude = %g km is below reentry_altitude = "
                           "%g km: the tether has re-entered", altitude / 1e3,
                           RE(v[VR_reentry_altitude]) / 1e3);
@@ -95,7 +97,7 @@ static int evaluate(double tau, const real_t *v, State *s, ModelDiag *diag)
 int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
 {
     State s;
-    const int status = evaluate(time, v, &s, diag);
+    const int status = evaluate(time, v, &s, 1, diag);
     if (status != MODEL_OK) return status;
     const real_t w0 = v[VR_mean_motion];
     /* point-mass gravity and J2: -(3/2) J2 mu R^2/r^4 ((1 - 5 zeta^2) u + 2 zeta k_I) */
@@ -221,7 +223,7 @@ static int elements(real_t *v, const State *s, ModelDiag *diag)
 int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
 {
     State s;
-    int status = evaluate(time, v, &s, diag);
+    int status = evaluate(time, v, &s, 1, diag);
     if (status != MODEL_OK) return status;
     status = elements(v, &s, diag);
     if (status != MODEL_OK) return status;
@@ -296,7 +298,7 @@ int model_initialize(double time, double *v, ModelDiag *diag)
 int model_event_indicators(double time, const double *v, double *z, ModelDiag *diag)
 {
     State s;
-    const int status = evaluate(time, v, &s, diag);
+    const int status = evaluate(time, v, &s, 0, diag);
     if (status != MODEL_OK) return status;
     z[0] = v[VR_current_limit] - peak_of(v, &s);
     return MODEL_OK;

@@ -1,0 +1,415 @@
+"""Orbital maneuvering with a spinning electrodynamic tether: the optimal spin plane and
+the performance of the three strategies of the spec (``orbital_maneuvering.md``).
+
+For a spin-plane normal ``k`` held fixed and a first-harmonic amplitude ``|c| ≤ I1``, the
+fastest rate of an element ``q`` is ``(L I1/(2m)) |P⊥(k) w|``, ``w = B × g_q``, ``P⊥ = 1 − k kᵀ``
+(``|P⊥ w| = |k × w|``), reached by ``c = ±I1 P⊥w/|P⊥w|``. Its time average over one orbit
+is the performance ``R_q(k)`` of that spin plane; the references are the hanging tether
+(``(L I1/m)⟨|(u_r × B)·g_q|⟩``) and the spin plane in the orbit plane (``k = ĥ``).
+
+The orbit, the field ``B`` and the Gauss vectors ``g_q`` are not written again here: they are
+the outputs of ``SpinningTetherOrbit`` sampled along one orbit of the FMU (no current, so
+the orbit is the Keplerian one, or its J2-perturbed version with ``j2 > 0``), uniformly in
+time (the time average is then the mean of the samples: the periodic trapezoidal rule).
+The quadrature over the orbit and over the sphere of normals is one array operation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spintether_fmu.spinning_orbit import normal_angles, spinning_orbit_parameters
+
+from .stability import Flow
+
+__all__ = ["ELEMENTS", "OrbitSamples", "SpinPlaneOptimum", "sample_orbit", "spin_plane_rates",
+           "hanging_rate", "optimal_spin_plane", "performance_table", "format_performance",
+           "plot_rate_map", "plot_performance"]
+
+MODEL = "SpinningTetherOrbit"
+#: the elements of the analysis: Gauss-vector output prefix, unit of a change, display
+ELEMENTS = {"a": ("gauss_a", "m", "semi-major axis"), "i": ("gauss_i", "rad", "inclination"),
+            "raan": ("gauss_raan", "rad", "right ascension of the node")}
+_VECTORS = ("r", "v", "field", "gauss_a", "gauss_i", "gauss_raan")
+
+
+def _xyz(prefix: str) -> list[str]:
+    return [f"{prefix}_{ax}" for ax in "xyz"]
+
+
+@dataclass
+class OrbitSamples:
+    """One orbit of ``SpinningTetherOrbit`` without current, sampled uniformly in time.
+
+    Attributes
+    ----------
+    tau : array (N,)
+        FMU times (``τ = ω_0 t``), ``τ_k = 2π k/N``.
+    r, v, field, gauss_a, gauss_i, gauss_raan : arrays (N, 3)
+        Position [m], velocity [m/s], geomagnetic field [T], Gauss vectors [s], [rad s/m].
+    parameters : dict
+        The FMU parameters of the run.
+    mass, length, period : float
+        Total mass [kg], tether length [m], initial orbital period ``2π/ω_0`` [s].
+    """
+
+    tau: np.ndarray
+    r: np.ndarray
+    v: np.ndarray
+    field: np.ndarray
+    gauss_a: np.ndarray
+    gauss_i: np.ndarray
+    gauss_raan: np.ndarray
+    parameters: dict
+    mass: float
+    length: float
+    period: float
+
+    @property
+    def zenith(self) -> np.ndarray:
+        return self.r / np.linalg.norm(self.r, axis=1, keepdims=True)
+
+    @property
+    def orbit_normal(self) -> np.ndarray:
+        """Osculating orbit normal ``ĥ`` at each sample."""
+        h = np.cross(self.r, self.v)
+        return h / np.linalg.norm(h, axis=1, keepdims=True)
+
+    def gauss(self, element: str) -> np.ndarray:
+        return getattr(self, _element(element)[0])
+
+
+def _element(element: str) -> tuple[str, str, str]:
+    if element not in ELEMENTS:
+        raise ValueError(f"element = {element!r}: choose one of {', '.join(ELEMENTS)}")
+    return ELEMENTS[element]
+
+
+def sample_orbit(parameters: Mapping[str, float] | None = None, samples: int = 360,
+                 tolerance: float = 1e-10) -> OrbitSamples:
+    """Run ``SpinningTetherOrbit`` for one initial orbit (``τ`` from 0 to 2π) without
+    current and read the orbit, the field and the Gauss vectors at ``samples`` times.
+
+    Parameters
+    ----------
+    parameters : dict, optional
+        FMU parameters (e.g. :func:`spintether_fmu.spinning_orbit.spinning_orbit_parameters`);
+        default: the FMU's (the spec's example at 700 km, 60°). The spin does not enter the
+        samples; it is set to rest (``spin_rate0 = 0``) so that the run is cheap.
+    samples : int
+        Number of sample times (>= 16).
+    tolerance : float
+        ``cs_tolerance`` of the run.
+
+    Raises
+    ------
+    ValueError
+        If ``samples < 16`` or a current is given in ``parameters``.
+    """
+    if int(samples) < 16:
+        raise ValueError(f"samples = {samples}: need at least 16 over the orbit")
+    values = dict(parameters or {})
+    currents = [k for k in values if k.startswith("current") and k != "current_limit"
+                and values[k]]
+    if currents:
+        raise ValueError(f"{', '.join(currents)} given: the orbit is sampled without current")
+    values["spin_rate0"] = 0.0
+    tau = 2.0 * math.pi * np.arange(int(samples) + 1) / int(samples)
+    names = [n for p in _VECTORS for n in _xyz(p)]
+    with Flow(MODEL, values, start=[], observe=["mean_motion"], tolerance=tolerance) as flow:
+        y = flow.trajectory([], tau, names)[:-1]
+        mean_motion, mass, length = flow.inst.get(["mean_motion", "mass_total", "length"])
+    cols = {p: y[:, 3 * k:3 * k + 3] for k, p in enumerate(_VECTORS)}
+    return OrbitSamples(tau[:-1], cols["r"], cols["v"], cols["field"], cols["gauss_a"],
+                        cols["gauss_i"], cols["gauss_raan"], values, float(mass),
+                        float(length), 2.0 * math.pi / float(mean_motion))
+
+
+def spin_plane_rates(orbit: OrbitSamples, element: str, normals, current: float = 1.0
+                     ) -> np.ndarray:
+    """``R_q(k)`` for each normal: the orbit-averaged best rate of ``element`` with the spin
+    plane held at ``k`` and the first harmonic ``|c| ≤ current`` [A].
+
+    Parameters
+    ----------
+    normals : array (M, 3) or (3,), or (N, 3) with ``per_sample=True`` semantics via
+        :func:`orbit_plane_rate`
+        Unit spin-plane normals (inertial).
+
+    Returns
+    -------
+    array (M,)
+        Rates [m/s or rad/s], ``(L I1/(2m)) ⟨|k × (B × g_q)|⟩``.
+    """
+    k = np.atleast_2d(np.asarray(normals, float))
+    w = np.cross(orbit.field, orbit.gauss(element))          # (N, 3)
+    kw = k @ w.T                                              # (M, N)
+    perp = np.sqrt(np.maximum(np.sum(w * w, axis=1)[None, :] - kw * kw, 0.0))
+    return 0.5 * orbit.length * current / orbit.mass * perp.mean(axis=1)
+
+
+def orbit_plane_rate(orbit: OrbitSamples, element: str, current: float = 1.0) -> float:
+    """``R_q`` with the spin plane in the (osculating) orbit plane at every sample."""
+    w = np.cross(orbit.field, orbit.gauss(element))
+    perp = np.linalg.norm(np.cross(orbit.orbit_normal, w), axis=1)
+    return float(0.5 * orbit.length * current / orbit.mass * perp.mean())
+
+
+def hanging_rate(orbit: OrbitSamples, element: str, current: float = 1.0) -> float:
+    """The hanging (local-vertical) tether's best rate, ``(L I1/m)⟨|(u_r × B)·g_q|⟩``: the
+    whole current along one direction, its sign chosen at each instant (analytical rate on
+    the sampled orbit; the tether is assumed to hang exactly vertical)."""
+    proj = np.einsum("ij,ij->i", np.cross(orbit.zenith, orbit.field), orbit.gauss(element))
+    return float(orbit.length * current / orbit.mass * np.abs(proj).mean())
+
+
+def _orbit_frame(orbit: OrbitSamples) -> np.ndarray:
+    """Rows: node line, 90° ahead in the plane, orbit normal (at the first sample)."""
+    h = orbit.orbit_normal[0]
+    node = np.array([-h[1], h[0], 0.0])
+    node = node / np.linalg.norm(node) if np.linalg.norm(node) > 1e-12 else np.array([1.0, 0, 0])
+    return np.array([node, np.cross(h, node), h])
+
+
+def _hemisphere(frame: np.ndarray, step_deg: float):
+    """A regular (azimuth, elevation) grid of normals in the orbital frame: azimuth in the
+    orbit plane from the node, elevation toward ĥ, over the hemisphere (k and −k are one
+    plane)."""
+    az = np.radians(np.arange(0.0, 360.0, step_deg))
+    el = np.radians(np.arange(0.0, 90.0 + 1e-9, step_deg))
+    A, E = np.meshgrid(az, el, indexing="ij")
+    local = np.stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1)
+    return az, el, local @ frame
+
+
+@dataclass
+class SpinPlaneOptimum:
+    """The optimal spin plane of one element on one orbit (:func:`optimal_spin_plane`).
+
+    Rates are orbit averages [m/s for ``a``, rad/s for ``i``, ``raan``]; ``per_orbit``
+    multiplies by the initial orbital period.
+    """
+
+    element: str
+    current: float
+    normal: np.ndarray              # k*, inertial unit vector (sign: k* . ĥ >= 0)
+    rate: float                     # R_q(k*) by the optimizer
+    grid_normal: np.ndarray         # best grid point
+    grid_rate: float
+    rate_orbit_plane: float
+    rate_hanging: float
+    period: float
+    frame: np.ndarray               # rows: node, in-plane 90° ahead, ĥ
+    azimuth: np.ndarray             # grid axes [rad]
+    elevation: np.ndarray
+    grid_rates: np.ndarray          # (azimuth, elevation)
+    optimizer: dict = field(default_factory=dict)
+
+    def per_orbit(self, rate: float) -> float:
+        return rate * self.period
+
+    @property
+    def angles(self) -> tuple[float, float]:
+        """3-1-3 angles ``(θ, β)`` [rad] of ``k*`` (inertial)."""
+        return normal_angles(self.normal)
+
+    @property
+    def orbital_angles(self) -> tuple[float, float]:
+        """``k*`` in the orbital frame: azimuth from the node in the orbit plane and
+        elevation toward ĥ [rad] (``elevation = 90°``: spin plane = orbit plane)."""
+        x, y, z = self.frame @ self.normal
+        return math.atan2(y, x) % (2 * math.pi), math.asin(max(-1.0, min(1.0, z)))
+
+
+def optimal_spin_plane(orbit: OrbitSamples | Mapping[str, float] | None = None,
+                       element: str = "a", current: float = 1.0, *, samples: int = 360,
+                       grid_step_deg: float = 2.0) -> SpinPlaneOptimum:
+    """The spin plane that maximizes the orbit-averaged rate ``R_q(k)`` of ``element``.
+
+    The map ``R_q`` is evaluated on a regular grid of the hemisphere (``grid_step_deg``);
+    from its best point L-BFGS-B maximizes ``R_q(x/|x|)`` over ``x ∈ R³`` with the exact
+    gradient ``∇R = −(L I1/2m)⟨(k·w) P⊥w/|k × w|⟩``; the optimizer's result is kept only if it
+    is at least the grid's best (it always was in our tests: the grid confirms it globally,
+    the optimizer refines it locally).
+
+    Parameters
+    ----------
+    orbit : OrbitSamples or dict of FMU parameters, optional
+        A sampled orbit (:func:`sample_orbit`), or the parameters to sample one with
+        (default: the FMU's defaults, the spec's example at 700 km, 60°).
+    element : "a", "i" or "raan"
+    current : float
+        First-harmonic amplitude bound ``I1`` [A] (> 0).
+    samples : int
+        Samples over the orbit when ``orbit`` is not sampled yet.
+    grid_step_deg : float
+        Spacing of the global grid [deg].
+
+    Raises
+    ------
+    ValueError
+        For an unknown element or a current that is not > 0.
+    """
+    from scipy.optimize import minimize
+
+    _element(element)
+    if not current > 0:
+        raise ValueError(f"current = {current!r} A: must be > 0")
+    if not isinstance(orbit, OrbitSamples):
+        orbit = sample_orbit(orbit, samples)
+    frame = _orbit_frame(orbit)
+    az, el, normals = _hemisphere(frame, grid_step_deg)
+    rates = spin_plane_rates(orbit, element, normals.reshape(-1, 3), current
+                             ).reshape(normals.shape[:2])
+    j = np.unravel_index(np.argmax(rates), rates.shape)
+    k_grid, r_grid = normals[j], float(rates[j])
+    w = np.cross(orbit.field, orbit.gauss(element))
+    scale = 0.5 * orbit.length * current / orbit.mass
+    typical = max(r_grid, 1e-300)
+
+    def objective(x):
+        nx = np.linalg.norm(x)
+        k = x / nx
+        kw = w @ k
+        perp = np.sqrt(np.maximum(np.sum(w * w, axis=1) - kw * kw, 1e-300))
+        value = scale * perp.mean()
+        dk = -scale * np.mean((kw / perp)[:, None] * w, axis=0)
+        dx = (dk - k * (k @ dk)) / nx
+        return -value / typical, -dx / typical
+
+    res = minimize(objective, k_grid, jac=True, method="L-BFGS-B",
+                   options=dict(ftol=1e-14, gtol=1e-12, maxiter=200))
+    k_opt = res.x / np.linalg.norm(res.x)
+    r_opt = float(spin_plane_rates(orbit, element, k_opt, current)[0])
+    if r_opt < r_grid:
+        k_opt, r_opt = k_grid, r_grid
+    if k_opt @ frame[2] < 0:
+        k_opt = -k_opt
+    return SpinPlaneOptimum(
+        element=element, current=float(current), normal=k_opt, rate=r_opt,
+        grid_normal=k_grid, grid_rate=r_grid,
+        rate_orbit_plane=orbit_plane_rate(orbit, element, current),
+        rate_hanging=hanging_rate(orbit, element, current), period=orbit.period, frame=frame,
+        azimuth=az, elevation=el, grid_rates=rates,
+        optimizer=dict(success=bool(res.success), iterations=int(res.nit),
+                       message=str(res.message)))
+
+
+def performance_table(inclinations_deg: Sequence[float] = tuple(range(0, 91, 10)),
+                      elements: Sequence[str] = ("a", "i"), current: float = 1.0,
+                      samples: int = 360, **orbit: float) -> list[dict]:
+    """The spec's comparison: hanging EDT vs spin plane = orbit plane vs optimal spin plane.
+
+    Parameters
+    ----------
+    inclinations_deg : floats
+        Inclinations of the circular orbits [deg].
+    elements : "a", "i", "raan"
+    current : float
+        Peak current ``I1`` [A], the same for the three strategies.
+    samples : int
+        Samples over each orbit.
+    **orbit :
+        Keywords of :func:`spintether_fmu.spinning_orbit.spinning_orbit_parameters`
+        (default: the spec's example tether at 700 km).
+
+    Returns
+    -------
+    list of dict
+        One row per (element, inclination): the three changes per orbit (m or rad), the
+        ratio optimal/hanging, ``k*`` (orbital azimuth and elevation, deg) and the
+        optimizer/grid agreement.
+    """
+    rows = []
+    for inc in inclinations_deg:
+        sampled = sample_orbit(spinning_orbit_parameters(inclination_deg=float(inc), **orbit),
+                               samples)
+        for element in elements:
+            opt = optimal_spin_plane(sampled, element, current)
+            az, el = opt.orbital_angles
+            rows.append(dict(
+                element=element, inclination_deg=float(inc),
+                hanging=opt.per_orbit(opt.rate_hanging),
+                orbit_plane=opt.per_orbit(opt.rate_orbit_plane),
+                optimal=opt.per_orbit(opt.rate),
+                gain_over_hanging=(opt.rate / opt.rate_hanging
+                                   if opt.rate_hanging > 1e-9 * opt.rate
+                                   else math.inf if opt.rate > 0 else math.nan),
+                azimuth_deg=math.degrees(az), elevation_deg=math.degrees(el),
+                grid_optimal=opt.per_orbit(opt.grid_rate), normal=opt.normal.tolist()))
+    return rows
+
+
+def _per_orbit_text(element: str, value: float) -> str:
+    return f"{value / 1e3:.3f}" if element == "a" else f"{math.degrees(value):.5f}"
+
+
+def format_performance(rows: Sequence[dict]) -> str:
+    """The comparison table as Markdown (``a``: km per orbit, ``i``/``raan``: deg per
+    orbit)."""
+    lines = ["| element | i [deg] | hanging | spin plane = orbit plane | optimal spin plane "
+             "| optimal/hanging | k* azimuth, elevation [deg] |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        unit = "km/orbit" if r["element"] == "a" else "deg/orbit"
+        gain = r["gain_over_hanging"]
+        gain_text = f"{gain:.2f}" if math.isfinite(gain) else "∞" if gain > 0 else "—"
+        where = (f"{r['elevation_deg']:.1f}" if r["elevation_deg"] > 89.9
+                 else f"{r['azimuth_deg']:.1f}, {r['elevation_deg']:.1f}")
+        lines.append(f"| {r['element']} ({unit}) | {r['inclination_deg']:.0f} | "
+                     f"{_per_orbit_text(r['element'], r['hanging'])} | "
+                     f"{_per_orbit_text(r['element'], r['orbit_plane'])} | "
+                     f"{_per_orbit_text(r['element'], r['optimal'])} | {gain_text} | "
+                     f"{where} |")
+    return "\n".join(lines)
+
+
+def plot_rate_map(opt: SpinPlaneOptimum, ax=None):
+    """``R_q`` over the hemisphere of spin-plane normals (orbital frame: azimuth from the
+    node, elevation toward ĥ), per orbit, with ``k*`` and the orbit normal marked."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.5, 3.6))
+    scale = 1e-3 if opt.element == "a" else 180 / math.pi
+    unit = "km" if opt.element == "a" else "deg"
+    values = np.abs(opt.grid_rates) * opt.period * scale
+    mesh = ax.pcolormesh(np.degrees(opt.azimuth), np.degrees(opt.elevation), values.T,
+                         shading="nearest", cmap="viridis")
+    ax.figure.colorbar(mesh, ax=ax, label=f"best |Δ{opt.element}| per orbit [{unit}]")
+    az, el = opt.orbital_angles
+    ax.plot(math.degrees(az), math.degrees(el), "r*", ms=12, label="optimal k*")
+    ax.axhline(90.0, color="w", lw=2, label="spin plane = orbit plane")
+    ax.set_xlabel("azimuth of k_B from the node [deg]")
+    ax.set_ylabel("elevation of k_B toward ĥ [deg]")
+    ax.legend(loc="lower right", fontsize=8)
+    return ax
+
+
+def plot_performance(rows: Sequence[dict], path=None):
+    """The comparison table as a figure: per element, the change per orbit of the three
+    strategies against the inclination."""
+    import matplotlib.pyplot as plt
+
+    elements = list(dict.fromkeys(r["element"] for r in rows))
+    fig, axes = plt.subplots(1, len(elements), figsize=(5.5 * len(elements), 3.8),
+                             squeeze=False)
+    for ax, element in zip(axes[0], elements):
+        sel = [r for r in rows if r["element"] == element]
+        inc = [r["inclination_deg"] for r in sel]
+        scale = 1e-3 if element == "a" else 180 / math.pi
+        for key, label in (("hanging", "hanging EDT"), ("orbit_plane", "spin plane = orbit "
+                                                        "plane"), ("optimal", "optimal spin plane")):
+            ax.plot(inc, [abs(r[key]) * scale for r in sel], "o-", label=label)
+        ax.set_xlabel("inclination [deg]")
+        ax.set_ylabel(f"best |Δ{element}| per orbit [{'km' if element == 'a' else 'deg'}]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
