@@ -108,6 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .commands import add_commands   # stability, reproduce
 
     add_commands(sub)
+    from .maneuver import add_command as add_maneuver   # maneuver
+
+    add_maneuver(sub)
 
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")

@@ -26,6 +26,8 @@ from ..cosim.tether_stability import (FD_STEP, PROSEDS, PROSEDS_ROUNDED, TWO_BAR
                                one_bar_problem, orbit_expansion, orbit_normal, sigma,
                                two_bar_problem, uniform_tether)
 
+from .maneuver_report import maneuver_section  # noqa: E402  (the maneuvering section)
+
 __all__ = ["reproduce"]
 
 RIGID = ("rigid in-plane", "rigid out-of-plane")
@@ -802,6 +804,7 @@ SECTIONS = [
     ("damping and modulation", _section_extensions),
     ("spinning tether", _section_spinning),
     ("formation", _section_formation),
+    ("orbital maneuvering", maneuver_section),
     ("timings", _section_timings),
 ]
 

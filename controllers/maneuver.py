@@ -1,0 +1,390 @@
+"""Orbital maneuvers of the spinning electrodynamic tether (``SpinningTetherOrbit``): the
+first harmonic of the current moves the orbit, the mean and second harmonics turn the spin
+plane, and all share the one peak bound ``max_φ |I(φ)| ≤ I_max`` (spec:
+``orbital_maneuvering.md``).
+
+* :class:`SpinningManeuver` — the optimal-current law ``c = ±s P⊥(B × g_q)/|P⊥(B × g_q)|``
+  for an element ``q`` (deorbit/reboost: ``a``; plane change: ``i``, ``raan``), with the spin
+  plane left free (``hold=None``) or held at a commanded plane by a spin-axis controller:
+  ``"lqr"`` (:class:`~spintether_fmu.controllers.lqr.SpinAxisLQR`, the attitude served
+  first, the thrust ``s`` the largest the bound leaves) or ``"mpc"``
+  (:class:`ManeuverMPC`, the bound allocated by the QP).
+* :class:`ManeuverMPC` — :class:`~spintether_fmu.controllers.mpc.CurrentMPC` with the
+  thrust amplitude ``s`` as a fourth input: no mean torque (a zero column of the prediction
+  model), a quadratic pull toward ``s = I_max`` in the cost, and the peak bound written
+  exactly as linear constraints at sampled spin phases, ``|I0 + s cos(φ_k − ψ_j) +
+  I_c cos 2φ_k + I_s sin 2φ_k| ≤ I_max`` (``ψ_j``: phase of the thrust direction in the
+  spin plane at stage ``j``, predicted on the design orbit).
+
+The attitude controllers are designed on ``SpinPlaneAveraged`` (node and perigee on
+``i_I``, time = true anomaly). The dipole is axisymmetric about ``k_I``, so the plant is that
+model rotated about ``k_I`` by its osculating node: the measured normal is rotated by
+``−RAAN`` into the design frame, the argument of latitude (unwrapped) is the design's true
+anomaly (circular orbits), and the harmonic phases, measured from the spin plane's node,
+are the same in both frames.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..cosim.maneuvering import OrbitSamples, optimal_spin_plane, sample_orbit
+from .lqr import SpinAxisLQR
+from .mpc import LTVQP, CurrentMPC
+from .spin import SPIN_INPUTS
+
+__all__ = ["harmonic_peak", "largest_thrust", "SpinningManeuver", "ManeuverMPC",
+           "MEASUREMENTS", "COMMANDS"]
+
+TWO_PI = 2.0 * math.pi
+_XYZ = "xyz"
+#: what SpinningManeuver reads (its names are the FMU's output names)
+MEASUREMENTS = ([f"r_{a}" for a in _XYZ] + [f"field_{a}" for a in _XYZ] + [f"kB_{a}" for a in _XYZ]
+                + [f"gauss_{q}_{a}" for q in ("a", "i", "raan") for a in _XYZ]
+                + ["spin_rate", "raan", "argument_of_latitude"])
+#: what it commands (the FMU's current-harmonic inputs)
+COMMANDS = ["current", "current_c_x", "current_c_y", "current_c_z", "current_cos2phi",
+            "current_sin2phi"]
+
+
+def harmonic_peak(I0: float, A: float, B: float, C: float, D: float,
+                  samples: int = 96) -> float:
+    """``max_φ |I0 + A cos φ + B sin φ + C cos 2φ + D sin 2φ|`` [A]: the best of ``samples``
+    phases refined by three Newton steps on the derivative (exact to rounding)."""
+    phi = TWO_PI * np.arange(samples) / samples
+    f = I0 + A * np.cos(phi) + B * np.sin(phi) + C * np.cos(2 * phi) + D * np.sin(2 * phi)
+    p = float(phi[int(np.argmax(np.abs(f)))])
+    for _ in range(3):
+        d1 = -A * math.sin(p) + B * math.cos(p) - 2 * C * math.sin(2 * p) + 2 * D * math.cos(2 * p)
+        d2 = -A * math.cos(p) - B * math.sin(p) - 4 * C * math.cos(2 * p) - 4 * D * math.sin(2 * p)
+        if d2 == 0.0 or abs(d1 / d2) > TWO_PI / samples:
+            break
+        p -= d1 / d2
+    value = abs(I0 + A * math.cos(p) + B * math.sin(p) + C * math.cos(2 * p)
+                + D * math.sin(2 * p))
+    return max(value, float(np.max(np.abs(f))))
+
+
+def largest_thrust(I0: float, C: float, D: float, psi: float, limit: float,
+                   wanted: float) -> float:
+    """The largest ``s ∈ [0, wanted]`` with ``max_φ |I0 + s cos(φ − ψ) + C cos 2φ + D sin 2φ|
+    ≤ limit`` (bisection; 0 when the attitude harmonics alone reach the bound)."""
+    def peak(s):
+        return harmonic_peak(I0, s * math.cos(psi), s * math.sin(psi), C, D)
+
+    if peak(0.0) >= limit:
+        return 0.0
+    if peak(wanted) <= limit:
+        return float(wanted)
+    lo, hi = 0.0, float(wanted)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if peak(mid) <= limit else (lo, mid)
+    return lo
+
+
+def _rotate_z(vectors: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return vectors @ R.T
+
+
+def _node_frame(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The spin plane's node e1 = k_I x k/|.| (i_I at the pole) and e2 = k x e1: the models'
+    reference of the spin phase."""
+    e1 = np.array([-k[1], k[0], 0.0])
+    n = np.linalg.norm(e1)
+    e1 = e1 / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
+    return e1, np.cross(k, e1)
+
+
+def _thrust_direction(w: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Unit ``P⊥(k) w`` (zero when w is along k)."""
+    p = w - k * (k @ w)
+    n = np.linalg.norm(p)
+    return p / n if n > 1e-300 else np.zeros(3)
+
+
+class _DesignOrbit:
+    """``w = B × g_q`` along the design orbit (node on ``i_I``) as a function of the
+    argument of latitude, from :func:`~spintether_fmu.cosim.maneuvering.sample_orbit`."""
+
+    def __init__(self, orbit: OrbitSamples, element: str):
+        h = orbit.orbit_normal[0]
+        node = np.array([-h[1], h[0], 0.0])
+        node = node / np.linalg.norm(node) if np.linalg.norm(node) > 1e-12 else \
+            np.array([1.0, 0.0, 0.0])
+        u = orbit.zenith
+        lat = np.unwrap(np.arctan2(u @ np.cross(h, node), u @ node))
+        order = np.argsort(lat % TWO_PI)
+        self.lat = (lat % TWO_PI)[order]
+        self.w = np.cross(orbit.field, orbit.gauss(element))[order]
+
+    def __call__(self, nu: float) -> np.ndarray:
+        x = nu % TWO_PI
+        lat = np.r_[self.lat[-1] - TWO_PI, self.lat, self.lat[0] + TWO_PI]
+        w = np.vstack([self.w[-1:], self.w, self.w[:1]])
+        return np.array([np.interp(x, lat, w[:, j]) for j in range(3)])
+
+
+class ManeuverMPC(CurrentMPC):
+    """:class:`~spintether_fmu.controllers.mpc.CurrentMPC` that also plans the thrust
+    amplitude ``s`` and allocates the peak bound between it and the attitude harmonics
+    (module docstring).
+
+    Parameters (besides those of ``CurrentMPC``)
+    ----------
+    thrust_orbit : callable
+        ``ν ↦ w = B × g_q`` on the design orbit (inertial, design frame).
+    thrust_sign : {+1, -1}
+        Raise or lower the element.
+    thrust_scale : float
+        Bryson scale [A] of the pull ``(s − I_max)²/thrust_scale²`` toward full thrust.
+    phases : int
+        Spin phases at which the peak bound is imposed (2 rows each).
+    """
+
+    def __init__(self, *, thrust_orbit, thrust_sign: float = -1.0,
+                 thrust_scale: float | None = None, phases: int = 12, **options):
+        super().__init__(**options)
+        self.thrust_orbit = thrust_orbit
+        self.thrust_sign = 1.0 if thrust_sign >= 0 else -1.0
+        self.phases = TWO_PI * np.arange(int(phases)) / int(phases)
+        ts = self.current_limit if thrust_scale is None else float(thrust_scale)
+        m = len(self.inputs) + 1
+        R = np.zeros((m, m))
+        R[:-1, :-1] = self.R
+        R[-1, -1] = 1.0 / ts ** 2
+        self.R4 = R
+        self.u_ref = np.r_[self.nominal, self.current_limit]
+        G = np.zeros((2 * len(self.phases), m))
+        g = np.full(len(G), self.current_limit)
+        self.qp = LTVQP(4, m, self.horizon, self.Q, R, G, g, None,
+                        x_scale=self.qp.x_scale, u_scale=self.current_limit,
+                        **{"eps_abs": 1e-4, "eps_rel": 1e-4})
+        self._context = None
+        lqr_command = self.lqr.lqr_command     # the fallback commands no thrust
+        self.lqr.lqr_command = lambda nu, x: np.r_[lqr_command(nu, x), 0.0]
+
+    def reset(self, t0: float) -> None:
+        super().reset(t0)
+        self._u = np.r_[self.nominal, 0.0]
+
+    def full_input(self, u) -> np.ndarray:
+        return super().full_input(np.asarray(u)[: len(self.inputs)])
+
+    def thrust_phase(self, nu: float, k: np.ndarray) -> float:
+        """Phase ψ of the thrust direction ``±P⊥w`` in the spin plane of ``k``, from its node."""
+        d = self.thrust_sign * _thrust_direction(self.thrust_orbit(nu), k)
+        e1, e2 = _node_frame(k)
+        return math.atan2(d @ e2, d @ e1)
+
+    def prediction_model(self, nu: float, x_bar, u_bar):
+        Phi, Gam, d = super().prediction_model(nu, x_bar, np.asarray(u_bar)[:, :-1])
+        self._context = (nu, np.asarray(x_bar))
+        return Phi, np.concatenate([Gam, np.zeros((len(Gam), 4, 1))], axis=2), d
+
+    def polygons(self, u_bar) -> np.ndarray:
+        """Stage by stage: ``±(I0 + s cos(φ_k − ψ_j) + I_c cos 2φ_k + I_s sin 2φ_k) ≤ I_max``."""
+        nu, x_bar = self._context
+        ic, js = self.inputs.index("current_cos2phi"), self.inputs.index("current_sin2phi")
+        i0 = self.inputs.index("current")
+        out = np.zeros((self.horizon, 2 * len(self.phases), len(self.inputs) + 1))
+        for j in range(self.horizon):
+            k = 0.5 * (x_bar[j, :3] + x_bar[j + 1, :3])
+            k /= np.linalg.norm(k)
+            psi = self.thrust_phase(nu + (j + 0.5) * self.h, k)
+            row = np.zeros((len(self.phases), len(self.inputs) + 1))
+            row[:, i0] = 1.0
+            row[:, ic] = np.cos(2 * self.phases)
+            row[:, js] = np.sin(2 * self.phases)
+            row[:, -1] = np.cos(self.phases - psi)
+            out[j] = np.vstack([row, -row])
+        return out
+
+    def plan(self, nu: float, x0, u_prev, iterations: int = 1, first_slew=None):
+        nominal = self.nominal
+        self.nominal = self.u_ref          # the QP's input reference: full thrust
+        try:
+            return super().plan(nu, x0, u_prev, iterations, first_slew)
+        finally:
+            self.nominal = nominal
+
+    def _bounded(self, nu: float, u) -> np.ndarray:
+        """The attitude harmonics as planned (clipped to the bound alone), the thrust cut to
+        what the bound leaves at this phase of the thrust direction."""
+        u = np.array(u, float)
+        if len(u) == len(self.inputs):                      # the LQR fallback: no thrust
+            u = np.r_[u, 0.0]
+        names = self.inputs
+        I0, C, D = (u[names.index(n)] for n in SPIN_INPUTS)
+        att = harmonic_peak(I0, 0.0, 0.0, C, D)
+        if att > self.current_limit:
+            u[:-1] *= self.current_limit / att
+            I0, C, D = (u[names.index(n)] for n in SPIN_INPUTS)
+        psi = self.thrust_phase(nu, self._measured_k)
+        u[-1] = largest_thrust(I0, C, D, psi, self.current_limit, max(0.0, u[-1]))
+        return u
+
+    def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        self._measured_k = np.asarray(x[:3], float) / np.linalg.norm(x[:3])
+        return super().update(nu, x)
+
+
+class SpinningManeuver:
+    """Optimal-current maneuver of ``SpinningTetherOrbit`` (module docstring).
+
+    Parameters
+    ----------
+    element : "a", "i" or "raan"
+        The element to change.
+    sign : {-1, +1}
+        Lower (deorbit, ``a``) or raise it.
+    current_limit : float
+        Peak-current bound ``I_max`` [A] shared by all harmonics.
+    hold : None, "lqr" or "mpc"
+        Spin plane left free, or held at ``normal`` by that attitude controller.
+    normal : "optimal" or 3-vector, optional
+        Commanded spin-plane normal in the design frame (node of the initial orbit on
+        ``i_I``): ``"optimal"`` = ``k*`` of :func:`~spintether_fmu.cosim.maneuvering.optimal_spin_plane`
+        on the design orbit.
+    orbit : dict
+        ``SpinningTetherOrbit`` parameters of the maneuver (the design orbit: its RAAN is
+        taken as 0; circular orbits).
+    spin_rate : float
+        Design spin rate Ω of the attitude controller.
+    period : float
+        Sampling period [τ] of the thrust law (default 2π/128).
+    attitude_share : float
+        With ``hold="lqr"``: the fraction of ``I_max`` the LQR may use (its saturation
+        bound); the thrust takes what the peak bound leaves. (The MPC allocates itself.)
+    attitude : dict
+        Further options of the attitude controller (weights, horizon, updates per orbit).
+
+    Attributes
+    ----------
+    log : list of dict
+        Per sample: τ, the thrust ``s`` sent, the planned one, the peak current, and three
+        rates of the element [unit/s] on the actual trajectory: the law's own
+        ``s (L/2m)|k_B × w|``, the optimal plane's ``I_max (L/2m)|k* × w|`` and the hanging
+        tether's ``I_max (L/m)|(u_r × B)·g_q|``.
+    """
+
+    def __init__(self, *, element: str = "a", sign: float = -1.0, current_limit: float = 1.0,
+                 hold: str | None = None, normal: str | Sequence[float] = "optimal",
+                 orbit: Mapping[str, float] | None = None, spin_rate: float = 20.0,
+                 period: float = TWO_PI / 128, attitude_share: float = 0.3,
+                 attitude: Mapping | None = None, samples: int = 360):
+        if hold not in (None, "none", "lqr", "mpc"):
+            raise ValueError(f"hold = {hold!r}: use None (free spin plane), 'lqr' or 'mpc'")
+        if not current_limit > 0:
+            raise ValueError(f"current_limit = {current_limit!r} A must be > 0")
+        self.element, self.sign = element, (1.0 if sign >= 0 else -1.0)
+        self.current_limit = float(current_limit)
+        self.period = float(period)
+        self.orbit_parameters = dict(orbit or {})
+        design = dict(self.orbit_parameters, raan0=0.0)
+        samples_ = sample_orbit(design, samples)
+        self.optimum = optimal_spin_plane(samples_, element, self.current_limit)
+        self._force_per_ampere = samples_.length / samples_.mass     # L/m [m/kg]
+        self._seconds_per_tau = samples_.period / TWO_PI
+        if isinstance(normal, str):
+            if normal != "optimal":
+                raise ValueError(f"normal = {normal!r}: 'optimal' or a 3-vector")
+            self.normal = self.optimum.normal.copy()
+        else:
+            self.normal = np.asarray(normal, float) / np.linalg.norm(normal)
+        self.hold = None if hold in (None, "none") else hold
+        self.attitude = None
+        if self.hold is not None:
+            opts = dict(inclination=design.get("inclination0", math.radians(60.0)),
+                        eccentricity=0.0, spin_rate=float(spin_rate), normal=self.normal,
+                        current_limit=self.current_limit, plant="averaged",
+                        parameters={k: design[k] for k in ("mass_S", "mass_B", "mass_tether",
+                                                           "current_gradient",
+                                                           "dipole_moment") if k in design})
+            opts.update(attitude or {})
+            if self.hold == "lqr":
+                if not 0.0 < attitude_share <= 1.0:
+                    raise ValueError(f"attitude_share = {attitude_share!r}: must be in (0, 1]")
+                opts["current_limit"] = attitude_share * self.current_limit
+                self.attitude = SpinAxisLQR(**opts)
+            else:
+                self.attitude = ManeuverMPC(thrust_orbit=_DesignOrbit(samples_, element),
+                                            thrust_sign=self.sign, **opts)
+        self.reset(0.0)
+
+    def reset(self, t0: float) -> None:
+        self._nu = None
+        self.log: list[dict] = []
+        if self.attitude is not None:
+            self.attitude.reset(t0)
+
+    def _latitude(self, u: float) -> float:
+        """The measured argument of latitude, unwrapped (the design's accumulated ν)."""
+        if self._nu is None:
+            self._nu = u
+        else:
+            self._nu += (u - self._nu + math.pi) % TWO_PI - math.pi
+        return self._nu
+
+    def step(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        B = np.array([y[f"field_{a}"] for a in _XYZ])
+        g = np.array([y[f"gauss_{self.element}_{a}"] for a in _XYZ])
+        k = np.array([y[f"kB_{a}"] for a in _XYZ])
+        d = self.sign * _thrust_direction(np.cross(B, g), k)
+        I0 = C = D = 0.0
+        wanted = self.current_limit
+        if self.attitude is not None:
+            nu = self._latitude(y["argument_of_latitude"])
+            kd = _rotate_z(k, -y["raan"])
+            out = self.attitude.step(nu, {"kB_x": kd[0], "kB_y": kd[1], "kB_z": kd[2],
+                                          "spin_rate": y["spin_rate"]})
+            I0, C, D = out["current"], out["current_cos2phi"], out["current_sin2phi"]
+            if isinstance(self.attitude, ManeuverMPC):
+                wanted = float(self.attitude._u[-1])
+        e1, e2 = _node_frame(k)
+        psi = math.atan2(d @ e2, d @ e1)
+        s = largest_thrust(I0, C, D, psi, self.current_limit, wanted)
+        c = s * d
+        w = np.cross(B, g)
+        u = np.array([y[f"r_{a}"] for a in _XYZ])
+        u /= np.linalg.norm(u)
+        k_opt = _rotate_z(self.normal, y["raan"])        # k* of the design frame, at the node
+        half = 0.5 * self._force_per_ampere
+        self.log.append(dict(
+            tau=t, thrust=s, planned=wanted,
+            peak=harmonic_peak(I0, s * math.cos(psi), s * math.sin(psi), C, D),
+            rate=self.sign * s * half * np.linalg.norm(np.cross(k, w)),
+            rate_optimal=self.sign * self.current_limit * half * np.linalg.norm(np.cross(k_opt, w)),
+            rate_hanging=self.sign * self.current_limit * 2 * half * abs(np.cross(u, B) @ g)))
+        return {"current": I0, "current_c_x": float(c[0]), "current_c_y": float(c[1]),
+                "current_c_z": float(c[2]), "current_cos2phi": C, "current_sin2phi": D}
+
+    def wiring(self, fmu: str) -> tuple[dict[str, str], dict[str, str]]:
+        """``(measurements, commands)`` for ``Master.add_controller`` of the FMU ``fmu``."""
+        return ({n: f"{fmu}.{n}" for n in MEASUREMENTS}, {n: f"{fmu}.{n}" for n in COMMANDS})
+
+    def thrust_use(self) -> dict[str, float]:
+        """Mean thrust amplitude and peak current over the run, as fractions of ``I_max``."""
+        s = np.array([e["thrust"] for e in self.log])
+        p = np.array([e["peak"] for e in self.log])
+        return {"mean_thrust": float(s.mean() / self.current_limit) if len(s) else math.nan,
+                "max_peak": float(p.max() / self.current_limit) if len(p) else math.nan}
+
+    def predicted_changes(self) -> dict[str, float]:
+        """The element's change over the run predicted on the actual trajectory (the rates of
+        :attr:`log` integrated over the samples): ``"law"`` (the law with the measured spin
+        plane), ``"optimal"`` (the plane held at ``k*``), ``"hanging"`` (the hanging tether
+        at the same peak current) [m or rad]."""
+        dt = self.period * self._seconds_per_tau
+        return {key: float(sum(e[name] for e in self.log) * dt)
+                for key, name in (("law", "rate"), ("optimal", "rate_optimal"),
+                                  ("hanging", "rate_hanging"))}
+
+    def __repr__(self) -> str:
+        return (f"SpinningManeuver(element={self.element!r}, sign={self.sign:+.0f}, "
+                f"hold={self.hold!r}, current_limit={self.current_limit})")

@@ -1,0 +1,202 @@
+"""``spintether maneuver``: the optimal spin plane of a spinning electrodynamic tether, the
+spec's performance table (hanging vs spin plane = orbit plane vs optimal), and the
+closed-loop maneuvers of ``scenarios/maneuver_*.toml`` against their predictions.
+
+    spintether maneuver optimal --inclination 60 --element a --plot map.png
+    spintether maneuver table --plot table.png
+    spintether maneuver closed-loop --orbits 50
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "format_closed_loop",
+           "add_command"]
+
+#: the closed-loop scenario files (scenarios/ of a source checkout)
+MANEUVER_SCENARIOS = ("maneuver_deorbit", "maneuver_deorbit_held", "maneuver_reboost",
+                      "maneuver_inclination")
+
+
+def scenario_folder() -> Path:
+    """``scenarios/`` of the source checkout."""
+    folder = Path(__file__).resolve().parents[2] / "scenarios"
+    if not folder.is_dir():
+        raise FileNotFoundError("the scenario files (scenarios/) come with a source checkout")
+    return folder
+
+
+def _change_text(element: str, value: float) -> str:
+    return f"{value / 1e3:+.3f} km" if element == "a" else f"{math.degrees(value):+.5f}°"
+
+
+def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None = None,
+                log=print) -> list[dict]:
+    """Run the maneuver scenarios and compare each controller's result with the predictions.
+
+    Parameters
+    ----------
+    names : scenario names (files ``scenarios/<name>.toml``) or paths
+    orbits : float, optional
+        Run this many orbits instead of the file's stop time (50).
+    log : callable
+        Progress messages.
+
+    Returns
+    -------
+    list of dict
+        Per controlled FMU: the element's change per orbit achieved (FMU), and predicted on
+        the actual trajectory by the law with the measured spin plane, by the optimal plane
+        ``k*`` held and by the hanging tether at the same peak current; ``R_q(k*)`` of the
+        initial orbit; the mean thrust and the largest peak current (fractions of
+        ``I_max``), the largest ``current_peak`` the FMU reported, the spin plane's angle
+        from ``k*`` at the end, the wall time of the scenario.
+    """
+    from ..cosim.scenario import load_scenario
+
+    rows = []
+    for name in names:
+        path = Path(name) if str(name).endswith(".toml") else scenario_folder() / f"{name}.toml"
+        scenario = load_scenario(path)
+        try:
+            options = dict(scenario.run_options)
+            if orbits is not None:
+                options["stop_time"] = 2 * math.pi * float(orbits)
+            n_orbits = options["stop_time"] / (2 * math.pi)
+            fmus = [s.name for s in scenario.master.slots]
+            options["outputs"] = [f"{f}.{v}" for f in fmus
+                                  for v in ("semi_major_axis", "inclination", "kB_x", "kB_y",
+                                            "kB_z", "raan", "current_peak")]
+            log(f"maneuver: {path.stem} ({n_orbits:g} orbits) ...")
+            t0 = time.perf_counter()
+            result = scenario.master.run(**options)
+            wall = time.perf_counter() - t0
+            for slot in scenario.master.slots:
+                c, f = slot.controller, slot.name
+                q = result[f"{f}.semi_major_axis" if c.element == "a" else f"{f}.inclination"]
+                pred = c.predicted_changes()
+                k = np.array([result[f"{f}.kB_{a}"][-1] for a in "xyz"])
+                raan = result[f"{f}.raan"][-1]
+                ks = np.array([math.cos(raan) * c.normal[0] - math.sin(raan) * c.normal[1],
+                               math.sin(raan) * c.normal[0] + math.cos(raan) * c.normal[1],
+                               c.normal[2]])
+                use = c.thrust_use()
+                rows.append(dict(
+                    scenario=path.stem, fmu=f, element=c.element, sign=c.sign,
+                    hold=c.hold or "free", inclination_deg=math.degrees(
+                        c.orbit_parameters.get("inclination0", math.radians(60.0))),
+                    orbits=n_orbits, achieved=(q[-1] - q[0]) / n_orbits,
+                    law=pred["law"] / n_orbits, optimal=pred["optimal"] / n_orbits,
+                    hanging=pred["hanging"] / n_orbits,
+                    initial_prediction=c.sign * c.optimum.per_orbit(c.optimum.rate),
+                    mean_thrust=use["mean_thrust"], max_peak=use["max_peak"],
+                    fmu_peak=float(np.max(result[f"{f}.current_peak"])) / c.current_limit,
+                    plane_error_deg=math.degrees(math.acos(min(1.0, abs(float(k @ ks))))),
+                    wall_seconds=wall))
+        finally:
+            scenario.close()
+    return rows
+
+
+def format_closed_loop(rows: Sequence[dict]) -> str:
+    """The closed-loop table as Markdown."""
+    lines = ["| scenario | i [deg] | element | spin plane | Δq per orbit (FMU) | law's prediction "
+             "| k* held (R_q(k*) on the trajectory) | achieved / k* | hanging EDT | "
+             "mean thrust / I_max | peak / I_max | plane from k* at end [deg] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        e = r["element"]
+        lines.append(
+            f"| {r['scenario']} ({r['fmu']}) | {r['inclination_deg']:.0f} | {e} | {r['hold']} | "
+            f"{_change_text(e, r['achieved'])} | {_change_text(e, r['law'])} | "
+            f"{_change_text(e, r['optimal'])} | {r['achieved'] / r['optimal']:.3f} | "
+            f"{_change_text(e, r['hanging'])} | {r['mean_thrust']:.3f} | "
+            f"{max(r['max_peak'], r['fmu_peak']):.4f} | {r['plane_error_deg']:.1f} |")
+    return "\n".join(lines)
+
+
+# ---- the command ----------------------------------------------------------------------------
+
+def _cmd_optimal(args) -> int:
+    from ..cosim.maneuvering import optimal_spin_plane, plot_rate_map, sample_orbit
+    from ..spinning_orbit import spinning_orbit_parameters
+
+    orbit = sample_orbit(spinning_orbit_parameters(altitude_km=args.altitude,
+                                                   inclination_deg=args.inclination,
+                                                   length_km=args.length))
+    opt = optimal_spin_plane(orbit, args.element, args.current)
+    az, el = opt.orbital_angles
+    theta, beta = opt.angles
+    unit = ("km", 1e-3) if args.element == "a" else ("deg", 180 / math.pi)
+    print(f"optimal spin plane of {args.element} at {args.altitude:g} km, i = "
+          f"{args.inclination:g} deg, I1 = {args.current:g} A:")
+    print(f"  k* = {np.round(opt.normal, 6).tolist()} (theta0 = {math.degrees(theta):.3f} deg, "
+          f"beta0 = {math.degrees(beta):.3f} deg; azimuth {math.degrees(az):.1f} deg from the "
+          f"node, elevation {math.degrees(el):.1f} deg toward the orbit normal)")
+    for label, rate in (("optimal spin plane", opt.rate), ("grid's best", opt.grid_rate),
+                        ("spin plane = orbit plane", opt.rate_orbit_plane),
+                        ("hanging EDT", opt.rate_hanging)):
+        print(f"  {label:26s} {opt.per_orbit(rate) * unit[1]:10.5f} {unit[0]} per orbit")
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        ax = plot_rate_map(opt)
+        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
+        print(f"map: {args.plot}")
+    return 0
+
+
+def _cmd_table(args) -> int:
+    from ..cosim.maneuvering import format_performance, performance_table, plot_performance
+
+    rows = performance_table(args.inclinations, args.elements, args.current,
+                             altitude_km=args.altitude, length_km=args.length)
+    print(format_performance(rows))
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        plot_performance(rows, args.plot)
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def _cmd_closed_loop(args) -> int:
+    rows = closed_loop(args.scenarios or MANEUVER_SCENARIOS, args.orbits)
+    print(format_closed_loop(rows))
+    return 0
+
+
+def add_command(subparsers) -> None:
+    """Add ``maneuver`` (``optimal``, ``table``, ``closed-loop``) to the ``spintether``
+    command's subparsers."""
+    p = subparsers.add_parser("maneuver", help="orbital maneuvering with a spinning EDT: "
+                              "optimal spin plane, performance table, closed loop")
+    sub = p.add_subparsers(dest="maneuver", required=True)
+    q = sub.add_parser("optimal", help="the optimal spin plane of one orbit and element")
+    q.add_argument("--inclination", type=float, default=60.0, help="deg (default 60)")
+    q.add_argument("--element", default="a", choices=["a", "i", "raan"])
+    q.add_argument("--plot", default=None, help="write the map R_q(k) here (PNG)")
+    q.set_defaults(func=_cmd_optimal)
+    t = sub.add_parser("table", help="hanging vs orbit plane vs optimal, over inclinations")
+    t.add_argument("--inclinations", type=float, nargs="*",
+                   default=[float(x) for x in range(0, 91, 10)], help="deg")
+    t.add_argument("--elements", nargs="*", default=["a", "i"], choices=["a", "i", "raan"])
+    t.add_argument("--plot", default=None, help="write the figure here (PNG)")
+    t.set_defaults(func=_cmd_table)
+    for s in (q, t):
+        s.add_argument("--altitude", type=float, default=700.0, help="km (default 700)")
+        s.add_argument("--length", type=float, default=5.0, help="tether length, km")
+        s.add_argument("--current", type=float, default=1.0, help="peak current I1, A")
+    c = sub.add_parser("closed-loop", help="run the maneuver scenarios, compare with the "
+                       "predictions")
+    c.add_argument("--orbits", type=float, default=None, help="orbits (default: the files')")
+    c.add_argument("--scenarios", nargs="*", default=None,
+                   help=f"scenario names or paths (default: {', '.join(MANEUVER_SCENARIOS)})")
+    c.set_defaults(func=_cmd_closed_loop)
+
