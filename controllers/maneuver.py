@@ -71,7 +71,11 @@ def harmonic_peak(I0: float, A: float, B: float, C: float, D: float,
 def largest_thrust(I0: float, C: float, D: float, psi: float, limit: float,
                    wanted: float) -> float:
     """The largest ``s ∈ [0, wanted]`` with ``max_φ |I0 + s cos(φ − ψ) + C cos 2φ + D sin 2φ|
-    ≤ limit`` (bisection; 0 when the attitude harmonics alone reach the bound)."""
+    ≤ limit`` (bisection; 0 when the attitude harmonics alone reach the bound; without a
+    second harmonic the peak is ``|I0| + s``)."""
+    if C == 0.0 and D == 0.0:
+        return float(min(wanted, max(0.0, limit - abs(I0))))
+
     def peak(s):
         return harmonic_peak(I0, s * math.cos(psi), s * math.sin(psi), C, D)
 
@@ -86,6 +90,12 @@ def largest_thrust(I0: float, C: float, D: float, psi: float, limit: float,
     return lo
 
 
+def _cross(a, b) -> np.ndarray:
+    """a × b of two 3-vectors (numpy's cross costs microseconds of overhead per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _rotate_z(vectors: np.ndarray, angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -98,7 +108,7 @@ def _node_frame(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e1 = np.array([-k[1], k[0], 0.0])
     n = np.linalg.norm(e1)
     e1 = e1 / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
-    return e1, np.cross(k, e1)
+    return e1, _cross(k, e1)
 
 
 def _thrust_direction(w: np.ndarray, k: np.ndarray) -> np.ndarray:
@@ -335,7 +345,8 @@ class SpinningManeuver:
         B = np.array([y[f"field_{a}"] for a in _XYZ])
         g = np.array([y[f"gauss_{self.element}_{a}"] for a in _XYZ])
         k = np.array([y[f"kB_{a}"] for a in _XYZ])
-        d = self.sign * _thrust_direction(np.cross(B, g), k)
+        w = _cross(B, g)
+        d = self.sign * _thrust_direction(w, k)
         I0 = C = D = 0.0
         wanted = self.current_limit
         if self.attitude is not None:
@@ -350,17 +361,18 @@ class SpinningManeuver:
         psi = math.atan2(d @ e2, d @ e1)
         s = largest_thrust(I0, C, D, psi, self.current_limit, wanted)
         c = s * d
-        w = np.cross(B, g)
         u = np.array([y[f"r_{a}"] for a in _XYZ])
         u /= np.linalg.norm(u)
         k_opt = _rotate_z(self.normal, y["raan"])        # k* of the design frame, at the node
         half = 0.5 * self._force_per_ampere
         self.log.append(dict(
             tau=t, thrust=s, planned=wanted,
-            peak=harmonic_peak(I0, s * math.cos(psi), s * math.sin(psi), C, D),
-            rate=self.sign * s * half * np.linalg.norm(np.cross(k, w)),
-            rate_optimal=self.sign * self.current_limit * half * np.linalg.norm(np.cross(k_opt, w)),
-            rate_hanging=self.sign * self.current_limit * 2 * half * abs(np.cross(u, B) @ g)))
+            peak=(abs(I0) + s if C == 0.0 and D == 0.0 else
+                  harmonic_peak(I0, s * math.cos(psi), s * math.sin(psi), C, D)),
+            rate=self.sign * s * half * math.sqrt(max(0.0, w @ w - (k @ w) ** 2)),
+            rate_optimal=self.sign * self.current_limit * half * math.sqrt(
+                max(0.0, w @ w - (k_opt @ w) ** 2)),
+            rate_hanging=self.sign * self.current_limit * 2 * half * abs(_cross(u, B) @ g)))
         return {"current": I0, "current_c_x": float(c[0]), "current_c_y": float(c[1]),
                 "current_c_z": float(c[2]), "current_cos2phi": C, "current_sin2phi": D}
 
