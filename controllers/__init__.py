@@ -14,6 +14,9 @@ The protocol these controllers follow (``period``, ``reset``, ``step``) is the m
   the two-bar tether).
 * :mod:`spintether_fmu.controllers.mpc` — ``CurrentMPC`` (OSQP, linearized along the prediction) and its
   QP, ``LTVQP``.
+* :mod:`spintether_fmu.controllers.maneuver` — ``SpinningManeuver`` (orbital maneuvers of
+  ``SpinningTetherOrbit``: the optimal first-harmonic law, the spin plane free or held) and
+  ``ManeuverMPC`` (the MPC that allocates the peak current between thrust and attitude).
 
 The names are importable from the package too (loaded on first use, so that importing the
 package does not load SciPy and OSQP).
@@ -27,6 +30,7 @@ _WHERE = {
     "sampled_model": "riccati", "PeriodicGain": "riccati",
     "SpinController": "spin", "spin_plane_normal": "spin", "SPIN_INPUTS": "spin",
     "CurrentMPC": "mpc", "LTVQP": "mpc",
+    "SpinningManeuver": "maneuver", "ManeuverMPC": "maneuver",
 }
 
 __all__ = sorted(_WHERE)

@@ -257,10 +257,12 @@ class SpinningManeuver:
         Peak-current bound ``I_max`` [A] shared by all harmonics.
     hold : None, "lqr" or "mpc"
         Spin plane left free, or held at ``normal`` by that attitude controller.
-    normal : "optimal" or 3-vector, optional
-        Commanded spin-plane normal in the design frame (node of the initial orbit on
-        ``i_I``): ``"optimal"`` = ``k*`` of :func:`~spintether_fmu.cosim.maneuvering.optimal_spin_plane`
-        on the design orbit.
+    normal : "optimal", "neutral" or 3-vector, optional
+        The target spin plane (held, or where a free plane is meant to start), normal in the
+        design frame (node of the initial orbit on ``i_I``): ``"optimal"`` = ``k*`` of
+        :func:`~spintether_fmu.cosim.maneuvering.optimal_spin_plane` on the design orbit,
+        ``"neutral"`` = the best plane containing the orbit normal
+        (:func:`~spintether_fmu.cosim.maneuvering.neutral_spin_plane`).
     orbit : dict
         ``SpinningTetherOrbit`` parameters of the maneuver (the design orbit: its RAAN is
         taken as 0; circular orbits).
@@ -302,9 +304,10 @@ class SpinningManeuver:
         self._force_per_ampere = samples_.length / samples_.mass     # L/m [m/kg]
         self._seconds_per_tau = samples_.period / TWO_PI
         if isinstance(normal, str):
-            if normal != "optimal":
-                raise ValueError(f"normal = {normal!r}: 'optimal' or a 3-vector")
-            self.normal = self.optimum.normal.copy()
+            if normal not in ("optimal", "neutral"):
+                raise ValueError(f"normal = {normal!r}: 'optimal', 'neutral' or a 3-vector")
+            self.normal = (self.optimum.normal if normal == "optimal"
+                           else self.optimum.neutral_normal).copy()
         else:
             self.normal = np.asarray(normal, float) / np.linalg.norm(normal)
         self.hold = None if hold in (None, "none") else hold
@@ -363,7 +366,7 @@ class SpinningManeuver:
         c = s * d
         u = np.array([y[f"r_{a}"] for a in _XYZ])
         u /= np.linalg.norm(u)
-        k_opt = _rotate_z(self.normal, y["raan"])        # k* of the design frame, at the node
+        k_opt = _rotate_z(self.optimum.normal, y["raan"])    # k* of the design frame
         half = 0.5 * self._force_per_ampere
         self.log.append(dict(
             tau=t, thrust=s, planned=wanted,

@@ -27,8 +27,8 @@ from spintether_fmu.spinning_orbit import normal_angles, spinning_orbit_paramete
 from .stability import Flow
 
 __all__ = ["ELEMENTS", "OrbitSamples", "SpinPlaneOptimum", "sample_orbit", "spin_plane_rates",
-           "hanging_rate", "optimal_spin_plane", "performance_table", "format_performance",
-           "plot_rate_map", "plot_performance"]
+           "orbit_plane_rate", "hanging_rate", "optimal_spin_plane", "neutral_spin_plane",
+           "performance_table", "format_performance", "plot_rate_map", "plot_performance"]
 
 MODEL = "SpinningTetherOrbit"
 #: the elements of the analysis: Gauss-vector output prefix, unit of a change, display
@@ -136,9 +136,13 @@ def spin_plane_rates(orbit: OrbitSamples, element: str, normals, current: float 
 
     Parameters
     ----------
-    normals : array (M, 3) or (3,), or (N, 3) with ``per_sample=True`` semantics via
-        :func:`orbit_plane_rate`
-        Unit spin-plane normals (inertial).
+    orbit : OrbitSamples
+    element : "a", "i" or "raan"
+    normals : array (M, 3) or (3,)
+        Unit spin-plane normals (inertial), held fixed over the orbit (for the spin plane
+        in the moving orbit plane see :func:`orbit_plane_rate`).
+    current : float
+        First-harmonic amplitude bound ``I1`` [A].
 
     Returns
     -------
@@ -202,6 +206,8 @@ class SpinPlaneOptimum:
     grid_rate: float
     rate_orbit_plane: float
     rate_hanging: float
+    neutral_normal: np.ndarray      # best plane containing ĥ (no mean gravity-gradient drift)
+    rate_neutral: float
     period: float
     frame: np.ndarray               # rows: node, in-plane 90° ahead, ĥ
     azimuth: np.ndarray             # grid axes [rad]
@@ -293,10 +299,47 @@ def optimal_spin_plane(orbit: OrbitSamples | Mapping[str, float] | None = None,
         element=element, current=float(current), normal=k_opt, rate=r_opt,
         grid_normal=k_grid, grid_rate=r_grid,
         rate_orbit_plane=orbit_plane_rate(orbit, element, current),
+        **dict(zip(("neutral_normal", "rate_neutral"), neutral_spin_plane(orbit, element,
+                                                                          current))),
         rate_hanging=hanging_rate(orbit, element, current), period=orbit.period, frame=frame,
         azimuth=az, elevation=el, grid_rates=rates,
         optimizer=dict(success=bool(res.success), iterations=int(res.nit),
                        message=str(res.message)))
+
+
+def neutral_spin_plane(orbit: OrbitSamples, element: str = "a", current: float = 1.0
+                       ) -> tuple[np.ndarray, float]:
+    """The best spin plane that contains the orbit normal ĥ (``k ⊥ ĥ``) and its rate.
+
+    Why these planes (derived here; the spec does not ask for them): on a circular orbit
+    the orbit-averaged gravity-gradient torque on the spin plane is
+    ``−(K̃/2)⟨(k·u)(k × u)⟩ = (3/4)(k·ĥ)(k × ĥ)``, which precesses ``k`` about ``ĥ`` at a rate
+    ``∝ k·ĥ``: the planes with ``k ⊥ ĥ`` are the ones that a free spinning tether keeps
+    (on average), and the only ones besides the orbit plane that need no attitude current.
+
+    Returns
+    -------
+    (normal, rate)
+        The unit normal (inertial) and ``R_q`` there [unit/s], from a 0.25° scan of the
+        ring refined by a bounded scalar search.
+    """
+    from scipy.optimize import minimize_scalar
+
+    frame = _orbit_frame(orbit)
+
+    def ring(angle):
+        return np.cos(angle) * frame[0] + np.sin(angle) * frame[1]
+
+    angles = np.radians(np.arange(0.0, 180.0, 0.25))
+    rates = spin_plane_rates(orbit, element, ring(angles[:, None]).reshape(-1, 3), current)
+    j = int(np.argmax(rates))
+    step = angles[1] - angles[0]
+    res = minimize_scalar(lambda a: -spin_plane_rates(orbit, element, ring(a), current)[0],
+                          bounds=(angles[j] - step, angles[j] + step), method="bounded",
+                          options=dict(xatol=1e-10))
+    if -res.fun >= rates[j]:
+        return ring(res.x), float(-res.fun)
+    return ring(angles[j]), float(rates[j])
 
 
 def performance_table(inclinations_deg: Sequence[float] = tuple(range(0, 91, 10)),
@@ -335,7 +378,7 @@ def performance_table(inclinations_deg: Sequence[float] = tuple(range(0, 91, 10)
                 element=element, inclination_deg=float(inc),
                 hanging=opt.per_orbit(opt.rate_hanging),
                 orbit_plane=opt.per_orbit(opt.rate_orbit_plane),
-                optimal=opt.per_orbit(opt.rate),
+                optimal=opt.per_orbit(opt.rate), neutral=opt.per_orbit(opt.rate_neutral),
                 gain_over_hanging=(opt.rate / opt.rate_hanging
                                    if opt.rate_hanging > 1e-9 * opt.rate
                                    else math.inf if opt.rate > 0 else math.nan),
@@ -352,7 +395,8 @@ def format_performance(rows: Sequence[dict]) -> str:
     """The comparison table as Markdown (``a``: km per orbit, ``i``/``raan``: deg per
     orbit)."""
     lines = ["| element | i [deg] | hanging | spin plane = orbit plane | optimal spin plane "
-             "| optimal/hanging | k* azimuth, elevation [deg] |", "|---|---|---|---|---|---|---|"]
+             "| optimal/hanging | k* azimuth, elevation [deg] | best plane containing ĥ |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         unit = "km/orbit" if r["element"] == "a" else "deg/orbit"
         gain = r["gain_over_hanging"]
@@ -363,7 +407,7 @@ def format_performance(rows: Sequence[dict]) -> str:
                      f"{_per_orbit_text(r['element'], r['hanging'])} | "
                      f"{_per_orbit_text(r['element'], r['orbit_plane'])} | "
                      f"{_per_orbit_text(r['element'], r['optimal'])} | {gain_text} | "
-                     f"{where} |")
+                     f"{where} | {_per_orbit_text(r['element'], r['neutral'])} |")
     return "\n".join(lines)
 
 

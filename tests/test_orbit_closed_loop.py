@@ -45,7 +45,8 @@ def test_harmonic_peak_and_the_largest_thrust_the_bound_leaves():
                                   "maneuver_reboost"])
 def test_the_scenarios_start_at_the_optimal_spin_plane(name):
     """The spin planes written into the scenario files (theta0, beta0) are k* of
-    optimal_spin_plane for the semi-major axis on their orbits, within 0.05 deg."""
+    optimal_spin_plane for the semi-major axis on their orbits (ring60: the best plane
+    containing the orbit normal, neutral_spin_plane), within 0.05 deg."""
     scenario = load_scenario(scenario_folder() / f"{name}.toml")
     try:
         for node in scenario.master.nodes.values():
@@ -53,7 +54,8 @@ def test_the_scenarios_start_at_the_optimal_spin_plane(name):
             k = spin_plane_normal(p["theta0"], p["beta0"])
             opt = optimal_spin_plane(spinning_orbit_parameters(
                 inclination_deg=math.degrees(p["inclination0"])), "a")
-            assert math.degrees(math.acos(min(1.0, abs(k @ opt.normal)))) < 0.05, node.name
+            target = opt.neutral_normal if node.name.startswith("ring") else opt.normal
+            assert math.degrees(math.acos(min(1.0, abs(k @ target)))) < 0.05, node.name
     finally:
         scenario.close()
 
@@ -66,16 +68,18 @@ def _rows_by_fmu(rows):
 def test_free_spin_plane_maneuvers_follow_the_optimal_prediction_over_three_orbits():
     """Deorbit, reboost (i = 60, 85 deg) and inclination change, spin plane free, 3 orbits:
     the FMU's change per orbit is within 1 % of the law's own prediction on the trajectory
-    and within 2 % of R_q(k*) on it (the plane has not drifted far yet), has the commanded
+    and within 2 % of R_q(k*) on it (the plane has not drifted far yet; ring60, started on
+    the best plane containing h, within 2 % of that plane's R_a = 0.966 R_a(k*)), has the commanded
     sign, uses the whole bound for thrust (mean thrust > 0.999 I_max) and never exceeds it
     (peak <= I_max to 1e-9, in the controller's log and in the FMU's current_peak)."""
     rows = closed_loop(["maneuver_deorbit", "maneuver_reboost", "maneuver_inclination"],
                        orbits=3, log=lambda *_: None)
-    assert len(rows) == 6
+    assert len(rows) == 7
     for r in rows:
         assert np.sign(r["achieved"]) == r["sign"]
         assert r["achieved"] / r["law"] == pytest.approx(1.0, abs=0.01), r["fmu"]
-        assert r["achieved"] / r["optimal"] == pytest.approx(1.0, abs=0.02), r["fmu"]
+        expected = 0.966 if r["fmu"] == "ring60" else 1.0
+        assert r["achieved"] / r["optimal"] == pytest.approx(expected, abs=0.02), r["fmu"]
         assert r["mean_thrust"] > 0.999
         assert r["max_peak"] <= 1.0 + 1e-9 and r["fmu_peak"] <= 1.0 + 1e-9
     assert "| maneuver_reboost (up60) |" in format_closed_loop(rows)
@@ -102,8 +106,9 @@ def test_fifty_orbit_maneuvers_as_quoted():
     """The 50-orbit runs of every maneuver scenario (the closed-loop table of the report):
     every peak within the bound; the free spin plane beats the held one (its drift costs
     less than the attitude's share of the current), the MPC's allocation beats the LQR's
-    fixed share, and the free plane at 85 deg (k* near the gravity-gradient-neutral ring
-    k normal to h) keeps > 97 % of R_a(k*) on the trajectory."""
+    fixed share, the free plane at 85 deg (k* near the gravity-gradient-neutral ring k
+    normal to h) keeps > 97 % of R_a(k*) on the trajectory, and at 60 deg the free plane
+    started on that ring beats the one started at k* (measured 0.958 vs 0.902)."""
     rows = _rows_by_fmu(closed_loop(log=print))
     print(format_closed_loop(list(rows.values())))
     for r in rows.values():
@@ -112,3 +117,4 @@ def test_fifty_orbit_maneuvers_as_quoted():
     for inc in ("60", "85"):
         assert ratio[f"free{inc}"] > ratio[f"mpc{inc}"] > ratio[f"lqr{inc}"]
     assert ratio["free85"] > 0.97
+    assert ratio["ring60"] > ratio["free60"] + 0.03

@@ -146,6 +146,41 @@ def test_performance_table_of_the_spec_example():
             assert r["gain_over_hanging"] == pytest.approx(0.88, abs=0.005), inc
 
 
+def test_planes_containing_the_orbit_normal_feel_no_mean_gravity_gradient_precession():
+    """neutral_spin_plane's premise (derived there): on a circular orbit the orbit mean of
+    the spin-averaged gravity-gradient torque is (3/4)(k . h)(k x h) per unit tau. Checked
+    on SpinPlaneAveraged (its torque_gg outputs, e = 0, k frozen by a huge spin rate,
+    360 points over the orbit) to 1e-9, for k on and off the ring k . h = 0."""
+    from spinning_helpers import run_cs
+
+    inc = math.radians(60.0)
+    h = orbit_normal(inc)
+    nu = np.linspace(0.0, 2 * np.pi, 361)
+    for theta, beta in ((0.3, 1.1), (math.pi, math.pi / 6)):
+        run = run_cs("SpinPlaneAveraged", dict(inclination=inc, eccentricity=0.0,
+                                               theta0=theta, beta0=beta, spin_rate0=1e9),
+                     nu, [f"torque_gg_{a}" for a in "xyz"])
+        mean = np.array([run[f"torque_gg_{a}"][:-1].mean() for a in "xyz"])
+        k = spin_plane_normal(theta, beta)
+        np.testing.assert_allclose(mean, 0.75 * (k @ h) * np.cross(k, h), atol=1e-9)
+
+
+def test_the_best_plane_containing_the_orbit_normal(orbits):
+    """neutral_spin_plane at 60 deg: k . h = 0, its rate is the best of 3600 planes of the
+    ring (to 1e-9) and below the unconstrained optimum (5.834 vs 6.041 km per orbit)."""
+    o = orbits[60.0]
+    opt = optimal_spin_plane(o, "a")
+    h = o.orbit_normal[0]
+    assert abs(opt.neutral_normal @ h) < 1e-12
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(h, e1)
+    a = np.linspace(0, np.pi, 3600, endpoint=False)
+    ring = np.cos(a)[:, None] * e1 + np.sin(a)[:, None] * e2
+    assert opt.rate_neutral >= np.max(spin_plane_rates(o, "a", ring)) * (1 - 1e-9)
+    assert opt.per_orbit(opt.rate_neutral) / 1e3 == pytest.approx(5.834, abs=1e-3)
+    assert opt.rate_neutral < opt.rate
+
+
 def test_bad_requests_are_refused_by_name(orbits):
     with pytest.raises(ValueError, match="element = 'e'"):
         optimal_spin_plane(orbits[60.0], "e")
