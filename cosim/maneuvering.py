@@ -28,7 +28,7 @@ from .stability import Flow
 
 __all__ = ["ELEMENTS", "OrbitSamples", "SpinPlaneOptimum", "sample_orbit", "spin_plane_rates",
            "orbit_plane_rate", "hanging_rate", "optimal_spin_plane", "neutral_spin_plane",
-           "performance_table", "format_performance", "plot_rate_map", "plot_performance"]
+           "performance_table", "performance_cells", "markdown_table", "format_performance", "plot_rate_map", "plot_performance"]
 
 MODEL = "SpinningTetherOrbit"
 #: the elements of the analysis: Gauss-vector output prefix, unit of a change, display
@@ -391,24 +391,35 @@ def _per_orbit_text(element: str, value: float) -> str:
     return f"{value / 1e3:.3f}" if element == "a" else f"{math.degrees(value):.5f}"
 
 
-def format_performance(rows: Sequence[dict]) -> str:
-    """The comparison table as Markdown (``a``: km per orbit, ``i``/``raan``: deg per
-    orbit)."""
-    lines = ["| element | i [deg] | hanging | spin plane = orbit plane | optimal spin plane "
-             "| optimal/hanging | k* azimuth, elevation [deg] | best plane containing ĥ |",
-             "|---|---|---|---|---|---|---|---|"]
+def performance_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
+    """Header and cells of the comparison table (``a``: km per orbit, ``i``/``raan``: deg
+    per orbit)."""
+    header = ["element", "i [deg]", "hanging", "spin plane = orbit plane",
+              "optimal spin plane", "optimal/hanging", "k* azimuth, elevation [deg]",
+              "best plane containing ĥ"]
+    cells = []
     for r in rows:
         unit = "km/orbit" if r["element"] == "a" else "deg/orbit"
         gain = r["gain_over_hanging"]
         gain_text = f"{gain:.2f}" if math.isfinite(gain) else "∞" if gain > 0 else "—"
         where = (f"{r['elevation_deg']:.1f}" if r["elevation_deg"] > 89.9
                  else f"{r['azimuth_deg']:.1f}, {r['elevation_deg']:.1f}")
-        lines.append(f"| {r['element']} ({unit}) | {r['inclination_deg']:.0f} | "
-                     f"{_per_orbit_text(r['element'], r['hanging'])} | "
-                     f"{_per_orbit_text(r['element'], r['orbit_plane'])} | "
-                     f"{_per_orbit_text(r['element'], r['optimal'])} | {gain_text} | "
-                     f"{where} | {_per_orbit_text(r['element'], r['neutral'])} |")
-    return "\n".join(lines)
+        cells.append([f"{r['element']} ({unit})", f"{r['inclination_deg']:.0f}",
+                      *(_per_orbit_text(r["element"], r[k])
+                        for k in ("hanging", "orbit_plane", "optimal")),
+                      gain_text, where, _per_orbit_text(r["element"], r["neutral"])])
+    return header, cells
+
+
+def markdown_table(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
+    """A Markdown table of already formatted cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in cells])
+
+
+def format_performance(rows: Sequence[dict]) -> str:
+    """The comparison table as Markdown (:func:`performance_cells`)."""
+    return markdown_table(*performance_cells(rows))
 
 
 def plot_rate_map(opt: SpinPlaneOptimum, ax=None):

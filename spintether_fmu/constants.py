@@ -21,7 +21,7 @@ from pathlib import Path
 
 __all__ = ["Constant", "ConstantsError", "read_constants", "format_number", "substitute",
            "CONSTANTS", "MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE",
-           "EARTH_RADIUS"]
+           "EARTH_RADIUS", "J2_EARTH"]
 
 #: where the constants are declared, relative to the FMU sources' root (``fmu_src/``)
 CONSTANTS_FILE = Path("common") / "constants.toml"
@@ -89,14 +89,15 @@ def substitute(text: str, constants: dict[str, Constant], where: str) -> str:
     return _REFERENCE.sub(value, text)
 
 
-_VALUES = {"MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE", "EARTH_RADIUS"}
+_VALUES = {"MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE", "EARTH_RADIUS",
+           "J2_EARTH"}
 _installed: dict[str, Constant] = {}
 
 
 def __getattr__(name: str):
     """``CONSTANTS`` (every constant of the installed sources, by name) and the values
     ``MU_EARTH`` [m^3/s^2], ``DIPOLE_MOMENT_EARTH`` [T m^3], ``EARTH_ROTATION_RATE``
-    [rad/s], ``EARTH_RADIUS`` [m], read on first use (so that importing this module has no
+    [rad/s], ``EARTH_RADIUS`` [m], ``J2_EARTH`` [1], read on first use (so that importing this module has no
     side effect: the declaration reader imports it while the registry is being set up)."""
     if name != "CONSTANTS" and name not in _VALUES:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

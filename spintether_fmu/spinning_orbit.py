@@ -14,14 +14,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .spinning import EARTH_RADIUS, MU_EARTH
+from .constants import EARTH_RADIUS, J2_EARTH, MU_EARTH
 
 __all__ = ["J2_EARTH", "orbit_normal", "normal_angles", "spin_plane_normal",
            "spinning_orbit_parameters", "orbital_period"]
-
-#: Earth's J2 (the spec's value)
-J2_EARTH = 1.08263e-3
-
 
 def orbit_normal(inclination: float, raan: float = 0.0) -> np.ndarray:
     """Unit normal ``ĥ = (sin Ω sin i, −cos Ω sin i, cos i)`` of the orbit plane (inclination

@@ -130,21 +130,28 @@ def test_no_variable_entry_is_copied_between_models():
 
 
 def test_spinning_models_share_the_fragment_in_the_documented_order():
-    """Both spinning models take the 22 variables of shared/spinning/variables.toml, with
-    identical attributes, first in each table (the documented value-reference order)."""
+    """The three spinning models take the 19 variables of shared/spinning/variables.toml,
+    with identical attributes, first in each table (the documented value-reference order);
+    the two that resolve the spin also take shared/spin_resolved/, the two on a prescribed
+    orbit shared/kepler_orbit/ (3 variables), next."""
     fragment = tomllib.loads((SRC / "shared" / "spinning" / "variables.toml").read_text())
     shared = {kind: [e["name"] for e in entries] for kind, entries in fragment.items()}
-    assert sum(len(n) for n in shared.values()) == 22
-    decls = [spintether_fmu.describe(m) for m in ("SpinningTether", "SpinPlaneAveraged")]
+    assert sum(len(n) for n in shared.values()) == 19
+    includes = {"SpinningTether": ["spinning", "spin_resolved", "kepler_orbit"],
+                "SpinPlaneAveraged": ["spinning", "kepler_orbit"],
+                "SpinningTetherOrbit": ["spinning", "spin_resolved"]}
+    decls = [spintether_fmu.describe(m) for m in includes]
     for decl in decls:
-        assert [p.name for p in decl.shared] == ["spinning"]
+        assert [p.name for p in decl.shared] == includes[decl.name]
         for kind, names in shared.items():
             of_kind = [v.name for v in decl.by_kind(kind)]
             assert of_kind[:len(names)] == names, (decl.name, kind)
     for name in (n for names in shared.values() for n in names):
-        a, b = (d.variable(name) for d in decls)
-        assert (a.kind, a.description, a.start, a.min, a.max, a.unit, a.causality) == \
-            (b.kind, b.description, b.start, b.min, b.max, b.unit, b.causality), name
+        first, *others = (d.variable(name) for d in decls)
+        for b in others:
+            assert (first.kind, first.description, first.start, first.min, first.max,
+                    first.unit, first.causality) == \
+                (b.kind, b.description, b.start, b.min, b.max, b.unit, b.causality), name
 
 
 def test_no_model_folder_reaches_into_another():

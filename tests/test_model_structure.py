@@ -41,6 +41,12 @@ REGION_POINTS = {
         JacobianPoint("nearly at rest (|h_perp| ~ 1e-13 < 1e-12): spin_rate = h_perp . kB",
                   {"spin_rate0": 1e-13}, keep=frozenset({"h_x", "h_y", "h_z"})),
     ],
+    "SpinningTetherOrbit": [
+        JacobianPoint("at rest (h = 0): kB from kref", {"spin_rate0": 0.0},
+                  keep=frozenset({"h_x", "h_y", "h_z"})),
+        JacobianPoint("nearly at rest (|h_perp| ~ 1e-13 < 1e-12): spin_rate = h_perp . kB",
+                  {"spin_rate0": 1e-13}, keep=frozenset({"h_x", "h_y", "h_z"})),
+    ],
     "TetheredFormation": [
         JacobianPoint("every tether taut, damped", {"pretension_fraction": 1.0, "damping": 50.0},
                   size=1e-9),

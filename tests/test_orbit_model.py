@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import simpson
 from scipy.optimize import minimize_scalar
 
 from spintether_fmu import describe
@@ -128,7 +129,8 @@ def test_orbital_energy_rate_is_lorentz_power_over_mass(j2):
     work): the exact directional derivative of specific_energy along the flow equals
     lorentz_power/(m omega_0) per unit tau to 1e-9 of |F v/m| at random states and
     currents; and over one orbit with a constant current, the energy change equals the
-    trapezoidal integral of the recorded power to 1e-4."""
+    integral of the recorded power (Simpson, 2001 points: the power oscillates with the
+    spin far above its mean, so the trapezoid's O(h^2) error is 3e-4 there) to 1e-5."""
     rng = np.random.default_rng(3)
     with extracted(MODEL).instantiate() as inst:
         inst.initialize(dict(j2=j2))
@@ -144,11 +146,11 @@ def test_orbital_energy_rate_is_lorentz_power_over_mass(j2):
     times = np.linspace(0.0, 2 * math.pi, 2001)
     run = run_cs(MODEL, dict(j2=j2, spin_rate0=5.0), times, ["specific_energy", "lorentz_power",
                                                              "mean_motion", "mass_total"],
-                 inputs=dict(current_c_y=1.0, current=0.3), tolerance=1e-11)
+                 inputs=dict(current_c_y=1.0, current=0.3), tolerance=1e-13)
     dE = run["specific_energy"][-1] - run["specific_energy"][0]
-    work = np.trapezoid(run["lorentz_power"], times) / (run["mass_total"][0]
+    work = simpson(run["lorentz_power"], x=times) / (run["mass_total"][0]
                                                         * run["mean_motion"][0])
-    assert dE == pytest.approx(work, rel=1e-4)
+    assert dE == pytest.approx(work, rel=1e-5)
 
 
 @pytest.mark.parametrize("j2", [0.0, J2_EARTH])

@@ -137,21 +137,12 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
     (void)time;
-    SystemConstants c = {0.0, 0.0, 0.0, 0.0, 0.0};
-    const int status = system_constants(v[VR_mass_S], v[VR_mass_B], v[VR_mass_tether],
-                                        v[VR_length], v[VR_semi_major_axis],
-                                        v[VR_dipole_moment], v[VR_current_gradient],
-                                        v[VR_earth_rotation_rate], &c, diag);
+    const int status = set_system_constants(v, v[VR_semi_major_axis], diag);
     if (status != MODEL_OK) return status;
     if (!(fabs(v[VR_spin_rate0]) > 1e-6))
         return model_fail(diag, MODEL_ERROR, "spin_rate0 = %g: the averaged model needs a "
                           "spinning tether, |spin_rate0| >> 1 (use SpinningTether for a tether "
                           "at rest)", v[VR_spin_rate0]);
-    v[VR_eps_per_ampere] = c.eps_per_ampere;
-    v[VR_inertia_c] = c.inertia_c;
-    v[VR_mean_motion] = c.mean_motion;
-    v[VR_torque_scale] = c.torque_scale;
-    v[VR_earth_rotation_ratio] = c.earth_rotation_ratio;
     const double th = v[VR_theta0], be = v[VR_beta0];
     v[VR_k_x] = sin(th) * sin(be);
     v[VR_k_y] = -cos(th) * sin(be);

@@ -8,7 +8,7 @@
  * with n = iB/|iB|, B = (mu_m/r^3) b, b = u_m - 3 (u_m . u_r) u_r, and the torques of
  * SpinningTether with a/r replaced by a0/r of the propagated position. */
 #include "model_api.h"
-#include "spinning_common.h"
+#include "spinning_common.h"      /* shared module fmu_src/shared/spinning/ */
 #include "spinning_attitude.h"
 
 /* Below these, the node (sin i) or the perigee (e) is undefined: RAAN = 0 (node on i_I),
@@ -101,7 +101,7 @@ int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
     if (status != MODEL_OK) return status;
     const real_t w0 = v[VR_mean_motion];
     /* point-mass gravity and J2: -(3/2) J2 mu R^2/r^4 ((1 - 5 zeta^2) u + 2 zeta k_I) */
-    const real_t g = SPIN_MU_EARTH / (s.rn * s.rn);
+    const real_t g = MU_EARTH / (s.rn * s.rn);
     const real_t R_r = v[VR_earth_radius] / s.rn, zeta = s.u[2];
     const real_t j2 = 1.5 * v[VR_j2] * g * R_r * R_r;
     real_t acc[3];
@@ -163,7 +163,7 @@ static real_t peak_of(const real_t *v, const State *s)
 /* Osculating elements and Gauss vectors of (r, v). */
 static int elements(real_t *v, const State *s, ModelDiag *diag)
 {
-    const real_t mu = SPIN_MU_EARTH;
+    const real_t mu = MU_EARTH;
     real_t H[3];
     cross3(s->r, s->v, H);
     const real_t Hn = sqrt(dot3(H, H));
@@ -229,8 +229,8 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     if (status != MODEL_OK) return status;
     const real_t R_r = v[VR_earth_radius] / s.rn, zeta = s.u[2];
     v[VR_altitude] = s.rn - v[VR_earth_radius];
-    v[VR_specific_energy] = 0.5 * dot3(s.v, s.v) - SPIN_MU_EARTH / s.rn
-        + 0.5 * SPIN_MU_EARTH / s.rn * v[VR_j2] * R_r * R_r * (3.0 * zeta * zeta - 1.0);
+    v[VR_specific_energy] = 0.5 * dot3(s.v, s.v) - MU_EARTH / s.rn
+        + 0.5 * MU_EARTH / s.rn * v[VR_j2] * R_r * R_r * (3.0 * zeta * zeta - 1.0);
     for (int k = 0; k < 3; k++) {
         v[VR_field_x + k] = s.B[k];
         v[VR_lorentz_force_x + k] = s.F[k];
@@ -253,27 +253,18 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     return MODEL_OK;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
     (void)time;
-    SystemConstants c = {0.0, 0.0, 0.0, 0.0, 0.0};
-    const int status = system_constants(v[VR_mass_S], v[VR_mass_B], v[VR_mass_tether],
-                                        v[VR_length], v[VR_semi_major_axis0],
-                                        v[VR_dipole_moment], v[VR_current_gradient],
-                                        v[VR_earth_rotation_rate], &c, diag);
+    const int status = set_system_constants(v, v[VR_semi_major_axis0], diag);
     if (status != MODEL_OK) return status;
-    v[VR_eps_per_ampere] = c.eps_per_ampere;
-    v[VR_inertia_c] = c.inertia_c;
-    v[VR_mean_motion] = c.mean_motion;
-    v[VR_torque_scale] = c.torque_scale;
-    v[VR_earth_rotation_ratio] = c.earth_rotation_ratio;
     v[VR_mass_total] = v[VR_mass_S] + v[VR_mass_B] + v[VR_mass_tether];
 
     /* r, v of the initial elements: perifocal, then Rz(raan) Rx(i) Rz(argp) */
     const double a = v[VR_semi_major_axis0], e = v[VR_eccentricity0];
     const double p = a * (1.0 - e * e), nu = v[VR_true_anomaly0];
-    const double rn = p / (1.0 + e * cos(nu)), vp = sqrt(SPIN_MU_EARTH / p);
+    const double rn = p / (1.0 + e * cos(nu)), vp = sqrt(MU_EARTH / p);
     const double rp[2] = {rn * cos(nu), rn * sin(nu)};
     const double vpf[2] = {-vp * sin(nu), vp * (e + cos(nu))};
     const double cO = cos(v[VR_raan0]), sO = sin(v[VR_raan0]);

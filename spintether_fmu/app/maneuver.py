@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "format_closed_loop",
+__all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "closed_loop_cells",
+           "format_closed_loop",
            "add_command"]
 
 #: the closed-loop scenario files (scenarios/ of a source checkout)
@@ -104,21 +105,29 @@ def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None 
     return rows
 
 
-def format_closed_loop(rows: Sequence[dict]) -> str:
-    """The closed-loop table as Markdown."""
-    lines = ["| scenario | i [deg] | element | spin plane | Δq per orbit (FMU) | law's prediction "
-             "| k* held (R_q(k*) on the trajectory) | achieved / k* | hanging EDT | "
-             "mean thrust / I_max | peak / I_max | plane from k* at end [deg] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
+    """Header and cells of the closed-loop table."""
+    header = ["scenario", "i [deg]", "element", "spin plane", "Δq per orbit (FMU)",
+              "law's prediction", "k* held (R_q(k*) on the trajectory)", "achieved / k*",
+              "hanging EDT", "mean thrust / I_max", "peak / I_max",
+              "plane from its target at end [deg]"]
+    cells = []
     for r in rows:
         e = r["element"]
-        lines.append(
-            f"| {r['scenario']} ({r['fmu']}) | {r['inclination_deg']:.0f} | {e} | {r['hold']} | "
-            f"{_change_text(e, r['achieved'])} | {_change_text(e, r['law'])} | "
-            f"{_change_text(e, r['optimal'])} | {r['achieved'] / r['optimal']:.3f} | "
-            f"{_change_text(e, r['hanging'])} | {r['mean_thrust']:.3f} | "
-            f"{max(r['max_peak'], r['fmu_peak']):.4f} | {r['plane_error_deg']:.1f} |")
-    return "\n".join(lines)
+        cells.append([f"{r['scenario']} ({r['fmu']})", f"{r['inclination_deg']:.0f}", e,
+                      r["hold"], *(_change_text(e, r[k]) for k in ("achieved", "law",
+                                                                  "optimal")),
+                      f"{r['achieved'] / r['optimal']:.3f}", _change_text(e, r["hanging"]),
+                      f"{r['mean_thrust']:.3f}", f"{max(r['max_peak'], r['fmu_peak']):.4f}",
+                      f"{r['plane_error_deg']:.1f}"])
+    return header, cells
+
+
+def format_closed_loop(rows: Sequence[dict]) -> str:
+    """The closed-loop table as Markdown."""
+    from ..cosim.maneuvering import markdown_table
+
+    return markdown_table(*closed_loop_cells(rows))
 
 
 # ---- the command ----------------------------------------------------------------------------

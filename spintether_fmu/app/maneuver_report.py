@@ -5,42 +5,61 @@ closed-loop table of the maneuver scenarios."""
 
 from __future__ import annotations
 
-__all__ = ["maneuver_section"]
+import time
 
-#: orbits of the closed-loop runs in the reduced report (the full one runs the files' 50)
-REDUCED_ORBITS = 5
+from ..cosim.progress import Progress
+from .markdown import MarkdownDocument
+
+__all__ = ["write_maneuvering"]
+
+#: the reduced report's closed loop: the free-plane scenarios for a few orbits (the full
+#: report runs every scenario for the files' 50 orbits)
+REDUCED_ORBITS = 2
+REDUCED_SCENARIOS = ("maneuver_deorbit", "maneuver_reboost", "maneuver_inclination")
 
 
-def maneuver_section(rep) -> None:
-    """Append the section to the report ``rep`` (``add``, ``figure``, ``full``)."""
-    from ..cosim.maneuvering import (format_performance, optimal_spin_plane, performance_table,
+def write_maneuvering(doc: MarkdownDocument, full: bool, progress: Progress
+                      ) -> dict[str, float]:
+    """The maneuvering section. A :class:`~spintether_fmu.app.report.SectionWriter`."""
+    from ..cosim.maneuvering import (optimal_spin_plane, performance_cells, performance_table,
                                      plot_performance, plot_rate_map)
     from ..spinning_orbit import spinning_orbit_parameters
-    from .maneuver import closed_loop, format_closed_loop
+    from .maneuver import MANEUVER_SCENARIOS, closed_loop, closed_loop_cells
 
-    rep.add("## Orbital maneuvering with spinning EDTs (spec: orbital_maneuvering.md)\n")
-    rep.add("The spec's example tether (100/20/10 kg, L = 5 km), peak current I1 = 1 A, "
-            "circular orbits at 700 km. Best change per orbit of each strategy "
-            "(`spintether maneuver table`): the hanging EDT along the local vertical, the "
-            "spin plane in the orbit plane, the optimal spin plane k* (L-BFGS-B from the "
-            "best point of a 2° grid of the hemisphere, confirmed by it). k* is given in the "
-            "orbital frame (azimuth from the node in the orbit plane, elevation toward the "
-            "orbit normal; elevation 90° = the orbit plane).\n")
+    timings = {}
+    doc.heading(2, "Orbital maneuvering with spinning EDTs (spec: orbital_maneuvering.md)")
+    doc.paragraph(
+        "The spec's example tether (100/20/10 kg, L = 5 km), peak current I1 = 1 A, circular "
+        "orbits at 700 km. Best change per orbit of each strategy (`spintether maneuver "
+        "table`): the hanging EDT along the local vertical, the spin plane in the orbit "
+        "plane, the optimal spin plane k* (L-BFGS-B from the best point of a 2° grid of the "
+        "hemisphere, confirmed by it), and the best plane containing the orbit normal (the "
+        "planes that the orbit-averaged gravity gradient does not turn). k* is given in the "
+        "orbital frame: azimuth from the node in the orbit plane, elevation toward the "
+        "orbit normal (90° = the orbit plane).")
+    progress("performance table (0-90 deg)")
+    t0 = time.perf_counter()
     rows = performance_table()
-    rep.add(format_performance(rows) + "\n")
-    rep.figure(plot_performance(rows), "maneuver_performance",
+    timings["maneuvering: performance table (20 optima)"] = time.perf_counter() - t0
+    doc.table(*performance_cells(rows))
+    doc.figure(plot_performance(rows), "maneuver_performance",
                "best |Δa| and |Δi| per orbit: hanging EDT, spin plane = orbit plane, optimal "
                "spin plane, against the inclination (700 km, 1 A)")
     opt = optimal_spin_plane(spinning_orbit_parameters(inclination_deg=60.0), "a")
-    rep.figure(plot_rate_map(opt).figure, "maneuver_rate_map_a_60",
+    doc.figure(plot_rate_map(opt).figure, "maneuver_rate_map_a_60",
                "R_a(k): best |Δa| per orbit over the spin-plane normals at i = 60°, 700 km")
-    orbits = None if rep.full else REDUCED_ORBITS
-    rows = closed_loop(orbits=orbits, log=rep.log)
-    rep.add(f"Closed loop (`spintether maneuver closed-loop`, "
-            f"{'50' if rep.full else REDUCED_ORBITS} orbits{'' if rep.full else '; the full report runs 50'}): "
-            "the FMU's change per orbit against the predictions on the same trajectory "
-            "(the law with the measured spin plane; the optimal plane k* held, i.e. "
-            "R_q(k*) along the actual orbit; the hanging EDT at the same peak current, "
-            "analytical rate), the thrust's share of the peak bound and the largest peak "
-            "current.\n")
-    rep.add(format_closed_loop(rows) + "\n")
+    progress("closed-loop maneuvers")
+    t0 = time.perf_counter()
+    loops = closed_loop(MANEUVER_SCENARIOS, log=progress) if full else \
+        closed_loop(REDUCED_SCENARIOS, REDUCED_ORBITS, log=progress)
+    timings["maneuvering: closed-loop scenarios"] = time.perf_counter() - t0
+    doc.paragraph(
+        f"Closed loop (`spintether maneuver closed-loop`, {50 if full else REDUCED_ORBITS} "
+        "orbits" + ("" if full else ", the free spin plane only; the full report runs 50 "
+                    "orbits and the held plane too") + "): the FMU's change per orbit "
+        "against the predictions on the same trajectory (the law with the measured spin "
+        "plane; the optimal plane k* held, i.e. R_q(k*) along the actual orbit; the hanging "
+        "EDT at the same peak current, analytical rate), the thrust's share of the peak "
+        "bound and the largest peak current.")
+    doc.table(*closed_loop_cells(loops))
+    return timings

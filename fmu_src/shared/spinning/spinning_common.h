@@ -130,6 +130,24 @@ static inline int system_constants(double mS, double mB, double mt, double L, do
     c->earth_rotation_ratio = omega_E / c->mean_motion;
     return MODEL_OK;
 }
+
+/* The calculated parameters of the spinning fragment, and earth_rotation_ratio (which every
+ * spinning model declares), from the semi-major axis a that sets the model's time unit. */
+static inline int set_system_constants(double *v, double a, ModelDiag *diag)
+{
+    SystemConstants c = {0.0, 0.0, 0.0, 0.0, 0.0};
+    const int status = system_constants(v[VR_mass_S], v[VR_mass_B], v[VR_mass_tether],
+                                        v[VR_length], a, v[VR_dipole_moment],
+                                        v[VR_current_gradient], v[VR_earth_rotation_rate], &c,
+                                        diag);
+    if (status != MODEL_OK) return status;
+    v[VR_eps_per_ampere] = c.eps_per_ampere;
+    v[VR_inertia_c] = c.inertia_c;
+    v[VR_mean_motion] = c.mean_motion;
+    v[VR_torque_scale] = c.torque_scale;
+    v[VR_earth_rotation_ratio] = c.earth_rotation_ratio;
+    return MODEL_OK;
+}
 #endif
 
 #endif

@@ -3,7 +3,8 @@
  *     d iB/dtau = h x iB + c (1 - |iB|^2) iB,   dh/dtau = M - c (h . n) n,
  *     d kref/dtau = 3 (s h - |h| kref),  s = sign(kref . h),
  * and the spin-plane normal kB = s h_perp/|h_perp|, Omega = s |h_perp| read from it.
- * Generic over real_t (needs spinning_common.h). */
+ * Shared by SpinningTether and SpinningTetherOrbit (the shared module fmu_src/shared/spinning/);
+ * generic over real_t except the MODEL_REAL_ONLY part. */
 #ifndef SPINNING_ATTITUDE_H
 #define SPINNING_ATTITUDE_H
 
@@ -75,7 +76,7 @@ static inline void spin_axis(const real_t *h, const real_t *n, const real_t *kre
     *Omega = dot3(hp, kB);
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 /* iB = R e_x, kB = R e_z (R = Rz(theta) Rx(beta) Rz(phi)), h = Omega kB, kref = kB. */
 static inline void attitude_from_euler(double theta, double beta, double phi, double Omega,
                                        double *iB, double *h, double *kref)

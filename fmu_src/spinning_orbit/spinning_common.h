@@ -1,1 +1,0 @@
-../spinning_tether/spinning_common.h
