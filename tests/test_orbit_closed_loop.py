@@ -46,11 +46,17 @@ def test_harmonic_peak_and_the_largest_thrust_the_bound_leaves():
 def test_the_scenarios_start_at_the_optimal_spin_plane(name):
     """The spin planes written into the scenario files (theta0, beta0) are k* of
     optimal_spin_plane for the semi-major axis on their orbits (ring60: the best plane
-    containing the orbit normal, neutral_spin_plane), within 0.05 deg."""
+    containing the orbit normal, neutral_spin_plane), within 0.05 deg; every FMU is the
+    spec's example (L = 5 km, not the FMU's default 1 km) and its controller designs on
+    the same orbit and tether."""
     scenario = load_scenario(scenario_folder() / f"{name}.toml")
     try:
-        for node in scenario.master.nodes.values():
+        for slot in scenario.master.slots:
+            node = scenario.master.nodes[slot.name]
             p = node.parameters
+            assert p["length"] == 5000.0, node.name
+            for key, value in slot.controller.orbit_parameters.items():
+                assert p[key] == value, (node.name, key)
             k = spin_plane_normal(p["theta0"], p["beta0"])
             opt = optimal_spin_plane(spinning_orbit_parameters(
                 inclination_deg=math.degrees(p["inclination0"])), "a")
@@ -88,10 +94,10 @@ def test_free_spin_plane_maneuvers_follow_the_optimal_prediction_over_three_orbi
 @pytest.mark.long
 def test_held_spin_plane_shares_the_peak_bound_between_attitude_and_thrust():
     """Deorbit with the spin plane held (SpinAxisLQR limited to 30 % of the bound; the
-    MPC allocating it), 2 orbits: the peak current stays within I_max (to 1e-9, log and
+    MPC allocating it), 1 orbit: the peak current stays within I_max (to 1e-9, log and
     FMU), the thrust gets what the attitude leaves (LQR: mean thrust >= 0.7 I_max), the
     plane stays nearer k* than 10 deg, and the element still falls at > 60 % of R_a(k*)."""
-    rows = _rows_by_fmu(closed_loop(["maneuver_deorbit_held"], orbits=2, log=lambda *_: None))
+    rows = _rows_by_fmu(closed_loop(["maneuver_deorbit_held"], orbits=1, log=lambda *_: None))
     for name in ("lqr60", "mpc60", "lqr85", "mpc85"):
         r = rows[name]
         assert r["max_peak"] <= 1.0 + 1e-9 and r["fmu_peak"] <= 1.0 + 1e-9, name

@@ -212,3 +212,20 @@ def test_physical_parameters_in_degrees_and_km():
         spinning_orbit_parameters(spin_plane="equator")
     with pytest.raises(ValueError, match="altitude_km"):
         spinning_orbit_parameters(altitude_km=-5)
+
+
+@pytest.mark.long
+def test_the_maneuver_command_prints_the_optimum_the_table_and_the_map(capsys, tmp_path):
+    """`spintether maneuver optimal` prints k* and the four rates per orbit and writes the
+    map; `spintether maneuver table` prints the comparison rows asked for."""
+    from spintether_fmu.app.cli import main
+
+    assert main(["maneuver", "optimal", "--inclination", "60", "--plot",
+                 str(tmp_path / "map.png")]) == 0
+    out = capsys.readouterr().out
+    assert "k* = " in out and "6.04105 km per orbit" in out and "4.85019 km" in out
+    assert (tmp_path / "map.png").stat().st_size > 10_000
+    assert main(["maneuver", "table", "--inclinations", "60", "85", "--elements", "a"]) == 0
+    out = capsys.readouterr().out
+    assert "| a (km/orbit) | 60 | 4.850 | 2.425 | 6.041 | 1.25 |" in out
+    assert "| a (km/orbit) | 85 |" in out
