@@ -1,5 +1,5 @@
 """The reproduction report's section on orbital maneuvering with spinning electrodynamic
-tethers (spec: ``orbital_maneuvering.md``): the performance table and figures (hanging vs
+tethers (``orbital_maneuvering.md`` of the specs; the report itself cites only what ships): the performance table and figures (hanging vs
 spin plane = orbit plane vs optimal spin plane), the map of ``R_a(k)`` at 60°, and the
 closed-loop table of the maneuver scenarios."""
 
@@ -27,9 +27,11 @@ def write_maneuvering(doc: MarkdownDocument, full: bool, progress: Progress
     from .maneuver import MANEUVER_SCENARIOS, closed_loop, closed_loop_cells
 
     timings = {}
-    doc.heading(2, "Orbital maneuvering with spinning EDTs (spec: orbital_maneuvering.md)")
+    doc.heading(2, "Orbital maneuvering with spinning EDTs (first principles; the slides' "
+                "future work)")
     doc.paragraph(
-        "The spec's example tether (100/20/10 kg, L = 5 km), peak current I1 = 1 A, circular "
+        "The example tether (m_S = 100, m_B = 20, m_t = 10 kg, L = 5 km), peak current "
+        "I1 = 1 A, circular "
         "orbits at 700 km. Best change per orbit of each strategy (`spintether maneuver "
         "table`): the hanging EDT along the local vertical, the spin plane in the orbit "
         "plane, the optimal spin plane k* (L-BFGS-B from the best point of a 2° grid of the "

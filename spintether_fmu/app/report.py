@@ -88,7 +88,7 @@ SECTIONS = [
     Section("formation", "tethered formation about the Likins-Pringle equilibrium (thesis)",
             "report_formation:write_formation"),
     Section("orbital-maneuvering", "optimal spin plane, performance table and closed-loop "
-            "maneuvers of the spinning EDT (spec)", "maneuver_report:write_maneuvering"),
+            "maneuvers of the spinning EDT", "maneuver_report:write_maneuvering"),
     Section("timings", "wall times of the shooting and of each section", ""),
 ]
 
