@@ -80,6 +80,7 @@ class CVodeIntegrator:
         self.rtol = rtol
         self.t = t0
         self.error: FMIError | None = None
+        self._mark = 0                  # messages logged before the current callback
         comp = inst.component
         self._comp = comp
         self._set_time = inst.raw("fmi2SetTime", c_double)
@@ -137,11 +138,13 @@ class CVodeIntegrator:
     # -- callbacks (errors are kept and reported after CVode returns) ---------------------
 
     def _fail(self, function: str) -> int:
+        # only what the FMU said in this callback (not earlier calls or runs)
         if self.error is None:
-            self.error = FMIError(function, 3, self.inst.messages[-3:])
+            self.error = FMIError(function, 3, self.inst.messages[self._mark:])
         return -1
 
     def _rhs(self, t, y, ydot, user_data) -> int:
+        self._mark = len(self.inst.messages)
         try:
             return self._rhs_body(t, y, ydot)
         except Exception as exc:      # never let an exception cross the C boundary
@@ -164,6 +167,7 @@ class CVodeIntegrator:
         return 0
 
     def _roots(self, t, y, gout, user_data) -> int:
+        self._mark = len(self.inst.messages)
         try:
             return self._roots_body(t, y, gout)
         except Exception as exc:
@@ -180,6 +184,7 @@ class CVodeIntegrator:
         return 0
 
     def _jacobian(self, t, y, fy, jac, user_data, tmp1, tmp2, tmp3) -> int:
+        self._mark = len(self.inst.messages)
         try:
             return self._jacobian_body(t, y, jac)
         except Exception as exc:
@@ -205,8 +210,9 @@ class CVodeIntegrator:
             raise IntegratorError(f"{what} failed with flag {flag}")
 
     def _read_states(self) -> None:
+        mark = len(self.inst.messages)
         if self.real_nx and self._get_x(self._comp, self.px, self.real_nx) > 1:
-            raise FMIError("fmi2GetContinuousStates", 3, self.inst.messages[-3:])
+            raise FMIError("fmi2GetContinuousStates", 3, self.inst.messages[mark:])
 
     def advance(self, t_stop: float) -> tuple[float, bool]:
         """Integrate to ``t_stop`` (not beyond) or to the first state event before it.
@@ -222,12 +228,13 @@ class CVodeIntegrator:
             return self.t, False
         self._check(_SetStopTime(self.mem, t_stop), "CVodeSetStopTime")
         tret = realtype(self.t)
+        mark = len(self.inst.messages)
         flag = CVode(self.mem, t_stop, self.x, byref(tret), CV_NORMAL)
         if flag < 0:
             err, self.error = self.error, None
             if err is not None:
                 raise err
-            said = [m.text for m in self.inst.messages[-20:] if m.status >= 2]
+            said = [m.text for m in self.inst.messages[mark:] if m.status >= 2]
             reason = f"; the FMU said: {said[-1]}" if said else \
                 " (step size too small or too many steps)"
             self.t = tret.value
@@ -235,8 +242,9 @@ class CVodeIntegrator:
         self.t = tret.value
         # leave the FMU at the returned point (CVode may have evaluated elsewhere last)
         self._set_time(self._comp, self.t)
+        mark = len(self.inst.messages)
         if self.real_nx and self._set_x(self._comp, self.px, self.real_nx) > 1:
-            raise FMIError("fmi2SetContinuousStates", 3, self.inst.messages[-3:])
+            raise FMIError("fmi2SetContinuousStates", 3, self.inst.messages[mark:])
         return self.t, flag == CV_ROOT_RETURN
 
     def roots_found(self) -> np.ndarray:

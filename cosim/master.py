@@ -17,17 +17,24 @@ One solver loop serves scenarios, tests, examples and the analyses:
 
 from __future__ import annotations
 
+import difflib
 import math
+import os
+import queue
+import threading
 import time as _time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .controller import Controller, as_controller
+from spintether_fmu.checks import count, describe_value, number
+from spintether_fmu.units import UnitError, parse_quantity
 from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance, open_fmu
+
+from .controller import Controller, as_controller
 
 from .cvode import CVodeIntegrator, IntegratorError
 from .results import ControllerLog, Event, Result
@@ -87,8 +94,16 @@ class _Node:
             return self.fmu.variable(var)
         except KeyError:
             names = [v.name for v in self.fmu.model_description.modelVariables]
-            raise ConfigurationError(f"FMU {self.name!r} has no variable {var!r}; it has "
-                                     f"{', '.join(names)}") from None
+            raise ConfigurationError(f"FMU {self.name!r} has no variable {var!r}"
+                                     + suggestion(var, names)) from None
+
+
+def suggestion(name: str, names: Sequence[str]) -> str:
+    """``" (did you mean 'x'?)"`` for a close name, else the list of names."""
+    close = difflib.get_close_matches(str(name), list(names), n=3, cutoff=0.6)
+    if close:
+        return " (did you mean " + " or ".join(repr(c) for c in close) + "?)"
+    return f"; it has {', '.join(names)}"
 
 
 @dataclass
@@ -107,6 +122,7 @@ class _Slot:
     last: dict[str, float] = field(default_factory=dict)
     log: ControllerLog | None = None
     k: int = 0
+    call: Any = None               # how reset/step are called (directly or watched)
 
 
 class Master:
@@ -141,7 +157,8 @@ class Master:
             One of our model identifiers, an ``.fmu`` path, or an extracted FMU.
         kind : {"ModelExchange", "CoSimulation"}
         parameters : mapping
-            Parameter and start values by variable name, set before initialization.
+            Parameter and start values by variable name, set before initialization: numbers
+            in the variable's unit, or strings with a unit (``"50 deg"``).
         solver : {"bdf", "adams"}
             CVode's method for Model Exchange.
         jacobian : bool
@@ -149,26 +166,45 @@ class Master:
         max_step : float
             CVode's largest step (ME).
         """
-        if not name or "." in name:
-            raise ConfigurationError(f"FMU name {name!r} must be non-empty and contain no '.'")
+        if not isinstance(name, str) or not name or "." in name:
+            raise ConfigurationError(f"FMU name {name!r} must be a non-empty string without "
+                                     "'.'")
         if name in self.nodes:
             raise ConfigurationError(f"an FMU named {name!r} was already added")
         if kind not in ("ModelExchange", "CoSimulation"):
-            raise ConfigurationError(f"kind = {kind!r}: use 'ModelExchange' or 'CoSimulation'")
+            raise ConfigurationError(f"kind = {describe_value(kind)}: use 'ModelExchange' or "
+                                     "'CoSimulation'")
         if solver not in ("bdf", "adams"):
-            raise ConfigurationError(f"solver = {solver!r}: use 'bdf' or 'adams'")
-        node = _Node(name, _load(fmu), kind, dict(parameters or {}),
-                     {"method": solver, "jacobian": jacobian, "max_step": max_step})
+            raise ConfigurationError(f"solver = {describe_value(solver)}: use 'bdf' or 'adams'")
+        if not isinstance(jacobian, (bool, np.bool_)):
+            raise ConfigurationError(f"jacobian = {describe_value(jacobian)} must be True or "
+                                     "False")
+        max_step = number("max_step", max_step, positive=True, finite=False,
+                          error=ConfigurationError)
+        if parameters is not None and not isinstance(parameters, Mapping):
+            raise ConfigurationError(f"parameters = {describe_value(parameters)} must be a "
+                                     "mapping of variable names to numbers")
+        if not isinstance(fmu, (str, Path, ExtractedFMU)) or (isinstance(fmu, str) and not fmu):
+            raise ConfigurationError(f"fmu = {describe_value(fmu)}: give a model identifier, "
+                                     "an .fmu path or an ExtractedFMU")
+        node = _Node(name, _load(fmu), kind, {},
+                     {"method": solver, "jacobian": bool(jacobian), "max_step": max_step})
         md = node.fmu.model_description
         if (md.modelExchange if kind == "ModelExchange" else md.coSimulation) is None:
             raise ConfigurationError(f"FMU {name!r} ({md.modelName}) does not support {kind}")
-        for var, value in node.parameters.items():
+        for var, value in (parameters or {}).items():
+            if not isinstance(var, str):
+                raise ConfigurationError(f"FMU {name!r}: parameter name {var!r} must be a string")
             sv = node.variable(var)
             if sv.causality not in ("parameter", "input") and sv.initial not in ("exact", "approx"):
                 raise ConfigurationError(f"{name}.{var} is a {sv.causality} variable and "
                                          "cannot be set before the run")
-            if not isinstance(value, (int, float)) or isinstance(value, bool):
-                raise ConfigurationError(f"{name}.{var} = {value!r} is not a number")
+            if isinstance(value, str):      # a quantity with a unit: "50 deg"
+                try:
+                    value = parse_quantity(value, sv.unit, f"{name}.{var}")
+                except UnitError as exc:
+                    raise ConfigurationError(str(exc)) from None
+            node.parameters[var] = number(f"{name}.{var}", value, error=ConfigurationError)
         self.nodes[name] = node
 
     def _ref(self, ref: str) -> tuple[str, str]:
@@ -223,7 +259,19 @@ class Master:
             Apply each sample's commands one period later (a computation delay of one
             sample); until the first delayed command arrives the inputs keep their values.
         """
-        ctrl = as_controller(controller, period)
+        if name is not None and (not isinstance(name, str) or not name):
+            raise ConfigurationError(f"controller name {describe_value(name)} must be a "
+                                     "non-empty string")
+        if period is not None:
+            period = number(f"period of controller {name!r}" if name else "period", period,
+                            positive=True, error=ConfigurationError)
+        if not isinstance(delay, (bool, np.bool_)):
+            raise ConfigurationError(f"delay = {describe_value(delay)} must be True or False")
+        try:
+            ctrl = as_controller(controller, period)
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"controller {name or describe_value(controller)}: "
+                                     f"{exc}") from None
         name = name or f"{type(ctrl).__name__}{len(self.slots)}"
         if any(s.name == name for s in self.slots):
             raise ConfigurationError(f"a controller named {name!r} was already added")
@@ -231,10 +279,19 @@ class Master:
         def wiring(spec, what):
             if isinstance(spec, Mapping):
                 items = list(spec.items())
+            elif isinstance(spec, Sequence) and not isinstance(spec, str):
+                items = [(ref.split(".", 1)[-1] if isinstance(ref, str) else ref, ref)
+                         for ref in spec]
             else:
-                items = [(ref.split(".", 1)[-1], ref) for ref in spec]
+                raise ConfigurationError(f"controller {name!r}: {what} = "
+                                         f"{describe_value(spec)} must be a mapping "
+                                         "{name: 'fmu.variable'} or a list of 'fmu.variable'")
             out = {}
             for key, ref in items:
+                if not isinstance(key, str) or not key:
+                    raise ConfigurationError(f"controller {name!r}: {what} name "
+                                             f"{describe_value(key)} must be a non-empty "
+                                             "string")
                 node, var = self._ref(ref)
                 sv = self.nodes[node].variable(var)
                 if what == "commands" and sv.causality != "input":
@@ -311,9 +368,10 @@ class Master:
 
     def _advance(self, node: _Node, t: float, t_next: float, result: Result) -> None:
         if node.kind == "CoSimulation":
+            mark = len(node.inst.messages)
             status = node.do_step(node.component, t, t_next - t, 1)
-            if status > 1:
-                raise FMIError("fmi2DoStep", status, node.inst.messages[-3:])
+            if status > 1:     # what the FMU said during this call only
+                raise FMIError("fmi2DoStep", status, node.inst.messages[mark:])
             node.stats["steps"] += 1
             return
         integ = node.integrator
@@ -338,7 +396,8 @@ class Master:
     def run(self, stop_time: float, start_time: float = 0.0,
             output_interval: float | None = None, outputs: Sequence[str] | None = None,
             rtol: float = 1e-8, communication_step: float | None = None,
-            progress: bool = False, on_failure: str = "raise") -> Result:
+            progress: bool | tuple[float, str] = False, on_failure: str = "raise",
+            controller_timeout: float | None = None) -> Result:
         """Run from ``start_time`` to ``stop_time``.
 
         Parameters
@@ -355,32 +414,65 @@ class Master:
         communication_step : float, optional
             Largest step between data exchanges of connected FMUs (default: the output
             interval).
-        progress : bool
-            Show a tqdm progress bar.
+        progress : bool or (scale, unit)
+            Show a tqdm progress bar of the simulated time, in FMU time units, or in
+            ``unit`` = ``scale`` FMU time units (e.g. ``(2 * math.pi, "orbits")``).
         on_failure : {"raise", "return"}
             On a failure midway, raise :class:`SimulationError` (its ``result`` keeps the
             partial result) or return the partial result with ``status == "failed"``.
+        controller_timeout : float, optional
+            Seconds a controller's ``reset`` or ``step`` may take; a controller that takes
+            longer ends the run with a failure naming it (its partial result kept). The
+            calls then run in a helper thread. Default: no limit.
 
         Returns
         -------
         Result
+
+        Raises
+        ------
+        ConfigurationError
+            A bad argument, or a run whose recorded output would not fit in memory.
+        SimulationError
+            The run failed midway (``on_failure="raise"``); ``.result`` is the partial
+            result. A ``KeyboardInterrupt`` (Ctrl-C) propagates with the partial result as
+            its ``result`` attribute.
         """
         if not self.nodes:
             raise ConfigurationError("add at least one FMU before running")
-        for what, value in (("stop_time", stop_time), ("start_time", start_time)):
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ConfigurationError(f"{what} = {value!r} must be a finite number")
+        stop_time = number("stop_time", stop_time, error=ConfigurationError)
+        start_time = number("start_time", start_time, error=ConfigurationError)
         if not stop_time > start_time:
             raise ConfigurationError(f"stop_time = {stop_time} must be > start_time = {start_time}")
+        if not math.isfinite(stop_time - start_time):
+            raise ConfigurationError(f"stop_time - start_time = {stop_time - start_time} "
+                                     "must be finite")
         if output_interval is None:
             output_interval = (stop_time - start_time) / 500
-        if not (math.isfinite(output_interval) and output_interval > 0):
-            raise ConfigurationError(f"output_interval = {output_interval!r} must be > 0")
+        output_interval = number("output_interval", output_interval, positive=True,
+                                 error=ConfigurationError)
+        if communication_step is not None:
+            communication_step = number("communication_step", communication_step,
+                                        positive=True, error=ConfigurationError)
         if on_failure not in ("raise", "return"):
-            raise ConfigurationError(f"on_failure = {on_failure!r}: use 'raise' or 'return'")
+            raise ConfigurationError(f"on_failure = {describe_value(on_failure)}: use 'raise' "
+                                     "or 'return'")
+        rtol = number("rtol", rtol, error=ConfigurationError)
         if not (0 < rtol < 1):
             raise ConfigurationError(f"rtol = {rtol!r} must be in (0, 1)")
+        if controller_timeout is not None:
+            controller_timeout = number("controller_timeout", controller_timeout,
+                                        positive=True, error=ConfigurationError)
+        scale, unit = _progress_unit(progress)
+        if outputs is not None and (isinstance(outputs, str) or not isinstance(outputs, Sequence)):
+            raise ConfigurationError(f"outputs = {describe_value(outputs)} must be a list of "
+                                     "'fmu.variable' names")
         names = self._output_names(outputs)
+        schedule = _Schedule(start_time, stop_time, output_interval,
+                             [slot.period for slot in self.slots],
+                             (communication_step or output_interval) if self.connections
+                             else None)
+        self._check_memory(schedule, len(names))
         result = Result([f"{n}.{v}" for n, v in names],
                         {f"{n}.{v}": self.nodes[n].variable(v).unit or "" for n, v in names},
                         {f"{n}.{v}": self.nodes[n].variable(v).description or ""
@@ -388,6 +480,10 @@ class Master:
         wall0 = _time.perf_counter()
         t = start_time
         source = "master"
+        bar = None
+        for slot in self.slots:
+            slot.call = _Watchdog(slot.name, controller_timeout) if controller_timeout \
+                else _direct
         try:
             for node in self.nodes.values():
                 source = node.name
@@ -396,46 +492,61 @@ class Master:
             self._wire(result)
             for slot in self.slots:
                 source = slot.name
-                slot.controller.reset(start_time)
-            grid = self._grid(start_time, stop_time, output_interval, communication_step)
-            due, record = self._schedule(grid, start_time, stop_time, output_interval)
+                self._call(slot, "reset", start_time, slot.controller.reset, start_time)
             nodes = list(self.nodes.values())
             links = self._links
-            bar = None
-            if progress:
+            if scale:
                 from tqdm import tqdm
-                bar = tqdm(total=stop_time - start_time, unit="time", leave=False)
-            last = len(grid) - 1
-            for k, tc in enumerate(grid):
+                bar = tqdm(total=round((stop_time - start_time) / scale, 2), unit=unit,
+                           leave=False, bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} "
+                           "{unit} [{elapsed}<{remaining}]")
+            points = iter(schedule)
+            tc, due, record = next(points)
+            k = 0
+            while True:
                 t = tc
                 if links:
                     source = "connections"
                     self._propagate()
-                for slot in due[k]:
+                for i in due:
+                    slot = self.slots[i]
                     source = slot.name
                     self._sample(slot, tc, result)
-                if record[k]:
+                if record:
                     result.record(tc, np.concatenate([r() for r in readers]) if readers
                                   else np.zeros(0))
-                if k < last:
-                    t_next = grid[k + 1]
-                    for node in nodes:
-                        source = node.name
-                        self._advance(node, tc, t_next, result)
-                    if bar is not None and (k % 512 == 0 or k + 1 == last):
-                        bar.update(t_next - bar.n - start_time)
-            if bar is not None:
-                bar.close()
+                following = next(points, None)
+                if following is None:
+                    break
+                t_next = following[0]
+                for node in nodes:
+                    source = node.name
+                    self._advance(node, tc, t_next, result)
+                k += 1
+                if bar is not None and k % 512 == 0:
+                    bar.update(round((t_next - start_time) / scale, 2) - bar.n)
+                tc, due, record = following
             result.status = "completed"
         except _Terminate as term:
             result.status = "completed"
             result.events.append(Event(term.time, term.node, "terminate",
                                        "the FMU requested the end of the simulation"))
-        except (FMIError, IntegratorError, ControllerError) as exc:
-            self._fail(result, t, source, exc)
         except ConfigurationError:
             raise
+        except (FMIError, IntegratorError, ControllerError) as exc:
+            self._fail(result, t, source, exc)
+        except KeyboardInterrupt as exc:
+            self._fail(result, t, source, "interrupted (Ctrl-C)")
+            result.status = "interrupted"
+            exc.result = result
+            raise
+        except Exception as exc:          # a defect or an unforeseen input: keep the result
+            self._fail(result, t, source, f"{type(exc).__name__}: {exc}")
         finally:
+            if bar is not None:
+                bar.close()
+            for slot in self.slots:
+                slot.call.close()
             result.metadata.update(self._metadata(start_time, stop_time, output_interval, rtol,
                                                   _time.perf_counter() - wall0))
         if result.status == "failed" and on_failure == "raise":
@@ -443,6 +554,34 @@ class Master:
                                   f"{result.failure['source']}: {result.failure['reason']}",
                                   result)
         return result
+
+    def _call(self, slot: "_Slot", what: str, t: float, function, *args):
+        """A controller's ``reset``/``step``, its exceptions and hangs as ControllerError."""
+        try:
+            return slot.call(function, *args)
+        except _Hung:
+            raise ControllerError(f"controller {slot.name!r} did not return from {what}() "
+                                  f"within {slot.call.timeout:g} s at t = {t:.9g} (its thread "
+                                  "is left behind)") from None
+        except Exception as exc:
+            where = "" if what == "step" else f" in {what}()"
+            raise ControllerError(f"controller {slot.name!r} raised{where} at t = {t:.9g}: "
+                                  f"{type(exc).__name__}: {exc}") from exc
+
+    def _check_memory(self, schedule: "_Schedule", n_names: int) -> None:
+        """Refuse a run whose recorded output (series and controller logs) would not fit."""
+        rows = schedule.counts[0] + 2
+        need = rows * (n_names + 1) * 8
+        for slot, n in zip(self.slots, schedule.counts[1:]):
+            # Python floats in lists: about 32 bytes a value
+            need += (n + 2) * (2 + len(slot.measurements) + len(slot.commands)) * 32
+        have = _available_memory()
+        if have is not None and need > 0.8 * have:
+            raise ConfigurationError(
+                f"the run would record about {need / 2**30:.3g} GiB ({rows:.3g} output rows of "
+                f"{n_names} series and the controller logs) but only {have / 2**30:.3g} GiB "
+                "of memory is available: raise output_interval, record fewer outputs or "
+                "split the run")
 
     def _fail(self, result: Result, t: float, source: str, exc: Exception) -> None:
         reached = t
@@ -524,11 +663,7 @@ class Master:
             for k, key in enumerate(keys):
                 measured[key] = float(values[k])
         c0 = _time.perf_counter()
-        try:
-            commands = slot.controller.step(t, measured)
-        except Exception as exc:
-            raise ControllerError(f"controller {slot.name!r} raised at t = {t:.9g}: "
-                                  f"{type(exc).__name__}: {exc}") from exc
+        commands = self._call(slot, "step", t, slot.controller.step, t, measured)
         elapsed = _time.perf_counter() - c0
         if type(commands) is not dict and not isinstance(commands, Mapping):
             raise ControllerError(f"controller {slot.name!r} returned {type(commands).__name__}"
@@ -536,11 +671,14 @@ class Master:
         writers = slot.writers
         for key, value in commands.items():
             if key not in writers:
+                unknown = sorted(map(repr, set(commands) - set(writers)))
                 raise ControllerError(f"controller {slot.name!r} returned unknown commands "
-                                      f"{sorted(set(commands) - set(writers))}; it commands "
-                                      f"{sorted(writers)}")
-            if (type(value) is not float and not isinstance(value, (int, np.floating))) \
-                    or isinstance(value, bool) or not -math.inf < value < math.inf:
+                                      f"[{', '.join(unknown)}]; it commands {sorted(writers)}")
+            if type(value) is not float:
+                commands = dict(commands)
+                commands[key] = number(f"controller {slot.name!r} command {key} at t = {t:.9g}",
+                                       value, error=ControllerError)
+            elif not -math.inf < value < math.inf:
                 raise ControllerError(f"controller {slot.name!r} commanded {key} = {value!r} "
                                       f"at t = {t:.9g}: not a finite number")
         log = slot.log
@@ -560,45 +698,6 @@ class Master:
                 write((float(value),))
                 last[key] = value
                 node.inputs_changed = True
-
-    def _grid(self, t0, t1, dt_out, comm_step) -> list[float]:
-        """Communication points: outputs, controller samples, connection steps, t1."""
-        def ticks(step):
-            n = math.floor((t1 - t0) / step + 1e-9)
-            if n > _MAX_POINTS:    # refuse at once rather than exhaust memory
-                raise ConfigurationError(f"a step of {step:g} from t = {t0:g} to {t1:g} gives "
-                                         f"{n:.3g} communication points (at most {_MAX_POINTS})")
-            return t0 + step * np.arange(int(n) + 1)
-
-        parts = [ticks(dt_out)] + [ticks(slot.period) for slot in self.slots]
-        if self.connections:
-            parts.append(ticks(comm_step or dt_out))
-        points = np.unique(np.clip(np.concatenate(parts + [np.array([t1])]), t0, t1))
-        # merge points closer than rounding (k T and j dt that should coincide)
-        keep = np.concatenate([[True], np.diff(points) > 1e-12 * np.maximum(1.0, np.abs(points[1:]))])
-        points = points[keep]
-        points[-1] = t1
-        return points.tolist()
-
-    def _schedule(self, grid, t0, t1, dt_out):
-        """Which controllers are due, and whether to record, at each grid point."""
-        g = np.asarray(grid)
-        tol = 1e-12 * np.maximum(1.0, np.abs(g))
-
-        def hits(step):
-            n = int(math.floor((t1 - t0) / step + 1e-9))
-            targets = t0 + step * np.arange(n + 1)
-            idx = np.searchsorted(g + tol, targets)      # first point >= target - tol
-            return np.unique(np.minimum(idx, len(g) - 1))
-
-        due: list[list[_Slot]] = [[] for _ in grid]
-        for slot in self.slots:
-            for i in hits(slot.period):
-                due[i].append(slot)
-        record = np.zeros(len(grid), dtype=bool)
-        record[hits(dt_out)] = True
-        record[-1] = True                # the end state, also off the output grid
-        return due, record.tolist()
 
     def _metadata(self, t0, t1, dt, rtol, wall):
         meta = {"start_time": t0, "stop_time": t1, "output_interval": dt, "rtol": rtol,
@@ -649,3 +748,134 @@ def _mixed_reader(inst: FMUInstance, node: _Node, names: Sequence[str]):
         return out
 
     return read
+
+
+class _Schedule:
+    """The communication points, made lazily (memory O(1) however many there are).
+
+    Iterating gives ``(t, due, record)``: the time, the indices of the controllers sampled
+    there and whether outputs are recorded. The points are the union of the output grid
+    ``t0 + k dt``, every controller's samples ``t0 + k T``, the exchange steps of connected
+    FMUs and ``t1``; ticks closer than rounding (1e-12 relative) are one point, and
+    ``t1`` is always a recorded point.
+    """
+
+    def __init__(self, t0: float, t1: float, output_interval: float,
+                 periods: Sequence[float], exchange: float | None):
+        self.t0, self.t1 = t0, t1
+        steps = [output_interval, *periods] + ([exchange] if exchange else [])
+        self.steps = steps
+        self.counts = []
+        for step in steps:
+            n = math.floor((t1 - t0) / step + 1e-9)
+            if n > _MAX_POINTS:    # refuse at once rather than run out of memory or time
+                raise ConfigurationError(f"a step of {step:g} from t = {t0:g} to {t1:g} gives "
+                                         f"{n:.3g} communication points (at most {_MAX_POINTS})")
+            self.counts.append(int(n))
+        self.n_slots = len(periods)
+
+    def __iter__(self) -> Iterator[tuple[float, list[int], bool]]:
+        t0, t1, steps, counts = self.t0, self.t1, self.steps, self.counts
+        k = [0] * len(steps)
+        ticks = [t0] * len(steps)
+        slots = range(1, 1 + self.n_slots)
+        while True:
+            t = min(min(ticks), t1)
+            edge = t + 1e-12 * max(1.0, abs(t))
+            final = edge >= t1
+            if final:                          # every tick left is at t1 (rounding)
+                hit = [i for i, tick in enumerate(ticks) if tick < math.inf]
+                t = t1
+            else:
+                hit = [i for i, tick in enumerate(ticks) if tick <= edge]
+            for i in hit:
+                k[i] += 1
+                ticks[i] = t0 + steps[i] * k[i] if k[i] <= counts[i] else math.inf
+            yield t, [i - 1 for i in hit if i in slots], final or 0 in hit
+            if final:
+                return
+
+
+class _Hung(Exception):
+    """A watched controller call did not return in time."""
+
+
+class _Direct:
+    """Call a controller in this thread (no time limit)."""
+
+    timeout = None
+
+    def __call__(self, function, *args):
+        return function(*args)
+
+    def close(self) -> None:
+        pass
+
+
+_direct = _Direct()
+
+
+class _Watchdog:
+    """Call a controller in a helper thread, waiting at most ``timeout`` seconds; a call
+    that does not return in time raises :class:`_Hung` and the thread is abandoned (a
+    daemon: it cannot keep the interpreter alive)."""
+
+    def __init__(self, name: str, timeout: float):
+        self.timeout = timeout
+        self._requests: queue.SimpleQueue = queue.SimpleQueue()
+        self._replies: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._serve, name=f"controller {name}",
+                                        daemon=True)
+        self._thread.start()
+
+    def _serve(self) -> None:
+        while True:
+            request = self._requests.get()
+            if request is None:
+                return
+            function, args = request
+            try:
+                self._replies.put((True, function(*args)))
+            except BaseException as exc:       # handed to the caller's thread
+                self._replies.put((False, exc))
+
+    def __call__(self, function, *args):
+        self._requests.put((function, args))
+        try:
+            ok, value = self._replies.get(timeout=self.timeout)
+        except queue.Empty:
+            raise _Hung() from None
+        if ok:
+            return value
+        raise value
+
+    def close(self) -> None:
+        self._requests.put(None)
+
+
+def _progress_unit(progress) -> tuple[float | None, str]:
+    """(scale, unit) of the progress bar; scale None: no bar."""
+    if progress is True:
+        return 1.0, "time units"
+    if progress is False or progress is None:
+        return None, ""
+    if isinstance(progress, tuple) and len(progress) == 2 and isinstance(progress[1], str):
+        return number("progress scale", progress[0], positive=True,
+                      error=ConfigurationError), progress[1]
+    raise ConfigurationError(f"progress = {describe_value(progress)}: use True, False or "
+                             "(scale, unit)")
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux: MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None

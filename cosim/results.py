@@ -85,8 +85,8 @@ class Result:
     def __init__(self, names: Sequence[str], units: dict[str, str] | None = None,
                  descriptions: dict[str, str] | None = None):
         self.names = list(names)
-        self._rows: list[np.ndarray] = []
-        self._times: list[float] = []
+        self._blocks: list[np.ndarray] = []      # rows [t, values...], filled in order
+        self._filled = 0                          # rows used in the last block
         self._frozen: dict[str, np.ndarray] | None = None
         self.units = dict(units or {})
         self.descriptions = dict(descriptions or {})
@@ -99,15 +99,24 @@ class Result:
     # -- recording (used by the master) ---------------------------------------------------
 
     def record(self, t: float, row: np.ndarray) -> None:
-        self._times.append(t)
-        self._rows.append(np.array(row, dtype=float))
+        # blocks of rows (memory: 8 bytes a value, not a Python object per row)
+        if not self._blocks or self._filled == len(self._blocks[-1]):
+            size = min(max(64, 2 * sum(len(b) for b in self._blocks)), 1 << 16)
+            self._blocks.append(np.empty((size, len(self.names) + 1)))
+            self._filled = 0
+        block = self._blocks[-1]
+        block[self._filled, 0] = t
+        block[self._filled, 1:] = row
+        self._filled += 1
         self._frozen = None
 
     def _arrays(self) -> dict[str, np.ndarray]:
         if self._frozen is None:
-            data = np.array(self._rows).reshape(len(self._rows), len(self.names))
-            self._frozen = {n: data[:, k] for k, n in enumerate(self.names)}
-            self._frozen["time"] = np.array(self._times)
+            parts = self._blocks[:-1] + [self._blocks[-1][:self._filled]] if self._blocks \
+                else [np.zeros((0, len(self.names) + 1))]
+            data = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
+            self._frozen = {n: data[:, k + 1] for k, n in enumerate(self.names)}
+            self._frozen["time"] = data[:, 0]
         return self._frozen
 
     # -- access ---------------------------------------------------------------------------

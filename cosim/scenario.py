@@ -14,7 +14,7 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     [fmu.tether]
     model = "TwoBarTether"           # one of ours, or: path = "other.fmu" (relative to this file)
     kind = "ModelExchange"           # or "CoSimulation"
-    parameters = { inclination = 0.3490658503988659 }
+    parameters = { inclination = "20 deg" }   # numbers in the variable's unit, or with a unit
 
     # [[connection]] tables wire an output of one FMU to an input of another:
     #   [[connection]]
@@ -27,7 +27,7 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     delay = false
     measurements = { phi = "tether.phi1" }
     commands = { eps = "tether.eps1" }
-    options = { values = { eps = 0.2 } }   # keyword arguments of the class
+    options = { values = { eps = 0.2 } }   # keyword arguments of the class ("50 deg": in rad)
 
     [plot]
     variables = ["tether.phi1"]
@@ -39,18 +39,25 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import math
+import os
+import sys
+import time
 import tomllib
 from pathlib import Path
 from typing import Any
 
+from spintether_fmu.checks import describe_value, number
+from spintether_fmu.units import UnitError, parse_quantity
+
 from .master import ConfigurationError, Master, SimulationError
 from .results import Result
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario"]
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "prepare_output"]
 
 _TOP = {"simulation", "fmu", "connection", "controller", "plot"}
 _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communication_step",
-               "outputs"}
+               "outputs", "controller_timeout"}
 _FMU = {"model", "path", "kind", "parameters", "solver", "jacobian", "max_step"}
 _CONNECTION = {"from", "to"}
 _CONTROLLER = {"class", "period", "delay", "measurements", "commands", "options"}
@@ -63,7 +70,7 @@ class ScenarioError(ValueError):
 
 def _check_keys(where: str, table: Any, allowed: set[str], required: set[str] = frozenset()):
     if not isinstance(table, dict):
-        raise ScenarioError(f"{where} must be a table")
+        raise ScenarioError(f"{where} must be a table, not {describe_value(table)}")
     for key in table:
         if key not in allowed:
             hint = difflib.get_close_matches(key, sorted(allowed), n=1)
@@ -76,11 +83,33 @@ def _check_keys(where: str, table: Any, allowed: set[str], required: set[str] = 
 
 
 def _number(where: str, value: Any, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where} = {value!r} must be a number")
-    if positive and not value > 0:
-        raise ScenarioError(f"{where} = {value!r} must be > 0")
-    return float(value)
+    return number(where, value, positive=positive, error=ScenarioError)
+
+
+def _boolean(where: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{where} = {describe_value(value)} must be true or false")
+    return value
+
+
+def _string(where: str, value: Any) -> str:
+    if not isinstance(value, str) or not value:
+        raise ScenarioError(f"{where} = {describe_value(value)} must be a non-empty string")
+    return value
+
+
+def _with_units(where: str, options: dict) -> dict:
+    """Controller options: a string that is a number with a unit ("50 deg") becomes the
+    number in SI units (rad); every other value is passed as it is."""
+    out = {}
+    for key, value in options.items():
+        if isinstance(value, str) and value[:1] in "+-.0123456789":
+            try:
+                value = parse_quantity(value, None, f"{where}.{key}")
+            except UnitError as exc:
+                raise ScenarioError(str(exc)) from None
+        out[key] = value
+    return out
 
 
 def _import(where: str, spec: Any):
@@ -91,102 +120,199 @@ def _import(where: str, spec: Any):
         module = importlib.import_module(module_name)
     except ImportError as exc:
         raise ScenarioError(f"{where}: cannot import module {module_name!r} ({exc})") from None
+    except Exception as exc:       # the module itself fails at import
+        raise ScenarioError(f"{where}: importing {module_name!r} failed: "
+                            f"{type(exc).__name__}: {exc}") from None
     try:
-        return getattr(module, attr)
+        found = getattr(module, attr)
     except AttributeError:
         names = [n for n in dir(module) if not n.startswith("_")]
         hint = difflib.get_close_matches(attr, names, n=1)
         raise ScenarioError(f"{where}: module {module_name!r} has no {attr!r}"
                             + (f" (did you mean {hint[0]!r}?)" if hint else "")) from None
+    if not callable(found):
+        raise ScenarioError(f"{where}: {spec} is a {type(found).__name__}, not a class or "
+                            "function")
+    return found
 
 
 class Scenario:
-    """A checked scenario, ready to run."""
+    """A checked scenario, ready to run: every entry is checked here, before the run.
 
-    def __init__(self, data: dict[str, Any], path: Path | None = None):
+    Parameters
+    ----------
+    data : dict
+        The parsed TOML.
+    path : path, optional
+        The file (named in every error; relative FMU paths are relative to it).
+    progress : bool
+        Say on stderr which controller is being set up (a design can take seconds).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file and the entry.
+    """
+
+    def __init__(self, data: dict[str, Any], path: Path | None = None,
+                 progress: bool = False):
         self.path = path
         self.name = path.stem if path else "scenario"
         where = str(path) if path else "scenario"
+        self.master = Master()
+        try:
+            self._load(data, where, progress)
+        except ConfigurationError as exc:
+            self.master.close()
+            raise ScenarioError(f"{where}: {exc}") from None
+        except BaseException:
+            self.master.close()
+            raise
+
+    def _load(self, data: dict[str, Any], where: str, progress: bool) -> None:
         _check_keys(where, data, _TOP, {"simulation", "fmu"})
         sim = data["simulation"]
-        _check_keys(f"{where}: [simulation]", sim, _SIMULATION, {"stop_time"})
-        self.run_options: dict[str, Any] = {"stop_time": _number("stop_time", sim["stop_time"])}
-        for key in ("start_time",):
+        here = f"{where}: [simulation]"
+        _check_keys(here, sim, _SIMULATION, {"stop_time"})
+        opts: dict[str, Any] = {"stop_time": _number(f"{here} stop_time", sim["stop_time"])}
+        if "start_time" in sim:
+            opts["start_time"] = _number(f"{here} start_time", sim["start_time"])
+        if not opts["stop_time"] > opts.get("start_time", 0.0):
+            raise ScenarioError(f"{here} stop_time = {opts['stop_time']} must be > start_time "
+                                f"= {opts.get('start_time', 0.0)}")
+        for key in ("output_interval", "rtol", "communication_step", "controller_timeout"):
             if key in sim:
-                self.run_options[key] = _number(key, sim[key])
-        for key in ("output_interval", "rtol", "communication_step"):
-            if key in sim:
-                self.run_options[key] = _number(f"[simulation] {key}", sim[key], positive=True)
+                opts[key] = _number(f"{here} {key}", sim[key], positive=True)
+        if not opts.get("rtol", 0.5) < 1:
+            raise ScenarioError(f"{here} rtol = {opts['rtol']} must be < 1")
         if "outputs" in sim:
             if not isinstance(sim["outputs"], list) or not all(isinstance(o, str)
                                                                for o in sim["outputs"]):
-                raise ScenarioError(f"{where}: [simulation] outputs must be a list of strings")
-            self.run_options["outputs"] = sim["outputs"]
-        self.master = Master()
+                raise ScenarioError(f"{here} outputs must be a list of strings")
+            opts["outputs"] = sim["outputs"]
+        self.run_options = opts
         fmus = data["fmu"]
         if not isinstance(fmus, dict) or not fmus:
             raise ScenarioError(f"{where}: add at least one [fmu.<name>] table")
-        try:
-            for name, spec in fmus.items():
-                here = f"{where}: [fmu.{name}]"
-                _check_keys(here, spec, _FMU)
-                if ("model" in spec) == ("path" in spec):
-                    raise ScenarioError(f"{here}: give exactly one of 'model' or 'path'")
-                for key in ("model", "path", "kind", "solver"):
-                    if key in spec and not isinstance(spec[key], str):
-                        raise ScenarioError(f"{here}: {key} = {spec[key]!r} must be a string")
-                source = spec.get("model")
-                if "path" in spec:
-                    source = Path(spec["path"])
-                    if not source.is_absolute() and path is not None:
-                        source = path.parent / source
-                params = spec.get("parameters", {})
-                if not isinstance(params, dict):
-                    raise ScenarioError(f"{here}: parameters must be a table")
-                self.master.add_fmu(name, source, kind=spec.get("kind", "ModelExchange"),
-                                    parameters={k: _number(f"{here} parameters.{k}", v)
-                                                for k, v in params.items()},
-                                    solver=spec.get("solver", "bdf"),
-                                    jacobian=bool(spec.get("jacobian", True)),
-                                    max_step=_number(f"{here} max_step",
-                                                     spec.get("max_step", float("inf"))))
-            connections = data.get("connection", [])
-            if not isinstance(connections, list):
-                raise ScenarioError(f"{where}: 'connection' must be an array of tables "
-                                    "([[connection]] entries)")
-            for k, conn in enumerate(connections):
-                here = f"{where}: [[connection]] #{k + 1}"
-                _check_keys(here, conn, _CONNECTION, _CONNECTION)
+        for name, spec in fmus.items():
+            here = f"{where}: [fmu.{name}]"
+            _check_keys(here, spec, _FMU)
+            if ("model" in spec) == ("path" in spec):
+                raise ScenarioError(f"{here}: give exactly one of 'model' or 'path'")
+            for key in ("model", "path", "kind", "solver"):
+                if key in spec:
+                    _string(f"{here} {key}", spec[key])
+            source = spec.get("model")
+            if "path" in spec:
+                source = Path(spec["path"])
+                if not source.is_absolute() and self.path is not None:
+                    source = self.path.parent / source
+            params = spec.get("parameters", {})
+            if not isinstance(params, dict):
+                raise ScenarioError(f"{here}: parameters must be a table")
+            try:
+                self.master.add_fmu(
+                    name, source, kind=spec.get("kind", "ModelExchange"), parameters=params,
+                    solver=spec.get("solver", "bdf"),
+                    jacobian=_boolean(f"{here} jacobian", spec.get("jacobian", True)),
+                    max_step=number(f"{here} max_step", spec.get("max_step", math.inf),
+                                    positive=True, finite=False, error=ScenarioError))
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{here}: {exc}") from None
+        connections = data.get("connection", [])
+        if not isinstance(connections, list):
+            raise ScenarioError(f"{where}: 'connection' must be an array of tables "
+                                "([[connection]] entries)")
+        for k, conn in enumerate(connections):
+            here = f"{where}: [[connection]] #{k + 1}"
+            _check_keys(here, conn, _CONNECTION, _CONNECTION)
+            try:
                 self.master.connect(conn["from"], conn["to"])
-            controllers = data.get("controller", {})
-            if not isinstance(controllers, dict):
-                raise ScenarioError(f"{where}: 'controller' must be a table of "
-                                    "[controller.<name>] tables")
-            for name, spec in controllers.items():
-                here = f"{where}: [controller.{name}]"
-                _check_keys(here, spec, _CONTROLLER, {"class", "measurements", "commands"})
-                cls = _import(f"{here} class", spec["class"])
-                options = spec.get("options", {})
-                if not isinstance(options, dict):
-                    raise ScenarioError(f"{here}: options must be a table")
-                try:
-                    controller = cls(**options)
-                except TypeError as exc:
-                    raise ScenarioError(f"{here}: {spec['class']}(**options) failed: {exc}") \
-                        from None
-                period = spec.get("period")
-                self.master.add_controller(
-                    controller, spec["measurements"], spec["commands"],
-                    period=None if period is None else _number(f"{here} period", period, True),
-                    delay=bool(spec.get("delay", False)), name=name)
-        except ConfigurationError as exc:
-            raise ScenarioError(f"{where}: {exc}") from None
-        self.plot_options = data.get("plot", {})
-        _check_keys(f"{where}: [plot]", self.plot_options, _PLOT)
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{here}: {exc}") from None
+        controllers = data.get("controller", {})
+        if not isinstance(controllers, dict):
+            raise ScenarioError(f"{where}: 'controller' must be a table of "
+                                "[controller.<name>] tables")
+        for name, spec in controllers.items():
+            self._add_controller(f"{where}: [controller.{name}]", name, spec, progress)
+        for ref in opts.get("outputs", []):
+            try:
+                self.master._ref(ref)
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{where}: [simulation] outputs: {exc}") from None
+        self.plot_options = self._plot(f"{where}: [plot]", data.get("plot", {}))
 
-    def run(self, progress: bool = False, on_failure: str = "raise") -> Result:
+    def _add_controller(self, here: str, name: str, spec: Any, progress: bool) -> None:
+        _check_keys(here, spec, _CONTROLLER, {"class", "measurements", "commands"})
+        cls = _import(f"{here} class", spec["class"])
+        options = spec.get("options", {})
+        if not isinstance(options, dict):
+            raise ScenarioError(f"{here}: options must be a table")
+        options = _with_units(f"{here} options", options)
+        period = spec.get("period")
+        period = None if period is None else _number(f"{here} period", period, True)
+        delay = _boolean(f"{here} delay", spec.get("delay", False))
+        t0 = time.perf_counter()
+        if progress:
+            print(f"setting up controller {name!r} ({spec['class']}) ...", end="",
+                  file=sys.stderr, flush=True)
         try:
-            return self.master.run(progress=progress, on_failure=on_failure, **self.run_options)
+            controller = cls(**options)
+        except Exception as exc:
+            if progress:
+                print(" failed", file=sys.stderr)
+            raise ScenarioError(f"{here}: {spec['class']}(**options) failed: "
+                                f"{type(exc).__name__}: {exc}") from None
+        if progress:
+            print(f" done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
+        try:
+            self.master.add_controller(controller, spec["measurements"], spec["commands"],
+                                       period=period, delay=delay, name=name)
+        except ConfigurationError as exc:
+            raise ScenarioError(f"{here}: {exc}") from None
+
+    def _plot(self, here: str, plot: Any) -> dict[str, Any]:
+        _check_keys(here, plot, _PLOT)
+        out = dict(plot)
+        if "variables" in plot:
+            names = plot["variables"]
+            if not isinstance(names, list) or not names or \
+                    not all(isinstance(n, str) for n in names):
+                raise ScenarioError(f"{here} variables must be a non-empty list of "
+                                    "'fmu.variable' names")
+            recorded = self.run_options.get("outputs")
+            for ref in names:
+                try:
+                    self.master._ref(ref)
+                except ConfigurationError as exc:
+                    raise ScenarioError(f"{here} variables: {exc}") from None
+                if recorded is not None and ref not in recorded and \
+                        not any(o.split(".", 1)[-1] == ref for o in recorded):
+                    raise ScenarioError(f"{here} variables: {ref!r} is not recorded "
+                                        "([simulation] outputs)")
+        if "time_scale" in plot:
+            out["time_scale"] = _number(f"{here} time_scale", plot["time_scale"], True)
+        for key in ("time_label", "title"):
+            if key in plot:
+                if not isinstance(plot[key], str):
+                    raise ScenarioError(f"{here} {key} = {describe_value(plot[key])} must be "
+                                        "a string")
+        return out
+
+    def run(self, progress: bool = False, on_failure: str = "raise",
+            controller_timeout: float | None = None) -> Result:
+        """Run the scenario (see :meth:`Master.run`); ``controller_timeout`` overrides the
+        file's ``[simulation] controller_timeout``. The progress bar counts in the plot's
+        time unit (e.g. orbits) when the file has one."""
+        options = dict(self.run_options)
+        if controller_timeout is not None:
+            options["controller_timeout"] = controller_timeout
+        if progress and "time_scale" in self.plot_options:
+            progress = (self.plot_options["time_scale"],
+                        self.plot_options.get("time_label", "time units"))
+        try:
+            return self.master.run(progress=progress, on_failure=on_failure, **options)
         except ConfigurationError as exc:
             raise ScenarioError(f"{self.path or 'scenario'}: {exc}") from None
 
@@ -194,7 +320,7 @@ class Scenario:
         self.master.close()
 
 
-def load_scenario(path: str | Path) -> Scenario:
+def load_scenario(path: str | Path, progress: bool = False) -> Scenario:
     """Read and check a scenario file (all errors name the file and the entry)."""
     path = Path(path)
     try:
@@ -208,21 +334,50 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    return Scenario(data, path)
+    return Scenario(data, path, progress=progress)
+
+
+def prepare_output(out_dir: str | Path) -> Path:
+    """Make sure results can be written to ``out_dir`` (created if missing), before a run.
+
+    Raises
+    ------
+    ScenarioError
+        ``out_dir`` is a file, or cannot be created or written.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"output folder {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ScenarioError(f"cannot write results to {out}: {exc.strerror or exc}") from None
+    return out
 
 
 def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool = False,
-                 progress: bool = False) -> Result:
+                 progress: bool = False, controller_timeout: float | None = None) -> Result:
     """Run a scenario file; with ``out_dir``, write ``<name>.csv``, ``<name>.npz`` (and
-    ``<name>.png`` with ``plot``). A failed run still writes its partial result, then
-    raises :class:`spintether_fmu.cosim.master.SimulationError`."""
-    scenario = load_scenario(path)
+    ``<name>.png`` with ``plot``).
+
+    The output folder is checked before the run. A failed run still writes its partial
+    result, then raises :class:`spintether_fmu.cosim.master.SimulationError`; so does an
+    interrupted one (Ctrl-C: the ``KeyboardInterrupt`` is re-raised after the write, with
+    the partial result as its ``result``). Every file is written atomically.
+    """
+    if out_dir is not None:
+        prepare_output(out_dir)
+    scenario = load_scenario(path, progress=progress)
     try:
         try:
-            result = scenario.run(progress=progress)
-        except SimulationError as exc:
-            if out_dir is not None:
-                _write(scenario, exc.result, Path(out_dir), plot)
+            result = scenario.run(progress=progress, controller_timeout=controller_timeout)
+        except (SimulationError, KeyboardInterrupt) as exc:
+            partial = getattr(exc, "result", None)
+            if out_dir is not None and partial is not None:
+                _write(scenario, partial, Path(out_dir), plot)
             raise
         if out_dir is not None:
             _write(scenario, result, Path(out_dir), plot)
@@ -235,7 +390,7 @@ def _write(scenario: Scenario, result: Result, out: Path, plot: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / f"{scenario.name}.csv")
     result.save(out / f"{scenario.name}.npz")
-    if plot:
+    if plot and len(result.time):
         opts = scenario.plot_options
         fig = result.plot(opts.get("variables"), path=out / f"{scenario.name}.png",
                           time_scale=float(opts.get("time_scale", 1.0)),

@@ -33,6 +33,8 @@ from multiprocessing.connection import wait
 
 import numpy as np
 
+from spintether_fmu.checks import count, describe_value, number
+
 from .stability import ConvergenceError, Flow, FlowError, label_modes, periodic_orbit
 
 __all__ = ["PeriodicOrbitProblem", "SweepResult", "grid_chains", "sweep"]
@@ -204,6 +206,17 @@ def grid_chains(axes: Mapping[str, Sequence[float]], along: str | None = None
     names = list(axes)
     if along is not None and along not in axes:
         raise ValueError(f"along = {along!r} is not one of the axes {names}")
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"axis name {describe_value(name)} must be a non-empty string")
+        values = axes[name]
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+            raise ValueError(f"axis {name!r} = {describe_value(values)} must be a sequence "
+                             "of numbers")
+        if len(values) == 0:
+            raise ValueError(f"axis {name!r} has no values")
+        for v in values:
+            number(f"axis {name!r} value", v)
     others = [n for n in names if n != along]
     chains = []
     for combo in itertools.product(*(axes[n] for n in others)):
@@ -409,6 +422,32 @@ def _dask_sweep(problem, chains, scheduler, timeout):
 
 # ---- the entry point -------------------------------------------------------------------------
 
+def _checked_chains(chains) -> list[list[dict]]:
+    """Chains as lists of point dicts {name: float}, every name and value checked."""
+    if isinstance(chains, (str, bytes)) or not isinstance(chains, Sequence):
+        raise TypeError(f"chains = {describe_value(chains)} must be a list of chains (lists "
+                        "of point dicts) or a dict of axes")
+    out = []
+    for k, chain in enumerate(chains):
+        if isinstance(chain, (str, bytes, Mapping)) or not isinstance(chain, Sequence):
+            raise TypeError(f"chain #{k} = {describe_value(chain)} must be a list of point "
+                            "dicts")
+        points = []
+        for point in chain:
+            if not isinstance(point, Mapping):
+                raise TypeError(f"chain #{k}: point {describe_value(point)} must be a dict "
+                                "{name: value}")
+            for name, value in point.items():
+                if not isinstance(name, str) or not name:
+                    raise ValueError(f"chain #{k}: name {describe_value(name)} must be a "
+                                     "non-empty string")
+                number(f"chain #{k}: {name}", value)
+            points.append(dict(point))
+        if points:
+            out.append(points)
+    return out
+
+
 def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | Mapping,
           *, along: str | None = None, workers: int | None = None, scheduler=None,
           timeout: float | None = None, start_method: str | None = None) -> SweepResult:
@@ -428,10 +467,25 @@ def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | M
         Run on a Dask cluster instead.
     timeout : float, optional
         Seconds allowed per point (a slower point is recorded as "timeout").
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument (named in the message), before any worker starts.
     """
+    if not callable(problem):
+        raise TypeError(f"problem = {describe_value(problem)} must be a callable "
+                        "problem(point, seed) -> (record, seed)")
+    if workers is not None:
+        workers = count("workers", workers, minimum=0)
+    if timeout is not None:
+        timeout = number("timeout", timeout, positive=True)
+    if start_method is not None and start_method not in mp.get_all_start_methods():
+        raise ValueError(f"start_method = {describe_value(start_method)}: use one of "
+                         f"{mp.get_all_start_methods()}")
     if isinstance(chains, Mapping):
         chains = grid_chains(chains, along)
-    chains = [[dict(p) for p in chain] for chain in chains if len(chain)]
+    chains = _checked_chains(chains)
     t = time.perf_counter()
     if scheduler is not None:
         records, n = _dask_sweep(problem, chains, scheduler, timeout)

@@ -547,8 +547,9 @@ class FMUInstance:
         comp = self._fmu.component
 
         def read() -> np.ndarray:
+            mark = len(self.messages)
             if get_real(comp, vrs, n, buf) > 1:
-                raise FMIError("fmi2GetReal", 3, self.messages[-3:])
+                raise FMIError("fmi2GetReal", 3, self.messages[mark:])
             return view
 
         return read
@@ -564,13 +565,15 @@ class FMUInstance:
         if n == 1:
             def write(values) -> None:
                 buf[0] = values[0]
+                mark = len(self.messages)
                 if set_real(comp, vrs, 1, buf) > 1:
-                    raise FMIError("fmi2SetReal", 3, self.messages[-3:])
+                    raise FMIError("fmi2SetReal", 3, self.messages[mark:])
         else:
             def write(values) -> None:
                 buf[:n] = list(values)
+                mark = len(self.messages)
                 if set_real(comp, vrs, n, buf) > 1:
-                    raise FMIError("fmi2SetReal", 3, self.messages[-3:])
+                    raise FMIError("fmi2SetReal", 3, self.messages[mark:])
 
         return write
 

@@ -1,11 +1,14 @@
 """Unit strings of the declarations (``"m/s2"``, ``"kg.km2"``, ``"1/A"``) and their SI base
-units, for ``modelDescription.xml``'s ``UnitDefinitions``."""
+units, for ``modelDescription.xml``'s ``UnitDefinitions``; quantities written with a unit
+(``"50 deg"``, ``"2 km"``) in scenario files and on the command line."""
 
 from __future__ import annotations
 
+import math
 import re
 
-__all__ = ["UnitError", "parse_unit", "per_time", "BASE_UNITS"]
+__all__ = ["UnitError", "parse_unit", "parse_quantity", "units_like", "per_time",
+           "BASE_UNITS"]
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -73,3 +76,63 @@ def per_time(unit: str, time_unit: str) -> str:
             tokens[k] = time_unit + str(int(match.group(2) or 1) + 1)
             return f"{num}/{'.'.join(tokens)}"
     return f"{num}/{den}.{time_unit}"
+
+
+_QUANTITY = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S.*?)?\s*$")
+
+
+def units_like(unit: str) -> list[str]:
+    """The single-atom unit suffixes that convert to ``unit`` (``"rad"`` -> rad, deg)."""
+    try:
+        _, exps = parse_unit(unit)
+    except UnitError:
+        return [unit]
+    return [atom for atom, (_, e) in _ATOMS.items() if e == exps and atom != "1"]
+
+
+def parse_quantity(text: str, unit: str | None = None, name: str = "value") -> float:
+    """A number written with an optional unit (``"50 deg"``, ``"50deg"``, ``"2 km"``,
+    ``"0.3"``), in ``unit`` (or in SI base units if ``unit`` is None).
+
+    Parameters
+    ----------
+    text : str
+    unit : str, optional
+        The unit wanted, e.g. a variable's declared unit (``"rad"``).
+    name : str
+        How messages name the input.
+
+    Returns
+    -------
+    float
+        Finite.
+
+    Raises
+    ------
+    UnitError
+        Not a finite number, an unknown unit (the message lists the suffixes accepted),
+        or a unit of another dimension.
+    """
+    if not isinstance(text, str):
+        raise UnitError(f"{name} = {text!r} must be a string such as '50 deg'")
+    match = _QUANTITY.match(text)
+    if not match:
+        raise UnitError(f"{name} = {text!r} is not a number (optionally with a unit, "
+                        "e.g. '50 deg')")
+    value = float(match.group(1))
+    if not math.isfinite(value):
+        raise UnitError(f"{name} = {text!r} is too large for a float")
+    suffix = match.group(2)
+    accepted = units_like(unit) if unit else sorted(_ATOMS)
+    hint = (f"for {name} [{unit}] write a plain number" if unit else f"for {name} use") + \
+        (f" or one of the suffixes {', '.join(accepted)}" if accepted else " (no unit)")
+    if suffix is None:
+        return value
+    try:
+        factor, exps = parse_unit(suffix)
+    except UnitError:
+        raise UnitError(f"{name} = {text!r}: unknown unit {suffix!r}; {hint}") from None
+    target_factor, target_exps = parse_unit(unit) if unit else (1.0, exps)
+    if exps != target_exps:
+        raise UnitError(f"{name} = {text!r}: {suffix!r} does not convert to {unit!r}; {hint}")
+    return value * factor / target_factor
