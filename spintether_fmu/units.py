@@ -117,8 +117,8 @@ def parse_quantity(text: str, unit: str | None = None, name: str = "value") -> f
         raise UnitError(f"{name} = {text!r} must be a string such as '50 deg'")
     match = _QUANTITY.match(text)
     if not match:
-        raise UnitError(f"{name} = {text!r} is not a number (optionally with a unit, "
-                        "e.g. '50 deg')")
+        raise UnitError(f"{name} = {text!r} is not a finite number (optionally with a "
+                        "unit, e.g. '50 deg')")
     value = float(match.group(1))
     if not math.isfinite(value):
         raise UnitError(f"{name} = {text!r} is too large for a float")

@@ -113,4 +113,4 @@ def test_cli_list_and_build(tmp_path):
         assert "modelDescription.xml" in zf.namelist()
     bad = subprocess.run([sys.executable, "-m", "spintether_fmu", "build", "Nope"],
                          capture_output=True, text=True)
-    assert bad.returncode == 2 and "unknown models ['Nope']" in bad.stderr
+    assert bad.returncode == 2 and "unknown model 'Nope'" in bad.stderr

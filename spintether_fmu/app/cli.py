@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import difflib
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+
+from .commands import UsageError
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -25,11 +29,11 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from ..registry import fmu_path, models
 
     names = args.models or models()
-    unknown = sorted(set(names) - set(models()))
-    if unknown:
-        print(f"spintether build: unknown models {unknown}; the models are {models()}",
-              file=sys.stderr)
-        return 2
+    for name in names:
+        if name not in models():
+            close = difflib.get_close_matches(name, models(), n=1)
+            raise UsageError(f"unknown model {name!r}" + (f" (did you mean {close[0]!r}?)"
+                             if close else f"; the models are {', '.join(models())}"))
     for name in names:
         print(fmu_path(name, out_dir=args.out, rebuild=args.force))
     return 0
@@ -44,17 +48,25 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from ..cosim.master import SimulationError
-    from ..cosim.scenario import ScenarioError, run_scenario
+    from ..cosim.scenario import ScenarioError, prepare_output, run_scenario
 
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
     try:
-        result = run_scenario(args.scenario, out_dir=out, plot=args.plot, progress=True)
+        prepare_output(out)           # before the run: a finished run is never lost
+        result = run_scenario(args.scenario, out_dir=out, plot=args.plot, progress=True,
+                              controller_timeout=args.controller_timeout or None)
     except ScenarioError as exc:
         print(f"spintether run: {exc}", file=sys.stderr)
         return 2
     except SimulationError as exc:
         print(f"spintether run: {exc}\npartial result written to {out}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as exc:
+        partial = getattr(exc, "result", None)
+        where = f"; partial result (t <= {partial.failure['time']:.6g}) written to {out}" \
+            if partial is not None and partial.failure else ""
+        print(f"spintether run: interrupted{where}", file=sys.stderr)
+        return 130
     meta = result.metadata
     print(f"{args.scenario}: {result.status}, t = {meta['start_time']:g}..{meta['stop_time']:g}"
           f" in {meta['wall_seconds']:.2f} s; results in {out}")
@@ -78,28 +90,64 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="spintether", description="Space-tether FMUs: build, simulate, analyse.")
-    sub = parser.add_subparsers(dest="command", required=True)
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown after each option's help (unless the help says it or there is none);
+    examples (epilogs) kept as written."""
 
-    p = sub.add_parser("list", help="list the models")
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default in (None, False) or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="spintether", formatter_class=_Formatter,
+        description="Space-tether FMUs: build, simulate, analyse.",
+        epilog="examples:\n"
+               "  spintether list -v\n"
+               "  spintether build TwoBarTether\n"
+               "  spintether run scenarios/spin_hold.toml --plot\n"
+               "  spintether stability TwoBarTether --set inclination=45deg "
+               "--sweep eps1=0:0.8:9\n"
+               "  spintether demo\n"
+               "'spintether COMMAND --help' describes each command")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("list", help="list the models", formatter_class=_Formatter,
+                       epilog="example:\n  spintether list -v")
     p.add_argument("-v", "--verbose", action="store_true", help="also list every variable")
     p.set_defaults(func=_cmd_list)
 
-    p = sub.add_parser("build", help="build FMUs (all models unless named)")
+    p = sub.add_parser("build", help="build FMUs (all models unless named)",
+                       formatter_class=_Formatter,
+                       epilog="examples:\n  spintether build\n"
+                              "  spintether build TwoBarTether --out dist/fmus --force")
     p.add_argument("models", nargs="*", help="model identifiers (default: all)")
     p.add_argument("--out", default=None, help="output folder (default: the FMU cache)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.set_defaults(func=_cmd_build)
 
-    p = sub.add_parser("run", help="run a scenario file (TOML)")
+    p = sub.add_parser("run", help="run a scenario file (TOML)", formatter_class=_Formatter,
+                       epilog="examples:\n  spintether run scenarios/spin_hold.toml --plot\n"
+                              "  spintether run my.toml --out results/my "
+                              "--controller-timeout 0\n"
+                              "A failed or interrupted (Ctrl-C) run writes its partial "
+                              "result.")
     p.add_argument("scenario", help="scenario file")
     p.add_argument("--out", default=None, help="output folder (default: out/<scenario name>)")
     p.add_argument("--plot", action="store_true", help="also write a PNG plot")
+    p.add_argument("--controller-timeout", type=_seconds_or_off, default=60.0,
+                   metavar="SECONDS",
+                   help="end the run if a controller call takes longer (0: no limit)")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("bench", help="run the benchmarks (source checkout) and print ratios")
+    p = sub.add_parser("bench", help="run the benchmarks (source checkout) and print ratios",
+                       formatter_class=_Formatter)
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--out", default=None, help="also write the Markdown table here")
     p.add_argument("--only", nargs="*", default=None, help="only these benchmarks")
@@ -107,21 +155,41 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .commands import add_commands   # stability, reproduce
 
-    add_commands(sub)
+    add_commands(sub, formatter=_Formatter)
 
-    p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
+    p = sub.add_parser("demo", help="build every FMU and run the flagship demo",
+                       formatter_class=_Formatter, epilog="example:\n  spintether demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")
     p.set_defaults(func=_cmd_demo)
     return parser
 
 
+def _seconds_or_off(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``spintether`` command: exit status 0 (done), 1 (a run or analysis failed),
+    2 (a usage error, named in one line), 130 (interrupted)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (KeyError, ValueError, RuntimeError, FileNotFoundError) as exc:
+    except UsageError as exc:
         print(f"spintether {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"spintether {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except (KeyError, ValueError, RuntimeError, OSError) as exc:
+        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"spintether {args.command}: {text}", file=sys.stderr)
         return 1
 
 

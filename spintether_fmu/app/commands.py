@@ -16,43 +16,130 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["add_commands", "cmd_stability", "cmd_reproduce", "parse_value"]
+from ..checks import count, number
+from ..units import UnitError, parse_quantity
+
+__all__ = ["add_commands", "cmd_stability", "cmd_reproduce", "parse_value", "UsageError",
+           "PERIODIC_MODELS"]
+
+#: the models whose periodic orbits ``stability`` finds by shooting (and can sweep)
+PERIODIC_MODELS = ("TwoBarTether", "OneBarTether")
 
 
-def parse_value(text: str) -> float:
-    """A number, optionally with the suffix ``deg`` (converted to rad)."""
-    text = text.strip()
-    if text.endswith("deg"):
-        return math.radians(float(text[:-3]))
-    return float(text)
+class UsageError(ValueError):
+    """A command-line argument that cannot be used; the message names the option."""
 
 
-def _assignments(items) -> dict:
+def parse_value(text: str, unit: str | None = None, name: str = "value") -> float:
+    """A number, optionally with a unit suffix (``"45deg"``, ``"45 deg"``), in ``unit``
+    (default: SI base units, so ``deg`` becomes rad).
+
+    Raises
+    ------
+    UsageError
+        Not a finite number, or a unit that does not convert (the accepted ones listed).
+    """
+    try:
+        return parse_quantity(text, unit, name)
+    except UnitError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def settable(model: str) -> dict:
+    """The variables of ``model`` that ``--set``/``--sweep`` may give: parameters and
+    inputs (name -> declaration)."""
+    from ..registry import describe
+
+    return {v.name: v for v in describe(model).variables
+            if v.causality in ("parameter", "input")}
+
+
+def _variable(option: str, name: str, variables: dict, usage: str = "NAME=VALUE"):
+    if not name:
+        raise UsageError(f"{option}: the name is empty; use {usage}")
+    if name not in variables:
+        close = difflib.get_close_matches(name, list(variables), n=3)
+        raise UsageError(f"{option}: no parameter or input named {name!r}"
+                         + (f" (did you mean {' or '.join(map(repr, close))}?)" if close
+                            else f"; the names are {', '.join(variables)}"))
+    return variables[name]
+
+
+def _value(option: str, text: str, var) -> float:
+    try:
+        x = parse_quantity(text, var.unit, var.name)
+    except UnitError as exc:
+        raise UsageError(f"{option}: {exc}") from None
+    low_bad = var.min is not None and (x < var.min or (var.min_exclusive and x == var.min))
+    high_bad = var.max is not None and (x > var.max or (var.max_exclusive and x == var.max))
+    if low_bad or high_bad:
+        raise UsageError(f"{option}: {var.name} = {x:g} {var.unit} is outside its range "
+                         f"{var.range_text()}")
+    return x
+
+
+def _assignments(items, variables: dict) -> dict:
     out = {}
     for item in items or []:
+        option = f"--set {item!r}"
         if "=" not in item:
-            raise ValueError(f"--set {item!r}: use NAME=VALUE")
-        name, value = item.split("=", 1)
-        out[name.strip()] = parse_value(value)
+            raise UsageError(f"{option}: use NAME=VALUE")
+        name, value = (part.strip() for part in item.split("=", 1))
+        var = _variable(option, name, variables)
+        if name in out:
+            raise UsageError(f"{option}: {name} is set twice")
+        out[name] = _value(option, value, var)
     return out
 
 
-def _sweeps(items) -> dict:
+def _sweeps(items, variables: dict) -> dict:
     axes = {}
     for item in items or []:
+        option = f"--sweep {item!r}"
+        if "=" not in item or item.count(":") != 2:
+            raise UsageError(f"{option}: use NAME=START:STOP:COUNT")
+        name, spec = (part.strip() for part in item.split("=", 1))
+        var = _variable(option, name, variables, "NAME=START:STOP:COUNT")
+        if name in axes:
+            raise UsageError(f"{option}: {name} is swept twice")
+        start, stop, n = spec.split(":")
         try:
-            name, spec = item.split("=", 1)
-            start, stop, count = spec.split(":")
-            axes[name.strip()] = np.linspace(parse_value(start), parse_value(stop), int(count))
-        except ValueError:
-            raise ValueError(f"--sweep {item!r}: use NAME=START:STOP:COUNT") from None
+            n = count("COUNT", int(n) if n.strip().lstrip("+-").isdigit() else n.strip())
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc} (a whole number of points)") from None
+        axes[name] = np.linspace(_value(option, start, var), _value(option, stop, var), n)
     return axes
+
+
+def show(name: str, value: float, variables: dict) -> str:
+    """``name = value`` as people read it: angles (declared in rad) in degrees."""
+    var = variables.get(name)
+    if var is not None and var.unit == "rad":
+        return f"{name} = {math.degrees(value):.6g}°"
+    return f"{name} = {value:.6g}"
+
+
+def _check_out_file(out: str | None) -> None:
+    """Refuse an ``--out`` file that cannot be written, before any work."""
+    if out is None:
+        return
+    path = Path(out)
+    if path.is_dir():
+        raise UsageError(f"--out {out}: is a folder; give a file name (e.g. results.json)")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.parent / f".{path.name}.write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
 
 def _print_json(data, out: str | None) -> None:
@@ -67,11 +154,13 @@ def _print_json(data, out: str | None) -> None:
 
     text = json.dumps(data, default=default, indent=1)
     if out:
-        Path(out).write_text(text)
+        from ..cosim.results import atomic_write
+
+        atomic_write(Path(out), lambda handle: handle.write(text.encode()))
         print(f"results written to {out}")
 
 
-def _periodic(args, model: str, values: dict) -> int:
+def _periodic(args, model: str, values: dict, axes: dict, variables: dict) -> int:
     from ..cosim.sweep import PeriodicOrbitProblem, sweep
     from ..cosim.tether_stability import (FD_STEP, ONE_BAR_ORDER, ONE_BAR_STEP, ONE_BAR_SYMMETRY,
                                    TWO_BAR_ORDER, TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI,
@@ -79,7 +168,6 @@ def _periodic(args, model: str, values: dict) -> int:
 
     two = model == "TwoBarTether"
     inputs = ("eps1", "eps2") if two else ("eps",)
-    axes = _sweeps(args.sweep)
     fixed = {k: v for k, v in values.items() if k not in axes}
     params = {k: v for k, v in fixed.items() if k not in inputs}
     point = {k: v for k, v in fixed.items() if k in inputs}
@@ -97,19 +185,22 @@ def _periodic(args, model: str, values: dict) -> int:
         chains = [[point]]
     result = sweep(problem, chains, workers=args.workers, scheduler=args.scheduler,
                    timeout=args.timeout)
-    print(f"{model}: periodic orbit (half-period shooting) and Floquet multipliers; "
+    at = ", ".join(show(k, v, variables) for k, v in fixed.items())
+    print(f"{model}{' at ' + at if at else ''}: periodic orbit (half-period shooting) and "
+          "Floquet multipliers; "
           f"{len(result.points)} points in {result.wall_seconds:.2f} s ({result.backend}, "
           f"{result.workers} workers)")
     for p, r in zip(result.points, result.records):
-        where = ", ".join(f"{k} = {v:.6g}" for k, v in p.items())
+        where = ", ".join(show(k, v, variables) for k, v in p.items() if k in axes)
+        where = f"[{where}] " if where else ""
         if r["status"] != "ok":
-            print(f"  [{where}] {r['status']}: {r.get('error', '')}")
+            print(f"  {where}{r['status']}: {r.get('error', '')}")
             continue
         pairs = []
         for lab in dict.fromkeys(r["labels"]):
             lam = [x for x, l in zip(r["multipliers"], r["labels"]) if l == lab]
             pairs.append(f"{lab} |λ| = {max(abs(x) for x in lam):.8f}")
-        print(f"  [{where}] " + "; ".join(pairs) + f"; det M − 1 = {r['determinant'] - 1:.1e}")
+        print(f"  {where}" + "; ".join(pairs) + f"; det M − 1 = {r['determinant'] - 1:.1e}")
     _print_json([{"point": p, **r} for p, r in zip(result.points, result.records)], args.out)
     return 0 if all(r["status"] == "ok" for r in result.records) else 1
 
@@ -155,10 +246,26 @@ def _formation(args, values: dict) -> int:
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    values = _assignments(args.set)
+    """``spintether stability``: every argument is checked before any work starts."""
+    from ..registry import models
+
     model = args.model
-    if model in ("TwoBarTether", "OneBarTether"):
-        return _periodic(args, model, values)
+    known = models()
+    if model not in known:
+        close = difflib.get_close_matches(model, known, n=1)
+        raise UsageError(f"unknown model {model!r}" + (f" (did you mean {close[0]!r}?)" if close
+                                                       else f"; the models are {', '.join(known)}"))
+    variables = settable(model)
+    values = _assignments(args.set, variables)
+    axes = _sweeps(args.sweep, variables)
+    if axes and model not in PERIODIC_MODELS:
+        raise UsageError(f"--sweep: only {' and '.join(PERIODIC_MODELS)} can be swept")
+    if args.along is not None and args.along not in axes:
+        raise UsageError(f"--along {args.along!r}: not one of the swept names "
+                         f"{list(axes) or '(no --sweep given)'}")
+    _check_out_file(args.out)
+    if model in PERIODIC_MODELS:
+        return _periodic(args, model, values, axes, variables)
     if model == "SpinPlaneAveraged":
         return _spin_plane(args, values)
     if model == "TetheredFormation":
@@ -179,35 +286,78 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(subparsers) -> None:
+def _type(check, what: str):
+    """An argparse type: ``check(name, value)`` on the number, its error as argparse's."""
+    def convert(text: str):
+        try:
+            value = float(text) if what == "float" else int(text)
+            return check(value)
+        except (ValueError, OverflowError) as exc:
+            msg = str(exc).replace("the value = ", "") if "must" in str(exc) else \
+                f"{text!r} is not a valid {what}"
+            raise argparse.ArgumentTypeError(msg) from None
+    convert.__name__ = what
+    return convert
+
+
+def _counting(minimum: int):
+    return _type(lambda n: count("the value", n, minimum=minimum), "int")
+
+
+_positive_seconds = _type(lambda x: number("the value", x, positive=True), "float")
+
+
+def add_commands(subparsers, formatter=argparse.ArgumentDefaultsHelpFormatter) -> None:
     """Add ``stability`` and ``reproduce`` to the ``spintether`` command's subparsers."""
-    p = subparsers.add_parser("stability", help="periodic orbits, Floquet multipliers, "
-                              "fixed points of a model")
-    p.add_argument("model", help="model identifier")
+    p = subparsers.add_parser(
+        "stability", formatter_class=formatter,
+        help="periodic orbits, Floquet multipliers, fixed points of a model",
+        description="Periodic orbits and Floquet multipliers (TwoBarTether, OneBarTether), "
+                    "fixed points of the orbit map (SpinPlaneAveraged), Floquet multipliers "
+                    "of the spinning formation (TetheredFormation), eigenvalues of the "
+                    "linearization (other models). Every argument is checked before any "
+                    "work starts.",
+        epilog="examples:\n"
+               "  spintether stability TwoBarTether --set inclination=45deg "
+               "--sweep eps1=0:0.8:9\n"
+               "  spintether stability OneBarTether --set inclination=30deg --set eps=0.1\n"
+               "  spintether stability SpinPlaneAveraged --set inclination=50deg "
+               "--set eccentricity=0.75 --set spin_rate0=-8\n"
+               "  spintether stability TetheredFormation --set spin_ratio=-3\n"
+               "values take a unit suffix that converts to the variable's unit "
+               "(inclination=45deg); 'spintether list -v' lists the names and units")
+    p.add_argument("model", help="model identifier (spintether list)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="parameter or input (suffix 'deg' for degrees); repeatable")
+                   help="parameter or input, optionally with a unit (45deg); repeatable")
     p.add_argument("--sweep", action="append", metavar="NAME=START:STOP:COUNT",
-                   help="grid axis (two-bar/one-bar); repeatable")
-    p.add_argument("--along", default=None, help="continuation axis (default: the last)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (0: none)")
+                   help="grid axis of COUNT >= 1 points (TwoBarTether, OneBarTether); "
+                        "repeatable")
+    p.add_argument("--along", default=None,
+                   help="continuation axis, one of the --sweep names (default: the last)")
+    p.add_argument("--workers", type=_counting(0), default=None,
+                   help="worker processes (0: in this process; default: the CPUs)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
-    p.add_argument("--timeout", type=float, default=None, help="seconds per point")
+    p.add_argument("--timeout", type=_positive_seconds, default=None,
+                   help="seconds per point (default: no limit)")
     p.add_argument("--scheme", default="central", choices=["central", "forward"],
                    help="finite differences of the monodromy")
-    p.add_argument("--step", type=float, default=None,
-                   help="fixed internal step (cs_fixed_step) of the shooting runs")
-    p.add_argument("--orbits", type=int, default=1, help="SpinPlaneAveraged: map over N orbits")
-    p.add_argument("--starts", type=int, default=60,
+    p.add_argument("--step", type=_positive_seconds, default=None,
+                   help="fixed internal step (cs_fixed_step) of the shooting runs "
+                        "(default: the model's)")
+    p.add_argument("--orbits", type=_counting(1), default=1,
+                   help="SpinPlaneAveraged: map over N orbits")
+    p.add_argument("--starts", type=_counting(1), default=60,
                    help="SpinPlaneAveraged: Newton starting points on the sphere")
-    p.add_argument("--steps", type=int, default=360,
+    p.add_argument("--steps", type=_counting(1), default=360,
                    help="TetheredFormation: exponential steps per spin period")
     p.add_argument("--out", default=None, help="also write the results as JSON")
     p.set_defaults(func=cmd_stability)
 
-    p = subparsers.add_parser("reproduce", help="regenerate the reproduction report "
-                              "(Markdown + PNG) against the papers")
+    p = subparsers.add_parser("reproduce", formatter_class=formatter,
+                              help="regenerate the reproduction report (Markdown + PNG) "
+                                   "against the papers",
+                              epilog="example:\n  spintether reproduce --out out/reproduce")
     p.add_argument("--out", default="out/reproduce", help="output folder")
     p.add_argument("--full", action="store_true", help="the papers' full grids (minutes)")
     p.add_argument("--sections", nargs="*", default=None, help="only these sections")
     p.set_defaults(func=cmd_reproduce)
-
