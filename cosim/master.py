@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from spintether_fmu.checks import count, describe_value, number
-from spintether_fmu.units import UnitError, parse_quantity
+from spintether_fmu.checks import describe_value, number
 from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance, open_fmu
+from spintether_fmu.units import UnitError, parse_quantity
 
 from .controller import Controller, as_controller
 
@@ -66,7 +66,7 @@ def _load(fmu: str | Path | ExtractedFMU) -> ExtractedFMU:
     # the one loader (spintether_fmu.fmi.open_fmu), its errors as configuration errors
     try:
         return open_fmu(fmu)
-    except (FileNotFoundError, FMUArchiveError) as exc:
+    except (OSError, FMUArchiveError) as exc:     # missing file, unusable FMU folder
         raise ConfigurationError(str(exc)) from None
     except Exception as exc:     # FMPy's reader: a missing or invalid modelDescription.xml
         raise ConfigurationError(f"{fmu} is not a readable FMU: {exc}") from None

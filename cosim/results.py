@@ -4,14 +4,14 @@ CSV (the FMPy/fmusim convention) and a self-describing binary format (``.npz``).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from spintether_fmu.files import atomic_write
 
 __all__ = ["Event", "ControllerLog", "Result", "atomic_write"]
 
@@ -43,23 +43,6 @@ class ControllerLog:
         out.update({f"commanded.{k}": np.asarray(v) for k, v in self.commands.items()})
         out["step_seconds"] = np.asarray(self.step_seconds)
         return out
-
-
-def atomic_write(path: Path, write) -> None:
-    """Write through a temporary file in the same folder and rename it into place: a
-    reader (or a crash) sees the old file or the complete new one, never a partial one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class Result:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from .codegen import config_header, documentation_html, model_description_xml
 from .declaration import ModelDeclaration, read_declaration
+from .files import atomic_write, remove_litter, temporary_name_prefix
 
 __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "compiler",
            "COMPILE_FLAGS", "fmi_headers_dir", "common_dir"]
@@ -222,7 +223,11 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
     digest = source_digest(decl, src_root)
     guid = fmu_guid(digest)
     cc = compiler()
-    with tempfile.TemporaryDirectory(prefix=f"build-{decl.name}-") as tmp:
+    # the work folder lives beside the FMU and carries this process's id: a later build
+    # removes what a killed one left (spintether_fmu.files.remove_litter)
+    remove_litter(out_dir, f"{decl.name}.build")
+    with tempfile.TemporaryDirectory(prefix=temporary_name_prefix(f"{decl.name}.build"),
+                                     suffix=".part", dir=out_dir) as tmp:
         root = Path(tmp) / decl.name
         sources = root / "sources"
         binaries = root / "binaries" / "linux64"
@@ -245,17 +250,14 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
         text = readme.read_text(encoding="utf-8") if readme.is_file() else f"# {decl.name}\n"
         (docs / "index.html").write_text(documentation_html(decl, text), encoding="utf-8")
         target = out_dir / f"{decl.name}.fmu"
-        fd, partial = tempfile.mkstemp(prefix=f".{decl.name}.", suffix=".fmu.part", dir=out_dir)
-        os.close(fd)
-        try:
-            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+
+        def write(handle) -> None:
+            with zipfile.ZipFile(handle, "w", zipfile.ZIP_DEFLATED) as zf:
                 for path in sorted(root.rglob("*")):
                     if path.is_file():
                         zf.write(path, path.relative_to(root).as_posix())
-            os.replace(partial, target)
-        except BaseException:
-            Path(partial).unlink(missing_ok=True)
-            raise
+
+        atomic_write(target, write)
     return target
 
 

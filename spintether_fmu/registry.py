@@ -15,7 +15,12 @@ from pathlib import Path
 
 from .declaration import ModelDeclaration, read_declaration
 
-__all__ = ["source_root", "models", "model_folder", "fmu_path", "describe", "fmu_dir"]
+__all__ = ["source_root", "models", "model_folder", "fmu_path", "describe", "fmu_dir",
+           "FMUDirError"]
+
+
+class FMUDirError(OSError):
+    """The folder for built FMUs (``$SPINTETHER_FMU_DIR`` or ``out_dir``) is unusable."""
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -78,6 +83,25 @@ def fmu_dir() -> Path:
     return Path(cache) / "spintether-fmu" / __version__
 
 
+def _folder_name(out: Path, default: bool) -> str:
+    if default and os.environ.get("SPINTETHER_FMU_DIR"):
+        return f"SPINTETHER_FMU_DIR = {str(out)!r}"
+    return f"the FMU folder {str(out)!r}"
+
+
+def _writable_folder(out: Path, from_env: bool) -> bool:
+    """Whether ``out`` is (made) a writable folder; FMUDirError (one line naming
+    SPINTETHER_FMU_DIR when it came from there) if it is a file or cannot be made."""
+    what = _folder_name(out, from_env)
+    if out.exists() and not out.is_dir():
+        raise FMUDirError(f"{what} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FMUDirError(f"{what} cannot be created: {exc.strerror or exc}") from None
+    return os.access(out, os.W_OK | os.X_OK)
+
+
 @contextmanager
 def _lock(path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -112,6 +136,11 @@ def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False
     out = Path(out_dir) if out_dir is not None else fmu_dir()
     target = out / f"{name}.fmu"
     decl = read_declaration(folder)
+    if not _writable_folder(out, out_dir is None and bool(os.environ.get("SPINTETHER_FMU_DIR"))):
+        if not rebuild and not is_stale(target, decl, source_root()):
+            return target          # a read-only shared cache that is up to date
+        raise FMUDirError(f"{_folder_name(out, out_dir is None)} is not writable, and "
+                          f"{target.name} there is missing or out of date")
     with _lock(out / f".{name}.lock"):     # concurrent workers build once
         if rebuild or is_stale(target, decl, source_root()):
             build_fmu(folder, out, source_root())
