@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from ..checks import number, numbers_by_name, optional_number, text
+
 __all__ = ["ConstantCommand", "LinearFeedback", "EnergyCurrentModulation"]
 
 
@@ -20,8 +22,8 @@ class ConstantCommand:
     """
 
     def __init__(self, values: Mapping[str, float], period: float = 1.0):
-        self.values = {k: float(v) for k, v in values.items()}
-        self.period = float(period)
+        self.values = numbers_by_name("values", values)
+        self.period = number("period", period, positive=True)
 
     def reset(self, t0: float) -> None:
         pass
@@ -48,11 +50,10 @@ class LinearFeedback:
 
     def __init__(self, gains: Mapping[str, float], command: str = "u", offset: float = 0.0,
                  limit: float | None = None, period: float = 0.1):
-        if limit is not None and not limit > 0:
-            raise ValueError(f"limit = {limit!r} must be > 0")
-        self.gains = {k: float(v) for k, v in gains.items()}
-        self.command, self.offset, self.limit = command, float(offset), limit
-        self.period = float(period)
+        self.gains = numbers_by_name("gains", gains)
+        self.command, self.offset = text("command", command), number("offset", offset)
+        self.limit = optional_number("limit", limit, positive=True)
+        self.period = number("period", period, positive=True)
 
     def reset(self, t0: float) -> None:
         pass
@@ -100,17 +101,15 @@ class EnergyCurrentModulation:
     def __init__(self, nominal: float, gain: float = 1.0, p_ref: float = 1.0,
                  low: float | None = None, high: float | None = None,
                  command: str = "eps1", period: float = 0.05):
-        if not nominal > 0:
-            raise ValueError(f"nominal = {nominal!r} must be > 0 (a drag current)")
-        if not p_ref > 0:
-            raise ValueError(f"p_ref = {p_ref!r} must be > 0")
-        self.nominal, self.gain, self.p_ref = float(nominal), float(gain), float(p_ref)
-        self.low = 0.0 if low is None else float(low)
-        self.high = 2.0 * self.nominal if high is None else float(high)
+        self.nominal = number("nominal (a drag current)", nominal, positive=True)
+        self.gain, self.p_ref = number("gain", gain), number("p_ref", p_ref, positive=True)
+        self.low = 0.0 if low is None else number("low", low)
+        self.high = 2.0 * self.nominal if high is None else number("high", high)
         if not self.low <= self.nominal <= self.high:
             raise ValueError(f"nominal {nominal} must lie in [low, high] = "
                              f"[{self.low}, {self.high}]")
-        self.command, self.period = command, float(period)
+        self.command = text("command", command)
+        self.period = number("period", period, positive=True)
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:

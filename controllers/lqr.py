@@ -31,11 +31,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 
+from ..checks import count, number, numbers_by_name, optional_number
 from ..cosim.stability import Flow, ModelView, periodic_orbit, state_names
-from ..fmi import open_fmu
+from ..fmi import FMIError, open_fmu
 from .riccati import (PeriodicGain, closed_loop_multipliers, compose, discretize, lqr_gain,
                       periodic_lqr, sampled_model)
 from .spin import SPIN_INPUTS, SpinController, bound_command, project_current
@@ -93,17 +95,20 @@ class SpinAxisLQR(SpinController):
         super().__init__(**options)
         if design not in ("periodic", "frozen"):
             raise ValueError(f"design = {design!r}: use 'periodic' or 'frozen'")
-        if not pointing_scale > 0:
-            raise ValueError(f"pointing_scale = {pointing_scale!r} rad must be > 0")
+        pointing_scale = number("pointing_scale [rad]", pointing_scale, positive=True)
+        spin_rate_scale = number("spin_rate_scale", spin_rate_scale, nonnegative=True)
+        current_scale = optional_number("current_scale [A]", current_scale, positive=True)
+        charge_scale = optional_number("charge_scale [A rad]", charge_scale, positive=True)
+        substeps = count("substeps", substeps, maximum=64)
         self.design = design
-        self.slew_rate_limit = slew_rate_limit
-        q_omega = 0.0 if not spin_rate_scale else 1.0 / spin_rate_scale ** 2
+        self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
+        q_omega = 0.0 if not spin_rate_scale else 1.0 / np.float64(spin_rate_scale) ** 2
         if "current" not in self.inputs:
             q_omega = 0.0        # Ω cannot be steered without a constant current
         # without a constant current Ω is neither steerable nor changed (averaged model):
         # the design then has the normal k only, at the design Ω
         self.n_design = 4 if "current" in self.inputs else 3
-        weights = [1.0 / pointing_scale ** 2] * 3 + [q_omega][: self.n_design - 3]
+        weights = [1.0 / np.float64(pointing_scale) ** 2] * 3 + [q_omega][: self.n_design - 3]
         # the charge deficit q = ∫ (I0 − I_nom) dν: weighting it keeps the orbit-mean current
         # at the program's (a deorbit current is not given up to hold Ω)
         self.charge = charge_scale is not None
@@ -114,11 +119,23 @@ class SpinAxisLQR(SpinController):
                 raise ValueError("charge_scale needs design = 'periodic'")
             if not charge_scale > 0:
                 raise ValueError(f"charge_scale = {charge_scale!r} A rad must be > 0")
-            weights.append(1.0 / charge_scale ** 2)
+            weights.append(1.0 / np.float64(charge_scale) ** 2)
         self.Q = np.diag(weights)
         cs = self.current_limit if current_scale is None else float(current_scale)
-        self.R = np.eye(len(self.inputs)) / cs ** 2
-        self.gain = self._design(substeps)
+        self.R = np.eye(len(self.inputs)) / np.float64(cs) ** 2
+        if not (np.all(np.isfinite(self.Q)) and np.all(np.isfinite(self.R))
+                and np.all(np.diag(self.R) > 0)):
+            raise ValueError(f"the weights are not finite: pointing_scale = {pointing_scale!r}"
+                             f", current_scale = {cs!r} (default: current_limit)")
+        try:
+            self.gain = self._design(substeps)
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError, FMIError) as exc:
+            # e.g. a normal the currents cannot steer, or weights too far apart
+            raise ValueError(f"{type(self).__name__}: no {design} LQR design at the commanded "
+                             f"normal {np.round(self.normal, 6).tolist()} (normal or "
+                             f"theta_ref/beta_ref), spin rate {self.spin_rate_ref:g}, "
+                             f"nominal_current {self.nominal.tolist()}, current_limit "
+                             f"{self.current_limit:g}: {exc}") from None
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:
@@ -248,20 +265,53 @@ class PeriodicOrbitLQR:
                  symmetry: Sequence[float] | None = None,
                  fixed_inputs: Mapping[str, float] | None = None, substeps: int = 4,
                  orbit_step: float | None = None):
+        if not isinstance(model, (str, Path)) or not str(model):
+            raise ValueError(f"model = {model!r} must be a model identifier or an .fmu path")
         self.model = model
-        self.parameters = dict(parameters or {})
+        self.parameters = numbers_by_name("parameters", parameters or {})
+        nominal = numbers_by_name("nominal", nominal, empty=False)
         self.inputs = list(nominal)
-        self.nominal = np.array([float(nominal[k]) for k in self.inputs])
+        self.nominal = np.array([nominal[k] for k in self.inputs])
+        if not isinstance(bounds, Mapping):
+            raise ValueError(f"bounds = {bounds!r} must be a mapping {{input: [low, high]}}")
         missing = set(self.inputs) - set(bounds)
         if missing:
             raise ValueError(f"bounds missing for {sorted(missing)}")
-        self.low = np.array([float(bounds[k][0]) for k in self.inputs])
-        self.high = np.array([float(bounds[k][1]) for k in self.inputs])
+        pairs = {}
+        for k in self.inputs:
+            pair = bounds[k]
+            if isinstance(pair, (str, bytes)) or not isinstance(pair, Sequence) or len(pair) != 2:
+                raise ValueError(f"bounds[{k!r}] = {pair!r} must be [low, high]")
+            pairs[k] = (number(f"bounds[{k!r}] low", pair[0], finite=False),
+                        number(f"bounds[{k!r}] high", pair[1], finite=False))
+        self.low = np.array([pairs[k][0] for k in self.inputs])
+        self.high = np.array([pairs[k][1] for k in self.inputs])
         if np.any(self.low > self.nominal) or np.any(self.high < self.nominal):
             raise ValueError("the nominal inputs must lie within their bounds")
-        self.fixed_inputs = dict(fixed_inputs or {})
-        self.orbit_period = float(orbit_period)
-        self.samples = int(samples)
+        self.fixed_inputs = numbers_by_name("fixed_inputs", fixed_inputs or {})
+        self.orbit_period = number("orbit_period", orbit_period, positive=True)
+        self.samples = count("samples", samples, maximum=100_000)
+        substeps = count("substeps", substeps, maximum=64)
+        orbit_step = optional_number("orbit_step", orbit_step, positive=True)
+        if isinstance(state_scales, Mapping):
+            numbers_by_name("state_scales", state_scales, positive=True)
+        elif state_scales is not None:
+            number("state_scales", state_scales, positive=True)
+        if isinstance(input_scales, Mapping):
+            scales = numbers_by_name("input_scales", input_scales, positive=True)
+            missing = set(self.inputs) - set(scales)
+            if missing:
+                raise ValueError(f"input_scales missing for {sorted(missing)}")
+        elif input_scales is not None:
+            number("input_scales", input_scales, positive=True)
+        if not np.all(np.isfinite(self.low) & np.isfinite(self.high)) and input_scales is None:
+            raise ValueError("unbounded inputs need input_scales (the default is half the "
+                             "bounds' width)")
+        if symmetry is not None:
+            try:
+                symmetry = np.asarray(symmetry, float)
+            except (TypeError, ValueError):
+                raise ValueError(f"symmetry = {symmetry!r} must be a list of numbers") from None
         self.h = self.orbit_period / self.samples
         self.period = self.h               # the sampling period (the protocol's meaning)
         fmu = open_fmu(model)

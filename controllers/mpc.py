@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
+from ..checks import count, optional_number
 from .lqr import SpinAxisLQR
 from .riccati import sampled_model
 from .spin import SPIN_INPUTS, SpinController, bound_command
@@ -116,9 +117,21 @@ class LTVQP:
 
     def __init__(self, n: int, m: int, N: int, Q, R, G, g, slew=None, x_scale=None,
                  u_scale=None, **settings):
-        self.n, self.m, self.N = n, m, N
-        self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
-        self.G, self.g = np.asarray(G, float), np.asarray(g, float)
+        self.n, self.m = count("n", n, maximum=1000), count("m", m, maximum=1000)
+        self.N = count("N", N, maximum=4096)
+        n, m = self.n, self.m
+        try:
+            self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
+            self.G, self.g = np.asarray(G, float), np.asarray(g, float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ValueError(f"Q, R, G and g must be numeric arrays ({exc})") from None
+        for name, arr, shape in (("Q", self.Q, (n, n)), ("R", self.R, (m, m))):
+            if arr.shape != shape or not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name} must be a finite {shape[0]}x{shape[1]} matrix, not "
+                                 f"shape {arr.shape}")
+        if self.G.ndim != 2 or self.G.shape[1] != m or self.g.shape != (self.G.shape[0],):
+            raise ValueError(f"G must be p x {m} and g of length p (shapes {self.G.shape}, "
+                             f"{self.g.shape})")
         self.slew = None if slew is None else np.broadcast_to(np.asarray(slew, float), (m,))
         self.x_scale = np.ones(n) if x_scale is None else np.broadcast_to(
             np.asarray(x_scale, float), (n,)).copy()
@@ -349,10 +362,12 @@ class CurrentMPC(SpinController):
                  current_scale: float | None = None, first_iterations: int = 3,
                  polygon_sides: int = 8, osqp: dict | None = None, **options):
         super().__init__(**options)
-        self.horizon = int(horizon)
-        if self.horizon < 1:
-            raise ValueError(f"horizon = {horizon!r} must be >= 1")
-        self.slew_rate_limit = None if slew_rate_limit is None else float(slew_rate_limit)
+        self.horizon = count("horizon", horizon, maximum=4096)
+        self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
+        first_iterations = count("first_iterations", first_iterations, maximum=100)
+        polygon_sides = count("polygon_sides", polygon_sides, minimum=3, maximum=360)
+        if osqp is not None and not isinstance(osqp, Mapping):
+            raise ValueError(f"osqp = {osqp!r} must be a mapping of OSQP settings")
         self.lqr = SpinAxisLQR(pointing_scale=pointing_scale, spin_rate_scale=spin_rate_scale,
                                current_scale=current_scale, **options)
         nd = self.lqr.n_design          # the LQR leaves Ω out when it cannot steer it

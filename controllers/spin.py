@@ -16,6 +16,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ..checks import count, name_list, number, numbers_by_name
+
 from ..cosim.stability import ModelView
 
 __all__ = ["SPIN_INPUTS", "SPIN_STATES", "spin_plane_normal", "project_current",
@@ -101,45 +103,59 @@ class SpinController(abc.ABC):
         if plant not in ("full", "averaged"):
             raise ValueError(f"plant = {plant!r}: use 'full' (SpinningTether) or 'averaged' "
                              "(SpinPlaneAveraged)")
-        if not current_limit > 0:
-            raise ValueError(f"current_limit = {current_limit!r} A must be > 0")
+        inclination = number("inclination [rad]", inclination, low=0.0, high=math.pi)
+        eccentricity = number("eccentricity", eccentricity, nonnegative=True)
+        if not eccentricity < 1:
+            raise ValueError(f"eccentricity = {eccentricity!r} must be < 1 (a closed orbit)")
+        current_limit = number("current_limit [A]", current_limit, positive=True)
+        spin_rate = number("spin_rate", spin_rate)
         if not spin_rate:
             raise ValueError("spin_rate = 0: the averaged model needs a spinning tether")
+        inputs = name_list("inputs", inputs)
         unknown = set(inputs) - set(SPIN_INPUTS)
-        if unknown or not inputs:
-            raise ValueError(f"inputs {sorted(unknown) or '[]'}: choose from {SPIN_INPUTS}")
-        self.parameters = dict(parameters or {})
+        if unknown:
+            raise ValueError(f"inputs {sorted(unknown)}: choose from {SPIN_INPUTS}")
+        self.parameters = numbers_by_name("parameters", parameters or {})
         if self.parameters.get("dipole_tilt", 0.0):
             raise ValueError("dipole_tilt != 0 makes the field aperiodic in the orbit; the "
                              "periodic design needs the non-tilted dipole")
-        self.parameters.update(inclination=float(inclination),
-                               eccentricity=float(eccentricity))
+        self.parameters.update(inclination=inclination, eccentricity=eccentricity)
         if normal is not None:
-            k = np.asarray(normal, float)
+            try:
+                k = np.asarray(normal, float)
+            except (TypeError, ValueError):
+                raise ValueError(f"normal = {normal!r} must be a nonzero 3-vector") from None
         elif theta_ref is not None and beta_ref is not None:
-            k = spin_plane_normal(theta_ref, beta_ref)
+            k = spin_plane_normal(number("theta_ref [rad]", theta_ref),
+                                  number("beta_ref [rad]", beta_ref))
         else:
             raise ValueError("give the commanded spin-plane normal: normal = [x, y, z] or "
                              "theta_ref and beta_ref [rad]")
-        if k.shape != (3,) or not np.linalg.norm(k) > 0:
-            raise ValueError(f"normal = {normal!r} must be a nonzero 3-vector")
+        if k.shape != (3,) or not np.all(np.isfinite(k)) or not np.linalg.norm(k) > 0:
+            raise ValueError(f"normal = {normal!r} must be a finite nonzero 3-vector")
         self.normal = k / np.linalg.norm(k)
-        self.spin_rate = float(spin_rate)
-        self.spin_rate_ref = float(spin_rate if spin_rate_ref is None else spin_rate_ref)
+        self.spin_rate = spin_rate
+        self.spin_rate_ref = spin_rate if spin_rate_ref is None else \
+            number("spin_rate_ref", spin_rate_ref)
+        if not self.spin_rate_ref:
+            raise ValueError("spin_rate_ref = 0: the reference must be a spinning tether")
         self.inputs = list(inputs)
-        self.current_limit = float(current_limit)
-        self.nominal = np.array([float(nominal_current) if n == "current" else 0.0
+        self.current_limit = current_limit
+        nominal_current = number("nominal_current [A]", nominal_current)
+        self.nominal = np.array([nominal_current if n == "current" else 0.0
                                  for n in self.inputs])
         if "current" not in self.inputs and nominal_current:
-            self._fixed_current = float(nominal_current)      # a program, not controlled
+            self._fixed_current = nominal_current      # a program, not controlled
         else:
             self._fixed_current = 0.0
-        self.updates_per_orbit = int(updates_per_orbit)
+        self.updates_per_orbit = count("updates_per_orbit", updates_per_orbit, minimum=1,
+                                       maximum=4096)
         self.h = TWO_PI / self.updates_per_orbit
-        self.samples_per_spin = int(samples_per_spin)
+        self.samples_per_spin = count("samples_per_spin", samples_per_spin, minimum=1,
+                                      maximum=4096)
         self.plant = plant
         if period is not None:
-            self.period = float(period)
+            self.period = number("period", period, positive=True)
         elif plant == "full":
             self.period = TWO_PI / (abs(self.spin_rate_ref) * self.samples_per_spin)
         else:

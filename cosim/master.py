@@ -469,7 +469,7 @@ class Master:
                                      "'fmu.variable' names")
         names = self._output_names(outputs)
         schedule = _Schedule(start_time, stop_time, output_interval,
-                             [slot.period for slot in self.slots],
+                             {f"period of controller {s.name!r}": s.period for s in self.slots},
                              (communication_step or output_interval) if self.connections
                              else None)
         self._check_memory(schedule, len(names))
@@ -761,17 +761,20 @@ class _Schedule:
     """
 
     def __init__(self, t0: float, t1: float, output_interval: float,
-                 periods: Sequence[float], exchange: float | None):
+                 periods: Mapping[str, float], exchange: float | None):
         self.t0, self.t1 = t0, t1
-        steps = [output_interval, *periods] + ([exchange] if exchange else [])
-        self.steps = steps
+        named = {"output_interval": output_interval, **periods}
+        if exchange:
+            named["communication_step"] = exchange
+        self.steps = list(named.values())
         self.counts = []
-        for step in steps:
-            n = math.floor((t1 - t0) / step + 1e-9)
-            if n > _MAX_POINTS:    # refuse at once rather than run out of memory or time
-                raise ConfigurationError(f"a step of {step:g} from t = {t0:g} to {t1:g} gives "
-                                         f"{n:.3g} communication points (at most {_MAX_POINTS})")
-            self.counts.append(int(n))
+        for what, step in named.items():
+            n = (t1 - t0) / step + 1e-9            # may be inf for a subnormal step
+            if not n <= _MAX_POINTS:   # refuse at once rather than run out of memory or time
+                raise ConfigurationError(f"{what} = {step:g} from start_time = {t0:g} to "
+                                         f"stop_time = {t1:g} gives {n:.3g} communication "
+                                         f"points (at most {_MAX_POINTS})")
+            self.counts.append(math.floor(n))
         self.n_slots = len(periods)
 
     def __iter__(self) -> Iterator[tuple[float, list[int], bool]]:

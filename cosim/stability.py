@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spintether_fmu.checks import (count, describe_value, number, numbers_by_name,
+                                   optional_number, vector)
 from spintether_fmu.fmi import FMIError, FMUInstance, open_fmu
 
 __all__ = [
@@ -120,6 +122,14 @@ class Flow:
                  start: Sequence[str] | None = None, observe: Sequence[str] | None = None,
                  tolerance: float = 1e-10, fixed_step: float | None = None,
                  order: int | None = None, fd_step: float | None = None):
+        tolerance = number("tolerance", tolerance, positive=True)
+        fixed_step = optional_number("fixed_step", fixed_step, positive=True)
+        fd_step = optional_number("fd_step", fd_step, positive=True)
+        order = None if order is None else count("order", order)
+        for what, names in (("start", start), ("observe", observe)):
+            if names is not None and (isinstance(names, (str, bytes)) or not all(
+                    isinstance(v, str) for v in names)):
+                raise ValueError(f"{what} = {describe_value(names)} must be a list of names")
         self.fmu = open_fmu(fmu)
         self.inst: FMUInstance = self.fmu.instantiate("CoSimulation")
         states = state_names(self.fmu)
@@ -164,13 +174,19 @@ class Flow:
             inputs: Mapping[str, float] | None = None, replace: bool = False) -> None:
         """Change parameters or inputs (kept for all later runs; ``replace``: forget the
         values set before)."""
+        values = {**numbers_by_name("parameters", parameters or {}),
+                  **numbers_by_name("inputs", inputs or {})}
         if replace:
             self._values = {}
-        for name, value in {**(parameters or {}), **(inputs or {})}.items():
-            self.fmu.variable(name)
+        for name, value in values.items():
+            try:
+                self.fmu.variable(name)
+            except KeyError:
+                raise ValueError(f"parameters/inputs: {self.fmu.model_description.modelName} "
+                                 f"has no variable {name!r}") from None
             if name in self.start:
                 raise ValueError(f"{name} is a start variable of this flow")
-            self._values[name] = float(value)
+            self._values[name] = value
         settings = self.settings()
         names = [k for k in self._values if k not in settings] + list(settings) + self.start
         self._names = names
@@ -420,9 +436,21 @@ def linearize(fmu, x=None, u: Mapping[str, float] | None = None, t: float = 0.0,
     inputs for ``B``/``D`` (default: those in ``u``); ``outputs`` names outputs for
     ``C``/``D``.
     """
-    view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, u)
+    t = number("t", t)
+    if u is not None:
+        u = numbers_by_name("u", u)
+    if parameters is not None:
+        parameters = numbers_by_name("parameters", parameters)
+    for what, names in (("inputs", inputs), ("outputs", outputs)):
+        if isinstance(names, (str, bytes)) or not isinstance(names, Sequence) or not all(
+                isinstance(v, str) and v for v in names):
+            raise ValueError(f"{what} = {describe_value(names)} must be a list of names")
     try:
-        x = view.inst.states() if x is None else np.asarray(x, float)
+        view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, u)
+    except KeyError as exc:      # an unknown variable in parameters or u
+        raise ValueError(f"parameters/u: {exc.args[0] if exc.args else exc}") from None
+    try:
+        x = view.inst.states() if x is None else vector("x", x, view.n)
         inputs = list(inputs or (u or {}))
         view.set(t, x, u)
         A = view.inst.jacobian(view.derivatives, view.states)
@@ -536,7 +564,7 @@ class PeriodicOrbit:
 def _check_symmetry(P, n):
     if P is None:
         return None
-    P = np.asarray(P, float)
+    P = vector("symmetry", P, shape=np.shape(P)) if np.ndim(P) == 2 else vector("symmetry", P)
     if P.ndim == 1:
         P = np.diag(P)
     if P.shape != (n, n) or not np.allclose(P @ P, np.eye(n), atol=1e-12):
@@ -574,8 +602,17 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
 
     Raises ConvergenceError (or FlowError if a trajectory fails).
     """
+    period = number("period", period, positive=True)
+    t0 = number("t0", t0)
+    tol = number("tol", tol, positive=True)
+    max_iter = count("max_iter", max_iter)
+    if scheme not in ("central", "forward"):
+        raise ValueError(f"scheme = {describe_value(scheme)}: use 'central' or 'forward'")
     flow = _as_flow(fmu, parameters, inputs, **flow_options)
     n = flow.n
+    guess = vector("guess", guess, n)
+    if jacobian is not None:
+        jacobian = vector("jacobian", jacobian, shape=(n, n))
     P = _check_symmetry(symmetry, n)
     t1 = t0 + (period / 2 if P is not None else period)
     scale = flow.scale
@@ -590,10 +627,13 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
                           base=None if base is None else (P @ base if P is not None else base))
         return P @ J if P is not None else J
 
+    failures: list[str] = []
+
     def residual(x):
         try:
             r = G(x) - x
-        except FlowError:
+        except FlowError as exc:
+            failures.append(str(exc))
             return None, math.inf
         return r, float(np.max(np.abs(r) / scale))
 
@@ -602,7 +642,8 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
     fresh = False                      # is B the differenced Jacobian at x (not Broyden)?
     r, res = residual(x)
     if r is None:
-        raise ConvergenceError("periodic_orbit: the trajectory from the guess fails", x, res)
+        raise ConvergenceError(f"periodic_orbit: the trajectory from the guess fails: "
+                               f"{failures[-1]}", x, res)
     it = 0
     while res > tol:
         if it >= max_iter:
@@ -612,7 +653,11 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
         if B is None:
             B = DG(x, base=None if scheme == "central" else r + x) - np.eye(n)
             fresh = True
-        dx = np.linalg.solve(B, -r)
+        try:
+            dx = np.linalg.solve(B, -r)
+        except np.linalg.LinAlgError:
+            raise ConvergenceError("periodic_orbit: the Newton matrix (jacobian - I) is "
+                                   "singular", x, res) from None
         r_new, res_new = residual(x + dx)
         if not res_new < res:
             if not fresh:              # a stale Broyden matrix: differentiate afresh at x

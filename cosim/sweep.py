@@ -204,13 +204,14 @@ def grid_chains(axes: Mapping[str, Sequence[float]], along: str | None = None
     axes, running through ``along`` in the order given (start where the solution is known,
     e.g. at zero current). ``along=None``: every point is its own chain."""
     names = list(axes)
-    if along is not None and along not in axes:
-        raise ValueError(f"along = {along!r} is not one of the axes {names}")
+    if along is not None and (not isinstance(along, str) or along not in axes):
+        raise ValueError(f"along = {describe_value(along)} is not one of the axes {names}")
     for name in names:
         if not isinstance(name, str) or not name:
             raise ValueError(f"axis name {describe_value(name)} must be a non-empty string")
         values = axes[name]
-        if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__") or \
+                np.ndim(values) != 1:
             raise ValueError(f"axis {name!r} = {describe_value(values)} must be a sequence "
                              "of numbers")
         if len(values) == 0:

@@ -12,11 +12,13 @@ from __future__ import annotations
 import math
 import numbers
 import operator
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["number", "count", "describe_value"]
+__all__ = ["number", "optional_number", "count", "numbers_by_name", "name_list", "text",
+           "vector", "describe_value"]
 
 
 def describe_value(value: Any) -> str:
@@ -106,3 +108,59 @@ def count(name: str, value: Any, *, minimum: int = 1, maximum: int | None = None
     if maximum is not None and n > maximum:
         raise error(f"{name} = {n} must be <= {maximum}")
     return int(n)
+
+
+def optional_number(name: str, value: Any, **checks) -> float | None:
+    """``None``, or :func:`number` of ``value``."""
+    return None if value is None else number(name, value, **checks)
+
+
+def numbers_by_name(name: str, value: Any, *, empty: bool = True,
+                    error: type[Exception] = ValueError, **checks) -> dict[str, float]:
+    """A mapping ``{non-empty str: number}`` (each value checked by :func:`number`)."""
+    if not isinstance(value, Mapping):
+        raise error(f"{name} = {describe_value(value)} must be a mapping {{name: number}}")
+    if not empty and not value:
+        raise error(f"{name} is empty")
+    out = {}
+    for key, item in value.items():
+        if not isinstance(key, str) or not key:
+            raise error(f"{name}: key {describe_value(key)} must be a non-empty string")
+        out[key] = number(f"{name}[{key!r}]", item, error=error, **checks)
+    return out
+
+
+def name_list(name: str, value: Any, error: type[Exception] = ValueError) -> list[str]:
+    """A non-empty list of non-empty strings (a bare string is refused, not split)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not value:
+        raise error(f"{name} = {describe_value(value)} must be a non-empty list of names")
+    for item in value:
+        if not isinstance(item, str) or not item:
+            raise error(f"{name}: {describe_value(item)} must be a non-empty string")
+    return list(value)
+
+
+def text(name: str, value: Any, error: type[Exception] = ValueError) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise error(f"{name} = {describe_value(value)} must be a non-empty string")
+    return value
+
+
+def vector(name: str, value: Any, size: int | None = None, *, shape: tuple | None = None,
+           error: type[Exception] = ValueError) -> np.ndarray:
+    """A finite float array (1-d of ``size``, or of ``shape``), a copy."""
+    if isinstance(value, (str, bytes, Mapping)) or value is None:
+        raise error(f"{name} = {describe_value(value)} must be an array of numbers")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} = {describe_value(value)} must be an array of numbers") from None
+    want = shape if shape is not None else ((size,) if size is not None else None)
+    if want is not None and arr.shape != want:
+        raise error(f"{name} has shape {arr.shape}; it must be {want}")
+    if want is None and arr.ndim != 1:
+        raise error(f"{name} must be a 1-d array, not of shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} = {describe_value(value)} must be finite")
+    return arr
