@@ -310,23 +310,36 @@ def test_non_finite_parameters_are_rejected_by_name(case):
     inst.free()
 
 
+def _expected_rejection(par, value: float) -> str:
+    """The message of a rejected value, from the declaration: function, name, the value to
+    17 digits, what it must be, the interval (Variable.range_text) and the unit."""
+    rule = f"an integer multiple of {par.multiple_of:g}" if par.multiple_of else "finite"
+    return (f"fmi2SetReal: {par.name} = {value:.17g} is invalid: it must be {rule} and in "
+            f"{par.range_text()} {par.unit}")
+
+
 def test_out_of_range_parameters_are_rejected_with_range(case):
-    """A parameter just outside its declared range gives fmi2Error naming the variable and
-    the allowed range, both at fmi2SetReal and (if set before) at exitInitializationMode."""
+    """A parameter just outside its declared range (or, where it must be a multiple of a
+    step, between two multiples) gives fmi2Error at fmi2SetReal with exactly the message
+    that names the variable, the value, the rule, the allowed interval and the unit; the
+    instance is then in the Error state."""
     decl = declaration(case)
     inst = _fresh(case)
     checked = 0
     for par in decl.by_kind("parameter"):
-        for bound, sign, excl in ((par.min, -1, par.min_exclusive), (par.max, 1, par.max_exclusive)):
-            if bound is None:
-                continue
-            value = bound if excl else bound + sign * (abs(bound) * 1e-3 + 1e-3)
+        values = [bound if excl else bound + sign * (abs(bound) * 1e-3 + 1e-3)
+                  for bound, sign, excl in ((par.min, -1, par.min_exclusive),
+                                            (par.max, 1, par.max_exclusive))
+                  if bound is not None]
+        if par.multiple_of:
+            values.append(par.start + 0.5 * par.multiple_of)
+        for value in values:
             inst.reset()
             inst.setupExperiment(startTime=0.0)
             with pytest.raises(FMIError) as err:
                 inst.set({par.name: value})
-            message = str(err.value)
-            assert par.name in message and par.range_text() .replace("inf", "") [:2] in message
+            assert [m.text for m in err.value.messages] == [_expected_rejection(par, value)]
+            assert err.value.status == 3
             checked += 1
     inst.free()
     assert checked > 0 or not any(p.min is not None or p.max is not None
@@ -421,3 +434,158 @@ def test_wrong_guid_is_refused_with_a_message(case):
     fmu.model_description.guid = "{00000000-0000-0000-0000-000000000000}"
     with pytest.raises(FMIError, match="GUID does not match"):
         fmu.instantiate("ModelExchange")
+
+
+def test_log_categories_are_declared_once(case):
+    """The log categories of codegen.LOG_CATEGORIES are, in order, the C enumerators and
+    names of the FMU's generated config.h and the categories of modelDescription.xml;
+    fmi2_layer.c writes none by hand. Behaviour: with debug logging off an error is still
+    reported (logStatusError); logCalls messages come only once enabled."""
+    import re
+
+    from spintether_fmu.codegen import LOG_CATEGORIES
+
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        header = zf.read("sources/config.h").decode()
+        layer = zf.read("sources/fmi2_layer.c").decode()
+    enum = re.search(r"enum \{ (LOG_\w+(?:, LOG_\w+)*), N_LOG_CATEGORIES \};", header)
+    assert enum.group(1).split(", ") == [c.c_name for c in LOG_CATEGORIES]
+    names = re.search(r"LOG_CATEGORY\[N_LOG_CATEGORIES\] = \{(.*)\};", header).group(1)
+    assert re.findall(r'"(\w+)"', names) == [c.name for c in LOG_CATEGORIES]
+    always = int(re.search(r"#define LOG_ALWAYS_MASK (0x[0-9a-f]+)u", header).group(1), 16)
+    assert always == sum(1 << k for k, c in enumerate(LOG_CATEGORIES) if c.always)
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        xml = zf.read("modelDescription.xml").decode()
+    assert re.findall(r'<Category name="(\w+)"', xml) == [c.name for c in LOG_CATEGORIES]
+    assert not re.search(r'"log[A-Z]\w*"', layer) and "enum { LOG_" not in layer
+
+    inst = _fresh(case)
+    with pytest.raises(FMIError):
+        inst.do_step(0.0, 0.1)
+    assert inst.messages[-1].category == "logStatusError"
+    inst.reset()
+    inst.initialize()
+    inst.getReal([0])                                  # not logged: debug logging is off
+    assert not any(m.category == "logCalls" for m in inst.messages)
+    inst.setDebugLogging(True, ["logCalls"])
+    inst.getReal([0])
+    assert [m.text for m in inst.messages if m.category == "logCalls"][-1] == "fmi2GetReal"
+    assert not any(m.category == "logEvents" for m in inst.messages)
+    inst.free()
+
+
+def _raw(inst, function, call):
+    """Call an FMI function of the instance's library directly with ``call`` = (argument
+    types, arguments) after the component; returns the status and the last message logged
+    by the call (or None)."""
+    argtypes, args = call
+    f = getattr(inst._fmu.dll, function)
+    f.argtypes, f.restype = [ctypes.c_void_p, *argtypes], ctypes.c_int
+    before = len(inst.messages)
+    status = f(inst.component, *args)
+    new = inst.messages[before:]
+    return status, (new[-1].text if new else None)
+
+
+_ME_ONLY = {  # the four Model Exchange entry points that checked the interface by hand
+    "fmi2EnterEventMode": ([], ()),
+    "fmi2EnterContinuousTimeMode": ([], ()),
+    "fmi2SetTime": ([ctypes.c_double], (0.0,)),
+    "fmi2SetContinuousStates": ([ctypes.c_void_p, ctypes.c_size_t], (None, 0)),
+}
+_DO_STEP = ([ctypes.c_double, ctypes.c_double, ctypes.c_int], (0.0, 0.1, 1))
+
+
+def _me_in(inst, state):
+    inst.reset()
+    if state == "Instantiated":
+        return
+    inst.setupExperiment(startTime=0.0)
+    inst.enterInitializationMode()
+    if state == "InitializationMode":
+        return
+    inst.exitInitializationMode()                          # EventMode
+    if state == "ContinuousTimeMode":
+        inst.event_update()
+        inst.enterContinuousTimeMode()
+    elif state == "Terminated":
+        inst.terminate()
+
+
+def test_entry_points_that_bypassed_the_guard_refuse_wrong_states(case):
+    """fmi2EnterEventMode, fmi2EnterContinuousTimeMode, fmi2SetTime,
+    fmi2SetContinuousStates and fmi2DoStep (once guarded by the states only, the interface
+    checked by hand) return fmi2Error in every state the standard forbids them, with the
+    message "<function>: not allowed in state <state>", naming the interface the function
+    belongs to when called on an instance of the other one."""
+    me_forbidden = {"fmi2EnterEventMode": ["Instantiated", "InitializationMode", "Terminated"],
+                    "fmi2EnterContinuousTimeMode": ["Instantiated", "InitializationMode",
+                                                    "ContinuousTimeMode", "Terminated"],
+                    "fmi2SetTime": ["Instantiated", "InitializationMode", "Terminated"],
+                    "fmi2SetContinuousStates": ["Instantiated", "InitializationMode",
+                                                "Terminated"]}
+    me = _fresh(case, "ModelExchange")
+    for function, states in me_forbidden.items():
+        for state in states:
+            _me_in(me, state)
+            assert _raw(me, function, _ME_ONLY[function]) == (
+                3, f"{function}: not allowed in state {state}"), (function, state)
+    for state in ("Instantiated", "EventMode", "ContinuousTimeMode", "Terminated"):
+        _me_in(me, state)
+        assert _raw(me, "fmi2DoStep", _DO_STEP) == (
+            3, f"fmi2DoStep: not allowed in state {state} (a Co-Simulation function; this "
+               "is a Model Exchange instance)"), state
+    me.free()
+
+    cs = _fresh(case, "CoSimulation")
+    for state in ("Instantiated", "InitializationMode", "StepComplete", "Terminated"):
+        for function, call in _ME_ONLY.items():
+            cs.reset()
+            if state != "Instantiated":
+                cs.setupExperiment(startTime=0.0)
+                cs.enterInitializationMode()
+            if state in ("StepComplete", "Terminated"):
+                cs.exitInitializationMode()
+            if state == "Terminated":
+                cs.terminate()
+            assert _raw(cs, function, call) == (
+                3, f"{function}: not allowed in state {state} (a Model Exchange function; "
+                   "this is a Co-Simulation instance)"), (function, state)
+    for state in ("Instantiated", "InitializationMode", "Terminated", "Error"):
+        cs.reset()
+        if state != "Instantiated":
+            cs.setupExperiment(startTime=0.0)
+            cs.enterInitializationMode()
+        if state == "Terminated":
+            cs.exitInitializationMode()
+            cs.terminate()
+        if state == "Error":
+            _raw(cs, "fmi2SetTime", _ME_ONLY["fmi2SetTime"])
+        assert _raw(cs, "fmi2DoStep", _DO_STEP) == (
+            3, f"fmi2DoStep: not allowed in state {state}"), state
+    cs.free()
+
+
+def test_every_entry_point_passes_the_guard_of_the_table(case):
+    """Each fmi2* function of the shipped fmi2_layer.c that takes an instance starts with
+    the guard of its own row of the state-machine table (one row per such function, no
+    other), and no function checks the interface by hand."""
+    import re
+
+    with zipfile.ZipFile(fmu_file(case)) as zf:
+        layer = zf.read("sources/fmi2_layer.c").decode()
+    table = layer[layer.index("#define FMI2_ENTRY_POINTS(X)"):]
+    table = table[:table.index("\n\n")]
+    rows = re.findall(r"^    X\((\w+),", table, re.M)
+    defined = re.findall(r"^(?:fmi2Status|void) fmi2(\w+)\(fmi2Component c\b", layer, re.M)
+    assert sorted(rows) == sorted(defined) and len(rows) == len(set(rows)) == 41
+    for name in defined:
+        body = layer[layer.index(f" fmi2{name}(fmi2Component c"):]
+        body = body[body.index("{"):body.index("\n}\n")]
+        code = [line.split("/*")[0].strip() for line in body.splitlines()[1:]]
+        first = [line for line in code                               # not: unused arguments
+                 if line and not re.fullmatch(r"(\(void\)\w+; ?)+", line)]
+        expected = (f"(void)enter_call(inst, FN_{name});" if name == "FreeInstance"
+                    else f"GUARD(c, {name});")
+        assert expected in first[:3], (name, first[:3])
+    assert "s.type != fmi2" not in layer and "only for" not in layer

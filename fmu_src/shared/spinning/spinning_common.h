@@ -1,25 +1,14 @@
 /* Orbit, geomagnetic field, inertia and Euler-angle helpers shared by SpinningTether and
- * SpinPlaneAveraged (fmu_src/spin_plane_averaged/spinning_common.h is a link to this file).
- * Everything here is generic over real_t except the MODEL_COMPLEX_STEP-guarded part. */
+ * SpinPlaneAveraged (the shared module fmu_src/shared/spinning/: the build copies it into
+ * the sources of every model that includes "spinning"). Everything here is generic over
+ * real_t except the MODEL_REAL_ONLY part. */
 #ifndef SPINNING_COMMON_H
 #define SPINNING_COMMON_H
 
 #include "model_api.h"
+#include "vec3.h"
 
-#define SPIN_MU_EARTH 3.986004418e14   /* m^3/s^2 (the spec's mu) */
 #define SPIN_PI 3.141592653589793238462643
-
-static inline real_t dot3(const real_t *a, const real_t *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static inline void cross3(const real_t *a, const real_t *b, real_t *c)
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 /* Zenith u = i_O = (cos nu, cos i sin nu, sin i sin nu), orbit normal k_O = (0, -sin i, cos i)
  * (node and perigee on i_I), and a/r = (1 + e cos nu)/(1 - e^2). */
@@ -94,7 +83,7 @@ static inline real_t tau_of_true_anomaly(real_t nu, real_t e)
     return E - e * sin(E) + 2.0 * SPIN_PI * turns;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 /* Accumulated true anomaly at tau (Kepler's equation, Newton's method kept in its bracket). */
 static inline double true_anomaly_at(double tau, double e)
 {
@@ -135,8 +124,8 @@ static inline int system_constants(double mS, double mB, double mt, double L, do
     /* C_I per ampere: int_0^L (s - s_G) I(s) ds with I(s) = 1 + kappa (s/L - 1/2) */
     const double ci = L * L * ((mS - mB) / (2.0 * m) + kappa / 12.0);
     c->inertia_c = ic;
-    c->eps_per_ampere = ci * mu_m / (ic * SPIN_MU_EARTH);
-    c->mean_motion = sqrt(SPIN_MU_EARTH / (a * a * a));
+    c->eps_per_ampere = ci * mu_m / (ic * MU_EARTH);
+    c->mean_motion = sqrt(MU_EARTH / (a * a * a));
     c->torque_scale = c->mean_motion * c->mean_motion * ic;
     c->earth_rotation_ratio = omega_E / c->mean_motion;
     return MODEL_OK;
