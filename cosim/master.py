@@ -768,7 +768,12 @@ class _Schedule:
             named["communication_step"] = exchange
         self.steps = list(named.values())
         self.counts = []
+        resolution = math.ulp(max(abs(t0), abs(t1)))
         for what, step in named.items():
+            if not step > 4 * resolution:          # t + step would not advance time
+                raise ConfigurationError(f"{what} = {step:g} is below the resolution of time "
+                                         f"near t = {max(abs(t0), abs(t1)):.6g} (spacing "
+                                         f"{resolution:g}); shift start_time nearer 0")
             n = (t1 - t0) / step + 1e-9            # may be inf for a subnormal step
             if not n <= _MAX_POINTS:   # refuse at once rather than run out of memory or time
                 raise ConfigurationError(f"{what} = {step:g} from start_time = {t0:g} to "

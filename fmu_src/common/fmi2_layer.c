@@ -6,6 +6,7 @@
 
 #include <complex.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -711,6 +712,65 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ---- FMU state ------------------------------------------------------------------------ */
 
+/* Every FMU state this binary handed out, process-wide (states may pass between its
+ * instances). An fmi2FMUstate argument is looked up here before it is read or written: a
+ * state of another model (another binary), a freed state or any other pointer is refused
+ * without touching it, so no call can write past a foreign allocation or free it twice. */
+static pthread_mutex_t g_states_lock = PTHREAD_MUTEX_INITIALIZER;
+static Snapshot **g_states;
+static size_t g_n_states, g_cap_states;
+
+static int state_known(const void *state)
+{
+    int found = 0;
+    pthread_mutex_lock(&g_states_lock);
+    for (size_t k = 0; k < g_n_states && !found; k++) found = (const void *)g_states[k] == state;
+    pthread_mutex_unlock(&g_states_lock);
+    return found;
+}
+
+/* a new state (zeroed), registered; NULL when out of memory */
+static Snapshot *state_new(void)
+{
+    Snapshot *snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+    if (!snap) return NULL;
+    pthread_mutex_lock(&g_states_lock);
+    if (g_n_states == g_cap_states) {
+        const size_t cap = g_cap_states ? 2 * g_cap_states : 16;
+        Snapshot **grown = (Snapshot **)realloc(g_states, cap * sizeof *grown);
+        if (!grown) {
+            pthread_mutex_unlock(&g_states_lock);
+            free(snap);
+            return NULL;
+        }
+        g_states = grown;
+        g_cap_states = cap;
+    }
+    g_states[g_n_states++] = snap;
+    pthread_mutex_unlock(&g_states_lock);
+    return snap;
+}
+
+/* unregister and free; 0 if the pointer is not a live state of this binary */
+static int state_free(void *state)
+{
+    int found = 0;
+    pthread_mutex_lock(&g_states_lock);
+    for (size_t k = 0; k < g_n_states; k++) {
+        if ((void *)g_states[k] == state) {
+            g_states[k] = g_states[--g_n_states];
+            found = 1;
+            break;
+        }
+    }
+    pthread_mutex_unlock(&g_states_lock);
+    if (found) free(state);
+    return found;
+}
+
+#define NOT_OURS "is not a live FMU state of this model (another model's, freed, or not " \
+                 "an FMU state)"
+
 static int snapshot_valid(const Snapshot *s, char *why, size_t size)
 {
     if (s->magic != SNAPSHOT_MAGIC_OF_MODEL) {
@@ -765,10 +825,10 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     if (!FMUstate) return FAIL(inst, "fmi2GetFMUstate: FMUstate is NULL");
     Snapshot *snap = (Snapshot *)*FMUstate;
     if (!snap) {
-        snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+        snap = state_new();
         if (!snap) return FAIL(inst, "fmi2GetFMUstate: out of memory");
-    } else if (snap->magic != SNAPSHOT_MAGIC_OF_MODEL) {
-        return FAIL(inst, "fmi2GetFMUstate: *FMUstate is not an FMU state of this model");
+    } else if (!state_known(snap) || snap->magic != SNAPSHOT_MAGIC_OF_MODEL) {
+        return FAIL(inst, "fmi2GetFMUstate: *FMUstate " NOT_OURS);
     }
     memcpy(snap, &inst->s, sizeof(Snapshot));
     *FMUstate = snap;
@@ -781,6 +841,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     const Snapshot *snap = (const Snapshot *)FMUstate;
     char why[200];
     if (!snap) return FAIL(inst, "fmi2SetFMUstate: FMUstate is NULL");
+    if (!state_known(snap)) return FAIL(inst, "fmi2SetFMUstate: FMUstate " NOT_OURS);
     if (!snapshot_valid(snap, why, sizeof why))
         return FAIL(inst, "fmi2SetFMUstate: %s", why);
     if (snap->type != inst->s.type)
@@ -795,7 +856,8 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     GUARD(c, FreeFMUstate);
     if (!FMUstate) return FAIL(inst, "fmi2FreeFMUstate: FMUstate is NULL");
-    free(*FMUstate);
+    if (*FMUstate && !state_free(*FMUstate))
+        return FAIL(inst, "fmi2FreeFMUstate: *FMUstate " NOT_OURS);
     *FMUstate = NULL;
     return fmi2OK;
 }
@@ -828,6 +890,8 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 {
     GUARD(c, SerializedFMUstateSize);
     if (!FMUstate || !size) return FAIL(inst, "fmi2SerializedFMUstateSize: NULL argument");
+    if (!state_known(FMUstate))
+        return FAIL(inst, "fmi2SerializedFMUstateSize: FMUstate " NOT_OURS);
     *size = sizeof(SerialHeader) + sizeof(Snapshot);
     return fmi2OK;
 }
@@ -837,6 +901,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 {
     GUARD(c, SerializeFMUstate);
     if (!FMUstate || !serializedState) return FAIL(inst, "fmi2SerializeFMUstate: NULL argument");
+    if (!state_known(FMUstate)) return FAIL(inst, "fmi2SerializeFMUstate: FMUstate " NOT_OURS);
     if (size < sizeof(SerialHeader) + sizeof(Snapshot))
         return FAIL(inst, "fmi2SerializeFMUstate: buffer of %zu bytes is too small (%zu needed)",
                     size, sizeof(SerialHeader) + sizeof(Snapshot));
@@ -885,8 +950,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         return FAIL(inst, "fmi2DeSerializeFMUstate: %s", why);
     Snapshot *snap = (Snapshot *)*FMUstate;
     if (!snap) {
-        snap = (Snapshot *)malloc(sizeof(Snapshot));
+        snap = state_new();
         if (!snap) return FAIL(inst, "fmi2DeSerializeFMUstate: out of memory");
+    } else if (!state_known(snap)) {   /* never written into: it may be smaller than ours */
+        return FAIL(inst, "fmi2DeSerializeFMUstate: *FMUstate " NOT_OURS);
     }
     memcpy(snap, &tmp, sizeof tmp);
     *FMUstate = snap;
@@ -1101,6 +1168,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return FAIL(inst, "fmi2DoStep: communicationStepSize = %g must be finite and > 0",
                     communicationStepSize);
     const double t1 = t0 + communicationStepSize;
+    if (!(t1 > t0))   /* a step below the resolution of time at t0 would not advance it */
+        return FAIL(inst, "fmi2DoStep: communicationStepSize = %g is below the resolution of "
+                    "time at t = %.17g (spacing %g): the step would not advance time",
+                    communicationStepSize, t0, nextafter(t0, INFINITY) - t0);
     if (inst->stop_time_defined && t1 > inst->stop_time * (1 + 1e-12) + 1e-12)
         return FAIL(inst, "fmi2DoStep: step to t = %.17g passes stopTime = %.17g", t1,
                     inst->stop_time);

@@ -64,8 +64,9 @@ static int check_state(const real_t *v, ModelDiag *diag)
 {
     const real_t k[3] = {v[VR_k_x], v[VR_k_y], v[VR_k_z]};
     const double n2 = RE(dot3(k, k));
+    /* outside the domain (a trial step too long): discarded, the step is retried shorter */
     if (!(n2 > 0.25 && n2 < 4.0))
-        return model_fail(diag, MODEL_ERROR, "|k| = %g: the spin-plane normal k_x, k_y, k_z "
+        return model_fail(diag, MODEL_DISCARD, "|k| = %g: the spin-plane normal k_x, k_y, k_z "
                           "must be a unit vector", sqrt(n2));
     /* the averaged equations divide by Omega: they need a spinning tether (|Omega| >> 1) */
     if (!(RE(abs_s(v[VR_spin_rate])) > 1e-6))

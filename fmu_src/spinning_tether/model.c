@@ -54,9 +54,10 @@ static int check_state(const real_t *v, ModelDiag *diag)
 {
     const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
     const double n2 = RE(dot3(iB, iB));
-    /* |iB| = 1 is a first integral; a state far from it was set from outside */
+    /* |iB| = 1 is a first integral: a point far from it is an integrator trial step too
+       long (or a state set from outside), outside the domain: discarded, never an error */
     if (!(n2 > 0.25 && n2 < 4.0))
-        return model_fail(diag, MODEL_ERROR, "|iB| = %g: the tether direction iB_x, iB_y, "
+        return model_fail(diag, MODEL_DISCARD, "|iB| = %g: the tether direction iB_x, iB_y, "
                           "iB_z must be a unit vector", sqrt(n2));
     return MODEL_OK;
 }

@@ -574,11 +574,9 @@ static void free_slot(Slot *s)
             begin(F_FreeFMUstate);
             const int misuse = wrong_state(s, F_FreeFMUstate);
             const fmi2Status st = finish(s, api.FreeFMUstate(s->c, &s->held[k].state), misuse);
-            if (st > fmi2Warning) {
-                /* the instance refused (e.g. Fatal): free it ourselves, as the layer
-                 * allocates states with malloc */
-                free(s->held[k].state);
-            }
+            /* a refused free (e.g. after Fatal) leaves the state to the layer, which keeps
+             * every live state it handed out (never freed behind its back) */
+            (void)st;
             s->held[k].state = NULL;
         }
         free(s->blob[k].data);
@@ -597,6 +595,7 @@ static void act_setup(Slot *s)
     fmi2Boolean tol_defined = chance(50), stop_defined = chance(40);
     double tol = chance(80) ? pow(10.0, -12.0 + 10.0 * unif()) : hostile_double();
     double start = chance(70) ? 0.0 : (chance(70) ? g_step * 100 * normal() : hostile_double());
+    if (chance(3)) start = 1e16 * (0.5 + unif());   /* huge: a step may not move time at all */
     double stop = start + g_step * pow(10.0, 4.0 * unif());
     if (chance(15)) stop = chance(50) ? hostile_double() : start - 1.0;
     int misuse = misuse_state || !isfinite(start) ||
@@ -979,10 +978,13 @@ static void act_do_step(Slot *s)
         case 2: h = NAN; break;
         case 3: h = INFINITY; break;
         case 4: h = -0.0; break;
-        default: h = 1e-300; break;          /* valid: a step that does not move time */
+        default: h = 1e-300; break;          /* a step below the resolution of time */
         }
         if (!(isfinite(h) && h > 0)) misuse = 1;
     }
+    /* a step that would not advance the FMU's time (t + h == t: huge t, tiny h) is refused,
+     * never answered fmi2OK without advancing */
+    if (known && isfinite(h) && h > 0 && !(s->time + h > s->time)) misuse = 1;
     if (known && s->stop_defined && isfinite(h) && s->time + h > s->stop_time * (1 + 1e-9) + 1e-9)
         misuse = 1;
     if (!known && !misuse) return;     /* would be a step from an unknown time */
@@ -1001,8 +1003,13 @@ static void act_do_step(Slot *s)
         violation("(the step above: t = %.17g, h = %.17g, mirror time %.17g, stop %d %.17g)", t,
                   h, s->time, s->stop_defined, s->stop_time);
     if (st == fmi2OK) {
+        const double before = s->time;
         s->mirror = M_STEPC;
         s->time = s->time + h;
+        s->time_known = 0;                   /* ask the FMU: it must have moved on */
+        if (query_time(s) && !(s->time > before))
+            violation("fmi2DoStep returned OK at t = %.17g without advancing time (h = %g)",
+                      before, h);
     } else if (st == fmi2Discard) {
         s->mirror = M_STEPF;
         s->time_known = 0;
@@ -1263,7 +1270,10 @@ static void act_deserialize(Slot *s)
         memcpy(copy + HEADER_CHECKSUM, &sum, sizeof sum);
     }
     const int null_data = chance(3);
-    fmi2FMUstate state = NULL;
+    /* into a new state, or into one this slot holds (reused in place) */
+    Held *h = &s->held[rnd(N_HELD)];
+    const int reuse = h->state && chance(40);
+    fmi2FMUstate state = reuse ? h->state : NULL;
     begin(F_DeSerializeFMUstate);
     const fmi2Status st = finish(s, api.DeSerializeFMUstate(s->c, null_data ? NULL : copy, size, &state),
                                  wrong_state(s, F_DeSerializeFMUstate) || damaged || null_data);
@@ -1276,11 +1286,10 @@ static void act_deserialize(Slot *s)
         violation("fmi2DeSerializeFMUstate returned OK and no state");
         return;
     }
-    Held *h = &s->held[rnd(N_HELD)];
-    if (h->state) {
+    if (reuse && state != h->state) violation("fmi2DeSerializeFMUstate moved an existing state");
+    if (h->state && !reuse) {
         begin(F_FreeFMUstate);
         finish(s, api.FreeFMUstate(s->c, &h->state), wrong_state(s, F_FreeFMUstate));
-        if (h->state) free(h->state);
     }
     h->state = state;
     h->mirror = forged ? M_UNKNOWN : b->mirror;
@@ -1308,6 +1317,8 @@ static Api other;
 static const char *other_guid;
 static fmi2Component other_c;
 static fmi2FMUstate other_state;
+static fmi2Byte *other_blob;             /* other_state serialized by the other FMU */
+static size_t other_blob_size;
 
 static void act_foreign_state(Slot *s)
 {
@@ -1317,12 +1328,33 @@ static void act_foreign_state(Slot *s)
     (void)st;
     size_t size = 0;
     begin(F_SerializedFMUstateSize);
-    if (finish(s, api.SerializedFMUstateSize(s->c, other_state, &size), 0) == fmi2OK && size > 0 &&
-        size < (1u << 24)) {
-        fmi2Byte *data = malloc(size);
-        begin(F_SerializeFMUstate);
-        finish(s, api.SerializeFMUstate(s->c, other_state, data, size), 1);
-        free(data);
+    finish(s, api.SerializedFMUstateSize(s->c, other_state, &size), 1);
+    fmi2Byte buffer[64];
+    begin(F_SerializeFMUstate);
+    finish(s, api.SerializeFMUstate(s->c, other_state, buffer, sizeof buffer), 1);
+    if (other_blob && chance(50)) {
+        /* the other model's serialized bytes: refused (another model), into a new state or
+         * into the other model's live state (which must not be written: it is smaller) */
+        fmi2FMUstate into = chance(50) ? NULL : other_state;
+        begin(F_DeSerializeFMUstate);
+        finish(s, api.DeSerializeFMUstate(s->c, other_blob, other_blob_size, &into), 1);
+        if (into && into != other_state) violation("a foreign blob was deserialized");
+    }
+    if (chance(30)) {
+        /* a valid blob of this model into a state of the other model: refused untouched */
+        Slot *from = random_live_slot();
+        Blob *b = from ? &from->blob[pick_held(from, 1)] : NULL;
+        if (b && b->data) {
+            fmi2FMUstate into = other_state;
+            begin(F_DeSerializeFMUstate);
+            finish(s, api.DeSerializeFMUstate(s->c, b->data, b->size, &into), 1);
+            if (into != other_state) violation("fmi2DeSerializeFMUstate replaced a foreign state");
+        }
+    }
+    if (chance(20)) {
+        fmi2FMUstate gone = other_state;      /* freeing a foreign state: refused */
+        begin(F_FreeFMUstate);
+        finish(s, api.FreeFMUstate(s->c, &gone), 1);
     }
     if (chance(50)) {
         Held *h = &s->held[rnd(N_HELD)];
@@ -1344,6 +1376,14 @@ static void setup_other(const char *lib, const char *guid)
     if (!other_c || other.GetFMUstate(other_c, &other_state) != fmi2OK) {
         fprintf(stderr, "cannot take a state of the other FMU\n");
         exit(2);
+    }
+    if (other.SerializedFMUstateSize(other_c, other_state, &other_blob_size) == fmi2OK &&
+        other_blob_size > 0 && other_blob_size < (1u << 24)) {
+        other_blob = malloc(other_blob_size);
+        if (other.SerializeFMUstate(other_c, other_state, other_blob, other_blob_size) != fmi2OK) {
+            free(other_blob);
+            other_blob = NULL;
+        }
     }
 }
 
@@ -1459,6 +1499,8 @@ static int fuzz(long n_calls)
     for (int k = 0; k < N_SLOTS; k++) free_slot(&slots[k]);
     if (other_c) {
         other.FreeFMUstate(other_c, &other_state);
+        free(other_blob);
+        other_blob = NULL;
         other.FreeInstance(other_c);
     }
     summary();
