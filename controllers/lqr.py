@@ -36,8 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import count, number, numbers_by_name, optional_number
-from ..cosim.stability import Flow, ModelView, periodic_orbit, state_names
-from ..fmi import FMIError, open_fmu
+from ..cosim.stability import (ConvergenceError, Flow, FlowError, ModelView, periodic_orbit,
+                               state_names)
+from ..fmi import FMIError, FMUArchiveError, open_fmu
 from .riccati import (PeriodicGain, closed_loop_multipliers, compose, discretize, lqr_gain,
                       periodic_lqr, sampled_model)
 from .spin import SPIN_INPUTS, SpinController, bound_command, project_current
@@ -314,15 +315,24 @@ class PeriodicOrbitLQR:
                 raise ValueError(f"symmetry = {symmetry!r} must be a list of numbers") from None
         self.h = self.orbit_period / self.samples
         self.period = self.h               # the sampling period (the protocol's meaning)
-        fmu = open_fmu(model)
+        try:
+            fmu = open_fmu(model)
+        except (OSError, FMUArchiveError) as exc:
+            raise ValueError(f"model = {model!r}: {exc}") from None
         self.states = state_names(fmu)
         n, m = len(self.states), len(self.inputs)
         u_all = {**self.fixed_inputs, **dict(zip(self.inputs, self.nominal))}
         step = orbit_step or self.h / substeps
         flow = Flow(fmu, self.parameters, u_all, fixed_step=step)
         try:
-            self.orbit = periodic_orbit(flow, self.orbit_period, np.zeros(n),
-                                        symmetry=symmetry)
+            try:
+                self.orbit = periodic_orbit(flow, self.orbit_period, np.zeros(n),
+                                            symmetry=symmetry)
+            except (ConvergenceError, FlowError) as exc:
+                raise ValueError(f"PeriodicOrbitLQR: no design, the periodic orbit was not "
+                                 f"found (orbit_period = {self.orbit_period:g}, orbit_step = "
+                                 f"{step:g}, nominal = {dict(zip(self.inputs, self.nominal))})"
+                                 f": {exc}") from None
             # the grid points and every substep midpoint, over one period
             times = np.arange(2 * self.samples * substeps + 1) * (self.h / (2 * substeps))
             path = flow.trajectory(self.orbit.x0, times)

@@ -772,8 +772,9 @@ class _Schedule:
         for what, step in named.items():
             if not step > 4 * resolution:          # t + step would not advance time
                 raise ConfigurationError(f"{what} = {step:g} is below the resolution of time "
-                                         f"near t = {max(abs(t0), abs(t1)):.6g} (spacing "
-                                         f"{resolution:g}); shift start_time nearer 0")
+                                         f"between start_time = {t0:.6g} and stop_time = "
+                                         f"{t1:.6g} (spacing {resolution:g}); shift the times "
+                                         "nearer 0 or take longer steps")
             n = (t1 - t0) / step + 1e-9            # may be inf for a subnormal step
             if not n <= _MAX_POINTS:   # refuse at once rather than run out of memory or time
                 raise ConfigurationError(f"{what} = {step:g} from start_time = {t0:g} to "
@@ -783,23 +784,32 @@ class _Schedule:
         self.n_slots = len(periods)
 
     def __iter__(self) -> Iterator[tuple[float, list[int], bool]]:
+        # the inner loop of every run: plain locals, no temporaries beyond the result
         t0, t1, steps, counts = self.t0, self.t1, self.steps, self.counts
+        sources = range(len(steps))
+        n_slots = self.n_slots
         k = [0] * len(steps)
         ticks = [t0] * len(steps)
-        slots = range(1, 1 + self.n_slots)
+        inf = math.inf
         while True:
-            t = min(min(ticks), t1)
-            edge = t + 1e-12 * max(1.0, abs(t))
-            final = edge >= t1
-            if final:                          # every tick left is at t1 (rounding)
-                hit = [i for i, tick in enumerate(ticks) if tick < math.inf]
+            t = min(ticks)
+            if t > t1:
                 t = t1
-            else:
-                hit = [i for i, tick in enumerate(ticks) if tick <= edge]
-            for i in hit:
-                k[i] += 1
-                ticks[i] = t0 + steps[i] * k[i] if k[i] <= counts[i] else math.inf
-            yield t, [i - 1 for i in hit if i in slots], final or 0 in hit
+            edge = t + 1e-12 * (t if t > 1.0 else -t if t < -1.0 else 1.0)
+            final = edge >= t1
+            if final:              # every tick left is at t1 (rounding)
+                t, edge = t1, math.nextafter(inf, 0.0)
+            due = []
+            record = final
+            for i in sources:
+                if ticks[i] <= edge:
+                    k[i] += 1
+                    ticks[i] = t0 + steps[i] * k[i] if k[i] <= counts[i] else inf
+                    if i == 0:
+                        record = True
+                    elif i <= n_slots:
+                        due.append(i - 1)
+            yield t, due, record
             if final:
                 return
 

@@ -5,6 +5,8 @@ UndefinedBehaviorSanitizer, on every registered model and the test models.
     .venv/bin/python scripts/fuzz_long.py                    # 10^6 calls per FMU, 3 seeds
     .venv/bin/python scripts/fuzz_long.py --calls 200000 --seeds 10 --models TwoBarTether
     .venv/bin/python scripts/fuzz_long.py --out out/fuzz     # + what the FMUs answered
+    .venv/bin/python scripts/fuzz_long.py --api 2000         # the public Python and CLI
+                                                             # entries, 2000 examples each
 
 Prints one line per FMU and seed (calls, definite misuse, statuses, violations, sanitizer
 reports, seconds) and exits non-zero on any report. With --out, writes <model>.tsv: every
@@ -34,7 +36,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=None, help="first seed (default: random)")
     parser.add_argument("--models", nargs="*", default=None, help="default: every FMU")
     parser.add_argument("--out", type=Path, default=None, help="folder for message tables")
+    parser.add_argument("--api", type=int, default=None, metavar="EXAMPLES",
+                        help="instead: fuzz every public Python and command-line entry "
+                             "(tests/test_fuzz_public_api.py) with EXAMPLES examples each")
     args = parser.parse_args(argv)
+    if args.api is not None:
+        return _fuzz_api(args.api)
     cases = args.models or ALL_FMUS
     first = args.seed if args.seed is not None else random.randrange(1, 2**31)
     foreign = "test:harmonic"
@@ -68,6 +75,20 @@ def main(argv: list[str] | None = None) -> int:
     print("no sanitizer report, no crash, no violation" if not failures
           else f"{failures} run(s) failed", flush=True)
     return 1 if failures else 0
+
+
+def _fuzz_api(examples: int) -> int:
+    """The hypothesis fuzz of the public entries with ``examples`` examples per test."""
+    import os
+    import subprocess
+
+    env = {**os.environ, "SPINTETHER_FUZZ_EXAMPLES": str(examples)}
+    t0 = time.perf_counter()
+    rc = subprocess.call([sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "-m", "",
+                          str(ROOT / "tests" / "test_fuzz_public_api.py")], env=env, cwd=ROOT)
+    print(f"public-entry fuzz: {examples} examples per test, {time.perf_counter() - t0:.0f} s, "
+          f"exit {rc}", flush=True)
+    return rc
 
 
 if __name__ == "__main__":

@@ -330,7 +330,8 @@ def _dump(data) -> str:
         if isinstance(v, int):
             return str(v)
         if isinstance(v, str):
-            return json.dumps(v, ensure_ascii=False)   # JSON escapes are TOML escapes
+            # JSON's escapes are TOML's (DEL is a control character to TOML only)
+            return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
         if isinstance(v, list):
             return "[" + ", ".join(value(x) for x in v) + "]"
         if isinstance(v, dict):
