@@ -81,6 +81,7 @@ def _cli(args: list[str], timeout: float = 120) -> subprocess.CompletedProcess:
 
 # ---- 2: every wait bounded ------------------------------------------------------------------
 
+@pytest.mark.long
 @pytest.mark.parametrize("controller, what", [(hostile.Hangs(at=3), "step"),
                                               (hostile.HangsInReset(), "reset")])
 def test_a_hung_controller_ends_the_run_naming_it_and_keeps_the_partial_result(controller,
@@ -182,6 +183,7 @@ def test_an_unusable_out_is_refused_before_the_run(tmp_path, make_out, capsys):
 
 # ---- 5: memory before the first sample ------------------------------------------------------------
 
+@pytest.mark.long
 def test_a_huge_communication_grid_is_scheduled_lazily():
     """Class 5: a controller period giving 2e7 communication points (the review's case)
     starts sampling at once and allocates O(recorded outputs): the controller fails at its
@@ -460,6 +462,7 @@ def test_an_unusable_fmu_folder_is_one_line_naming_the_variable(tmp_path, monkey
         registry.fmu_path("OneBarTether")
 
 
+@pytest.mark.long
 def test_written_files_get_the_umask_mode_and_killed_writers_litter_is_removed(tmp_path):
     """Class 10: built FMUs and result files are 0644 under umask 022 (were 0600); the
     temporary files and build folders of a killed writer (its pid gone) are removed by
@@ -485,3 +488,23 @@ def test_written_files_get_the_umask_mode_and_killed_writers_litter_is_removed(t
         assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
     assert not any(p.exists() for p in litter)
     assert not list(tmp_path.glob(f".*.{os.getpid()}.*.part"))
+
+
+# ---- 11: archives -------------------------------------------------------------------------------
+
+@pytest.mark.long
+@pytest.mark.parametrize("args", [["run", "MISSING"], ["stability", "TwoBarTether", "--out",
+                                                        "MISSING/../x.json", "--workers", "0",
+                                                        "--set", "nosuch=1"]])
+def test_a_missing_fmu_or_file_gives_one_line_and_no_spurious_traceback(tmp_path, args):
+    """Class 11: a scenario naming a missing .fmu: one line naming it, no 'Exception
+    ignored in __del__' traceback at exit (extraction caps and the selective extraction
+    are tested in tests/test_fmu_lifetime.py)."""
+    scenario = tmp_path / "missing.toml"
+    scenario.write_text('[simulation]\nstop_time = 1.0\n[fmu.osc]\npath = "nowhere.fmu"\n')
+    argv = [str(scenario) if a == "MISSING" else a.replace("MISSING", str(tmp_path))
+            for a in args]
+    proc = _cli(argv)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

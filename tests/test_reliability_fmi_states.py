@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ctypes
 
-import numpy as np
 import pytest
 
 from spintether_fmu.cosim.master import ConfigurationError, Master
