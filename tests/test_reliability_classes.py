@@ -406,11 +406,12 @@ class _InjectsStale:
         return {}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
 def test_a_failure_reason_holds_only_messages_of_the_failing_call(kind):
     """Class 9: doStep (CS) and the CVode callbacks (ME) report what the FMU said during
     the failing call, not earlier messages."""
-    with _harmonic_master(kind, x_limit=2.0, omega=1.0) as m:
+    with _harmonic_master(kind, x_limit=1.2, omega=1.0) as m:
         m.add_controller(_InjectsStale(m), ["osc.x"], [], name="stale")
         m.add_controller(lambda t, y: {"u": 50.0}, ["osc.x"], ["osc.u"], period=0.1)
         with pytest.raises(SimulationError) as err:
