@@ -108,7 +108,8 @@ def test_a_state_deserializes_into_an_existing_state_of_its_model():
         b.free()
 
 
-@pytest.mark.parametrize("parameters", [{"spin_rate0": 1e4}, {"eccentricity": 0.9999}])
+@pytest.mark.parametrize("parameters", [{"spin_rate0": 1e4}, pytest.param(
+    {"eccentricity": 0.9999}, marks=pytest.mark.long)])
 def test_spinning_tether_cs_accepts_physical_inputs_its_me_runs(parameters):
     """Class 4: SpinningTether CS failed its first step with fmi2Error '|iB| must be a
     unit vector' (an integrator trial point checked as an error); the check now discards
