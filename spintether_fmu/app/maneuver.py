@@ -9,12 +9,16 @@ closed-loop maneuvers of ``scenarios/maneuver_*.toml`` against their predictions
 
 from __future__ import annotations
 
+import argparse
+
 import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from ..checks import number
 
 __all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "closed_loop_cells",
            "format_closed_loop",
@@ -181,31 +185,46 @@ def _cmd_closed_loop(args) -> int:
     return 0
 
 
-def add_command(subparsers) -> None:
+def add_command(subparsers, formatter=argparse.ArgumentDefaultsHelpFormatter) -> None:
     """Add ``maneuver`` (``optimal``, ``table``, ``closed-loop``) to the ``spintether``
-    command's subparsers."""
-    p = subparsers.add_parser("maneuver", help="orbital maneuvering with a spinning EDT: "
-                              "optimal spin plane, performance table, closed loop")
+    command's subparsers; every number is checked when the arguments are parsed."""
+    from .commands import _type
+
+    angle = _type(lambda x: number("the value", x, low=0.0, high=180.0), "float")
+    positive = _type(lambda x: number("the value", x, positive=True), "float")
+    p = subparsers.add_parser(
+        "maneuver", formatter_class=formatter,
+        help="orbital maneuvering with a spinning EDT: optimal spin plane, performance "
+             "table, closed loop",
+        epilog="examples:\n  spintether maneuver optimal --inclination 60 --element a "
+               "--plot map.png\n  spintether maneuver table --inclinations 0 30 60 90\n"
+               "  spintether maneuver closed-loop --orbits 5")
     sub = p.add_subparsers(dest="maneuver", required=True)
-    q = sub.add_parser("optimal", help="the optimal spin plane of one orbit and element")
-    q.add_argument("--inclination", type=float, default=60.0, help="deg (default 60)")
-    q.add_argument("--element", default="a", choices=["a", "i", "raan"])
+    q = sub.add_parser("optimal", formatter_class=formatter,
+                       help="the optimal spin plane of one orbit and element")
+    q.add_argument("--inclination", type=angle, default=60.0, help="orbit inclination, deg")
+    q.add_argument("--element", default="a", choices=["a", "i", "raan"],
+                   help="the element to change")
     q.add_argument("--plot", default=None, help="write the map R_q(k) here (PNG)")
     q.set_defaults(func=_cmd_optimal)
-    t = sub.add_parser("table", help="hanging vs orbit plane vs optimal, over inclinations")
-    t.add_argument("--inclinations", type=float, nargs="*",
+    t = sub.add_parser("table", formatter_class=formatter,
+                       help="hanging vs orbit plane vs optimal, over inclinations")
+    t.add_argument("--inclinations", type=angle, nargs="+",
                    default=[float(x) for x in range(0, 91, 10)], help="deg")
-    t.add_argument("--elements", nargs="*", default=["a", "i"], choices=["a", "i", "raan"])
+    t.add_argument("--elements", nargs="+", default=["a", "i"], choices=["a", "i", "raan"],
+                   help="the elements to tabulate")
     t.add_argument("--plot", default=None, help="write the figure here (PNG)")
     t.set_defaults(func=_cmd_table)
     for s in (q, t):
-        s.add_argument("--altitude", type=float, default=700.0, help="km (default 700)")
-        s.add_argument("--length", type=float, default=5.0, help="tether length, km")
-        s.add_argument("--current", type=float, default=1.0, help="peak current I1, A")
-    c = sub.add_parser("closed-loop", help="run the maneuver scenarios, compare with the "
-                       "predictions")
-    c.add_argument("--orbits", type=float, default=None, help="orbits (default: the files')")
-    c.add_argument("--scenarios", nargs="*", default=None,
+        s.add_argument("--altitude", type=positive, default=700.0,
+                       help="circular orbit altitude, km")
+        s.add_argument("--length", type=positive, default=5.0, help="tether length, km")
+        s.add_argument("--current", type=positive, default=1.0, help="peak current I1, A")
+    c = sub.add_parser("closed-loop", formatter_class=formatter,
+                       help="run the maneuver scenarios, compare with the predictions")
+    c.add_argument("--orbits", type=positive, default=None,
+                   help="orbits (default: each scenario file's own)")
+    c.add_argument("--scenarios", nargs="+", default=None,
                    help=f"scenario names or paths (default: {', '.join(MANEUVER_SCENARIOS)})")
     c.set_defaults(func=_cmd_closed_loop)
 
