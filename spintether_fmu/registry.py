@@ -15,7 +15,12 @@ from pathlib import Path
 
 from .declaration import ModelDeclaration, read_declaration
 
-__all__ = ["source_root", "models", "model_folder", "fmu_path", "describe", "fmu_dir"]
+__all__ = ["source_root", "models", "model_folder", "fmu_path", "describe", "fmu_dir",
+           "FMUDirError"]
+
+
+class FMUDirError(OSError):
+    """The folder for built FMUs (``$SPINTETHER_FMU_DIR`` or ``out_dir``) is unusable."""
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -31,7 +36,11 @@ def source_root() -> Path:
     raise FileNotFoundError("the FMU sources (fmu_src/) are not installed with spintether_fmu")
 
 
-_CACHE: dict[Path, tuple[int, ModelDeclaration]] = {}
+_CACHE: dict[Path, tuple[tuple[int, ...], ModelDeclaration]] = {}
+
+
+def _stamps(files) -> tuple[int, ...]:
+    return tuple(f.stat().st_mtime_ns if f.exists() else -1 for f in files)
 
 
 def _declarations() -> dict[str, ModelDeclaration]:
@@ -39,10 +48,11 @@ def _declarations() -> dict[str, ModelDeclaration]:
     for folder in sorted(source_root().iterdir()):
         toml = folder / "variables.toml"
         if toml.is_file() and (folder / "model.c").is_file():
-            stamp = toml.stat().st_mtime_ns
             cached = _CACHE.get(toml)
-            if cached is None or cached[0] != stamp:     # re-read only what changed
-                cached = _CACHE[toml] = (stamp, read_declaration(folder))
+            # re-read only what changed: the declaration, an included fragment, constants
+            if cached is None or cached[0] != _stamps(cached[1].files):
+                decl = read_declaration(folder)
+                cached = _CACHE[toml] = (_stamps(decl.files), decl)
             found[cached[1].name] = cached[1]
     return found
 
@@ -76,6 +86,25 @@ def fmu_dir() -> Path:
     from . import __version__
 
     return Path(cache) / "spintether-fmu" / __version__
+
+
+def _folder_name(out: Path, default: bool) -> str:
+    if default and os.environ.get("SPINTETHER_FMU_DIR"):
+        return f"SPINTETHER_FMU_DIR = {str(out)!r}"
+    return f"the FMU folder {str(out)!r}"
+
+
+def _writable_folder(out: Path, from_env: bool) -> bool:
+    """Whether ``out`` is (made) a writable folder; FMUDirError (one line naming
+    SPINTETHER_FMU_DIR when it came from there) if it is a file or cannot be made."""
+    what = _folder_name(out, from_env)
+    if out.exists() and not out.is_dir():
+        raise FMUDirError(f"{what} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FMUDirError(f"{what} cannot be created: {exc.strerror or exc}") from None
+    return os.access(out, os.W_OK | os.X_OK)
 
 
 @contextmanager
@@ -112,6 +141,11 @@ def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False
     out = Path(out_dir) if out_dir is not None else fmu_dir()
     target = out / f"{name}.fmu"
     decl = read_declaration(folder)
+    if not _writable_folder(out, out_dir is None and bool(os.environ.get("SPINTETHER_FMU_DIR"))):
+        if not rebuild and not is_stale(target, decl, source_root()):
+            return target          # a read-only shared cache that is up to date
+        raise FMUDirError(f"{_folder_name(out, out_dir is None)} is not writable, and "
+                          f"{target.name} there is missing or out of date")
     with _lock(out / f".{name}.lock"):     # concurrent workers build once
         if rebuild or is_stale(target, decl, source_root()):
             build_fmu(folder, out, source_root())

@@ -164,12 +164,22 @@ static void spin_plane_averaged_equations(real_t *v, real_t nu, real_t S_alpha,
 """
 
 
+def read_variables(symbols, indent="    "):
+    """``const real_t name = v[VR_name];`` for FMU variables used as symbols."""
+    return "".join(f"{indent}const real_t {sym} = v[VR_{sym}];\n" for sym in symbols)
+
+
+def trig_prologue(pairs, indent="    "):
+    return "".join(f"{indent}const real_t {S} = sin({angle}), {C} = cos({angle});\n"
+                   for S, C, angle in pairs)
+
+
 def c_source():
     defs, derivatives, torque_gg, torque_ed = equations()
     variables = [sym for sym, _ in STATES] + [inc, ecc, tilt, eps_per_ampere, current,
                                              current_c, current_s]
-    out = [C_HEADER, st.read_variables(variables),
-           st.trig_prologue([(S_i, C_i, inc), (S_nu, C_nu, nu), (S_tilt, C_tilt, tilt)])]
+    out = [C_HEADER, read_variables(variables),
+           trig_prologue([(S_i, C_i, inc), (S_nu, C_nu, nu), (S_tilt, C_tilt, tilt)])]
     assignments = [(f"v[VR_der_{var}]", d) for (_, var), d in zip(STATES, derivatives)]
     assignments += [(f"torque_gg[{j}]", e) for j, e in enumerate(torque_gg)]
     assignments += [(f"torque_ed[{j}]", e) for j, e in enumerate(torque_ed)]

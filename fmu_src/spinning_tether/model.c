@@ -3,14 +3,14 @@
  * States: iB (tether direction), h = H/(I_c omega_O) (angular momentum), nu (true anomaly),
  * kref (reference normal that only picks the sign of Omega). FMU time is tau = omega_O t.
  *     d iB/dtau = h x iB,   dh/dtau = M_g + M_e,   dnu/dtau = (1 + e cos nu)^2/(1 - e^2)^1.5
- * The equations are written once, in derive.py, and generated into
- * spinning_tether_generated.h (and their Taylor coefficients into spinning_tether_taylor.h).
  * Torques use n = iB/|iB|: the direction n then evolves exactly as dn/dtau = h x n whatever
  * the numerical drift of |iB|, and M . n = 0 keeps h . n = 0 in the exact flow. Terms along
- * iB pull the numerical drift back to |iB| = 1, h . n = 0 (README.md, "Constraints"). */
+ * iB pull the numerical drift back to |iB| = 1, h . n = 0; kref picks the sign of Omega
+ * (README.md, "Constraints", "Sign of Omega"): the attitude code shared with
+ * SpinningTetherOrbit, spinning_attitude.h. */
 #include "model_api.h"
 #include "spinning_common.h"
-#include "spinning_tether_generated.h"
+#include "spinning_attitude.h"
 
 typedef struct Torques {
     real_t n[3];      /* iB/|iB| */
@@ -21,56 +21,57 @@ typedef struct Torques {
     real_t Mg[3], Me[3];
 } Torques;
 
-/* sin, cos of the dipole's right ascension (unused by the non-tilted dipole: no trig) */
-static void dipole_phase(double tau, const real_t *v, real_t *S_alpha, real_t *C_alpha)
-{
-    const real_t tilt = v[VR_dipole_tilt];
-    if (RE(tilt) == 0.0 && IM(tilt) == 0.0) {
-        *S_alpha = 0.0;
-        *C_alpha = 1.0;
-        return;
-    }
-    const real_t alpha = tau * v[VR_earth_rotation_ratio] + v[VR_dipole_ra0];
-    *S_alpha = sin(alpha);
-    *C_alpha = cos(alpha);
-}
-
-/* The derivatives (into v) and the torques, from the generated equations. */
-static void equations(double tau, real_t *v, real_t Mg[3], real_t Me[3])
-{
-    real_t S_alpha, C_alpha;
-    dipole_phase(tau, v, &S_alpha, &C_alpha);
-    spinning_tether_equations(v, S_alpha, C_alpha, Mg, Me);
-}
-
-/* The geometry the outputs use, and the torques. */
-static void torques(double tau, real_t *v, Torques *t)
+static void torques(double tau, const real_t *v, Torques *t)
 {
     const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
-    const real_t inv = 1.0 / sqrt(dot3(iB, iB));
-    for (int k = 0; k < 3; k++) t->n[k] = iB[k] * inv;
+    attitude_direction(iB, t->n);
+
     orbit_frame(v[VR_nu], v[VR_inclination], v[VR_eccentricity], t->u, t->kO, &t->ar);
-    t->K = 3.0 * t->ar * t->ar * t->ar;
-    equations(tau, v, t->Mg, t->Me);
+    const real_t ar3 = t->ar * t->ar * t->ar;
+    t->K = 3.0 * ar3;
+
+    /* gravity gradient: K (n.u)(n x u) */
+    real_t nxu[3];
+    cross3(t->n, t->u, nxu);
+    const real_t nu_ = dot3(t->n, t->u);
+    for (int k = 0; k < 3; k++) t->Mg[k] = t->K * nu_ * nxu[k];
+
+    /* electrodynamic: epsilon (a/r)^3 ((n.b) n - b), b = u_m - 3 (u_m.u) u */
+    real_t um[3], b[3];
+    dipole_axis(tau * v[VR_earth_rotation_ratio] + v[VR_dipole_ra0], v[VR_dipole_tilt], um);
+    dipole_field(um, t->u, b);
+    const real_t eps = v[VR_eps_per_ampere] * v[VR_current];
+    const real_t nb = dot3(t->n, b);
+    for (int k = 0; k < 3; k++) t->Me[k] = eps * ar3 * (nb * t->n[k] - b[k]);
 }
 
 static int check_state(const real_t *v, ModelDiag *diag)
 {
     const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
-    const double n2 = RE(dot3(iB, iB));
-    /* |iB| = 1 is a first integral; a state far from it was set from outside */
-    if (!(n2 > 0.25 && n2 < 4.0))
-        return model_fail(diag, MODEL_ERROR, "|iB| = %g: the tether direction iB_x, iB_y, "
-                          "iB_z must be a unit vector", sqrt(n2));
-    return MODEL_OK;
+    return attitude_check(iB, diag);
 }
 
 int MODEL_FN(derivatives)(double time, real_t *v, ModelDiag *diag)
 {
     const int status = check_state(v, diag);
     if (status != MODEL_OK) return status;
-    real_t Mg[3], Me[3];
-    equations(time, v, Mg, Me);
+    Torques t;
+    torques(time, v, &t);
+
+    const real_t iB[3] = {v[VR_iB_x], v[VR_iB_y], v[VR_iB_z]};
+    const real_t h[3] = {v[VR_h_x], v[VR_h_y], v[VR_h_z]};
+    const real_t q[3] = {v[VR_kref_x], v[VR_kref_y], v[VR_kref_z]};
+    real_t M[3], diB[3], dh[3], dq[3];
+    for (int k = 0; k < 3; k++) M[k] = t.Mg[k] + t.Me[k];
+    attitude_rates(iB, h, q, t.n, M, diB, dh, dq);
+    for (int k = 0; k < 3; k++) {
+        v[VR_der_iB_x + k] = diB[k];
+        v[VR_der_h_x + k] = dh[k];
+        v[VR_der_kref_x + k] = dq[k];
+    }
+    /* dnu/dtau = (1 + e cos nu)^2/(1 - e^2)^1.5 = (a/r)^2 sqrt(1 - e^2) */
+    const real_t e = v[VR_eccentricity];
+    v[VR_der_nu] = t.ar * t.ar * sqrt(1.0 - e * e);
     return MODEL_OK;
 }
 
@@ -83,27 +84,10 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     const real_t h[3] = {v[VR_h_x], v[VR_h_y], v[VR_h_z]};
     const real_t q[3] = {v[VR_kref_x], v[VR_kref_y], v[VR_kref_z]};
 
-    /* spin-plane normal: kB = s h_perp/|h_perp|, s from kref; at h_perp = 0 (no spin) the
-     * normal is undefined: use kref projected on the plane normal to iB */
+    /* spin-plane normal kB and signed Omega (kref picks the sign; at h_perp = 0, kref) */
     const real_t ha = dot3(h, t.n);
-    real_t hp[3], kB[3], Omega;
-    for (int k = 0; k < 3; k++) hp[k] = h[k] - ha * t.n[k];
-    const real_t hp2 = dot3(hp, hp);
-    if (RE(hp2) > 1e-24) {
-        const double s = RE(dot3(q, hp)) >= 0.0 ? 1.0 : -1.0;
-        const real_t hpn = sqrt(hp2);
-        for (int k = 0; k < 3; k++) kB[k] = s * hp[k] / hpn;
-        Omega = s * hpn;
-    } else {
-        real_t qp[3];
-        const real_t qa = dot3(q, t.n);
-        for (int k = 0; k < 3; k++) qp[k] = q[k] - qa * t.n[k];
-        if (!(RE(dot3(qp, qp)) > 1e-24))   /* kref along the tether: any normal will do */
-            perpendicular_unit(t.n, qp);
-        const real_t qpn = sqrt(dot3(qp, qp));
-        for (int k = 0; k < 3; k++) kB[k] = qp[k] / qpn;
-        Omega = dot3(hp, kB);
-    }
+    real_t kB[3], Omega;
+    spin_axis(h, t.n, q, kB, &Omega);
 
     real_t theta, beta, e1[3], e2[3];
     euler_of_normal(kB, &theta, &beta, e1, e2);
@@ -136,36 +120,16 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
     return MODEL_OK;
 }
 
-#ifndef MODEL_COMPLEX_STEP
+#if MODEL_REAL_ONLY
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
-    SystemConstants c = {0.0, 0.0, 0.0, 0.0, 0.0};
-    const int status = system_constants(v[VR_mass_S], v[VR_mass_B], v[VR_mass_tether],
-                                        v[VR_length], v[VR_semi_major_axis],
-                                        v[VR_dipole_moment], v[VR_current_gradient],
-                                        v[VR_earth_rotation_rate], &c, diag);
+    const int status = set_system_constants(v, v[VR_semi_major_axis], diag);
     if (status != MODEL_OK) return status;
-    v[VR_eps_per_ampere] = c.eps_per_ampere;
-    v[VR_inertia_c] = c.inertia_c;
-    v[VR_mean_motion] = c.mean_motion;
-    v[VR_torque_scale] = c.torque_scale;
-    v[VR_earth_rotation_ratio] = c.earth_rotation_ratio;
 
-    /* attitude from the 3-1-3 angles: iB = R e_x, kB = R e_z, R = Rz(theta) Rx(beta) Rz(phi) */
-    const double th = v[VR_theta0], be = v[VR_beta0], ph = v[VR_phi0];
-    const double ct = cos(th), st = sin(th), cb = cos(be), sb = sin(be);
-    const double cp = cos(ph), sp = sin(ph);
-    const double kB[3] = {st * sb, -ct * sb, cb};
-    v[VR_iB_x] = ct * cp - st * cb * sp;
-    v[VR_iB_y] = st * cp + ct * cb * sp;
-    v[VR_iB_z] = sb * sp;
-    v[VR_h_x] = v[VR_spin_rate0] * kB[0];
-    v[VR_h_y] = v[VR_spin_rate0] * kB[1];
-    v[VR_h_z] = v[VR_spin_rate0] * kB[2];
-    /* kref = kB: spin_rate = sign(kref . h) |h| starts at spin_rate0, of either sign */
-    v[VR_kref_x] = kB[0];
-    v[VR_kref_y] = kB[1];
-    v[VR_kref_z] = kB[2];
+    /* attitude from the 3-1-3 angles; kref = kB: spin_rate = sign(kref . h) |h| starts at
+     * spin_rate0, of either sign */
+    attitude_from_euler(v[VR_theta0], v[VR_beta0], v[VR_phi0], v[VR_spin_rate0],
+                        &v[VR_iB_x], &v[VR_h_x], &v[VR_kref_x]);
     v[VR_nu] = true_anomaly_at(time, v[VR_eccentricity]);
     return MODEL_OK;
 }
@@ -176,8 +140,9 @@ int model_event_indicators(double time, const double *v, double *z, ModelDiag *d
     return MODEL_OK;
 }
 
-/* Taylor coefficients for cs_integrator = taylor (generated by derive.py), after the same
- * state check as derivatives(). */
+/* Taylor coefficients for cs_integrator = taylor: derive.py writes these equations in
+ * sympy and generates their recurrences (tests/test_taylor_integrator.py checks them
+ * against derivatives() above); after the same state check. */
 #include "spinning_tether_taylor.h"
 
 const int model_taylor_nodes = SPINNING_TETHER_TAYLOR_NODES;

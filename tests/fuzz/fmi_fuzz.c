@@ -4,8 +4,10 @@
  * call sequences and hostile arguments: calls in the wrong state, unknown value references,
  * wrong array sizes, NaN/Inf/huge values for parameters, inputs, states and times, repeated
  * instantiate/free, reset mid-run, corrupted, truncated and forged serialized FMU states,
- * FMU states of another model. Built against the FMU's own sources/config.h (for the
- * variable table) and, in the tests, with AddressSanitizer and UndefinedBehaviorSanitizer.
+ * FMU states of another model. Built against fuzz_model.h, which tests/fuzz/harness.py
+ * writes from the model's declaration (variables.toml), never against the FMU's config.h:
+ * the oracles below share no table and no check with the FMI layer they test. In the
+ * tests it runs with AddressSanitizer and UndefinedBehaviorSanitizer.
  *
  * Oracles (a failure prints "VIOLATION" and makes the exit code 1):
  *   - a call that the FMI 2.0 state machine forbids, or whose arguments are definitely
@@ -41,8 +43,7 @@
 
 #include "fmi2Functions.h"
 
-#define FMI_LAYER_TABLES 1
-#include "config.h"
+#include "fuzz_model.h"     /* VARS[], N_VARS, STATE_VR[], ...: from the declaration */
 
 /* ---- the API, loaded by name ------------------------------------------------------- */
 
@@ -428,7 +429,7 @@ static double hostile_double(void)
 /* A value near the variable's declared start or inside its declared range. */
 static double plausible(unsigned vr)
 {
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     const int lo = isfinite(vi->min), hi = isfinite(vi->max);
     if (lo && hi && chance(70)) return vi->min + (vi->max - vi->min) * unif();
     const double scale = (fabs(vi->start) + 1.0) * pow(10.0, -2.0 + 3.0 * unif());
@@ -441,7 +442,7 @@ static double plausible(unsigned vr)
 static double value_for(unsigned vr)
 {
     if (vr >= N_VARS) return normal();
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     const unsigned r = rnd(100);
     if (vr == VR_cs_max_step || vr == VR_cs_fixed_step) {
         /* a tiny positive step is refused at once; a merely small one would only make
@@ -451,14 +452,12 @@ static double value_for(unsigned vr)
         if (r < 90) return 1e-10 * g_step * unif();
         return hostile_double();
     }
-#if CS_EXTRAPOLATION
-    if (vr == VR_cs_extrapolation_order && r < 60) return 2.0 * (double)(1 + rnd(9));
-#endif
     if (vr == VR_cs_integrator && r < 60) {       /* one of the FMU's integrator codes */
         unsigned code;
         do code = rnd(8); while (!((CS_INTEGRATOR_MASK >> code) & 1u));
         return (double)code;
     }
+    if (vi->multiple > 0.0 && r < 60) return vi->multiple * (double)(1 + rnd(9));
     if (r < 55) return plausible(vr);
     if (r < 67) return vi->start;
     if (r < 74) return chance(50) ? vi->min : vi->max;
@@ -466,18 +465,17 @@ static double value_for(unsigned vr)
     return (chance(50) ? 1 : -1) * pow(10.0, -12.0 + 24.0 * unif());
 }
 
+/* Does the declaration accept x for this variable? The closed interval [accept_lo,
+ * accept_hi] holds finite numbers only (NaN and +-Inf fall outside), open ends already
+ * moved to the next double by the harness. */
 static int in_declared_range(unsigned vr, double x)
 {
-    const VarInfo *vi = &VAR_INFO[vr];
-    if (!isfinite(x)) return 0;
-    if (x < vi->min || ((vi->flags & VAR_MIN_EXCLUSIVE) && x == vi->min)) return 0;
-    if (x > vi->max || ((vi->flags & VAR_MAX_EXCLUSIVE) && x == vi->max)) return 0;
-#if CS_EXTRAPOLATION
-    if (vr == VR_cs_extrapolation_order && x != 2.0 * floor(0.5 * x)) return 0;   /* 2k */
-#endif
-    if (vr == VR_cs_integrator && (x != floor(x) || !((CS_INTEGRATOR_MASK >> (int)x) & 1u)))
+    const FuzzVar *vi = &VARS[vr];
+    if (!(vi->accept_lo <= x && x <= vi->accept_hi &&
+          (vi->multiple == 0.0 || fmod(x, vi->multiple) == 0.0)))
         return 0;
-    return 1;
+    /* cs_integrator: only the codes of the integrators this model has (config.h) */
+    return vr != VR_cs_integrator || ((CS_INTEGRATOR_MASK >> (int)x) & 1u);
 }
 
 /* A value that the FMU accepts but that makes the physics stiff or fast: integrating it
@@ -485,7 +483,7 @@ static int in_declared_range(unsigned vr, double x)
 static int extreme_value(unsigned vr, double x)
 {
     if (vr >= N_VARS) return 0;
-    const VarInfo *vi = &VAR_INFO[vr];
+    const FuzzVar *vi = &VARS[vr];
     if (vr == VR_cs_tolerance) return x < 1e-12;
     if (vi->kind != KIND_PARAMETER && vi->kind != KIND_STATE && vi->kind != KIND_INPUT) return 0;
     return fabs(x) > 1e3 * (fabs(vi->start) + 1.0) ||
@@ -502,17 +500,13 @@ static unsigned random_vr(void)
     return 0x80000000u + rnd(1000);
 }
 
-/* Would the standard let fmi2SetReal change this variable in this state? */
+/* Would the standard let fmi2SetReal change this variable in this state? (the harness
+ * derives the two flags from causality, variability and initial) */
 static int settable(const Slot *s, unsigned vr)
 {
-    if (vr >= N_VARS || VAR_INFO[vr].type != TYPE_REAL) return 0;
+    if (vr >= N_VARS) return 0;
     const unsigned before_init = M_INST | M_INIT | M_UNKNOWN;   /* unknown: cannot tell */
-    switch (VAR_INFO[vr].kind) {
-    case KIND_INPUT: return 1;
-    case KIND_PARAMETER: return (s->mirror & before_init) != 0;
-    case KIND_STATE: return (VAR_INFO[vr].flags & VAR_HAS_START) && (s->mirror & before_init);
-    default: return 0;       /* calculated parameters, derivatives, outputs, locals */
-    }
+    return VARS[vr].set_running || (VARS[vr].set_before_init && (s->mirror & before_init));
 }
 
 static unsigned random_vr_of_kind(int kind)
@@ -520,7 +514,7 @@ static unsigned random_vr_of_kind(int kind)
     unsigned found[N_VARS];
     int n = 0;
     for (unsigned k = 0; k < N_VARS; k++)
-        if (VAR_INFO[k].kind == kind && VAR_INFO[k].type == TYPE_REAL) found[n++] = k;
+        if (VARS[k].kind == kind && VARS[k].type == TYPE_REAL) found[n++] = k;
     return n ? found[rnd((unsigned)n)] : rnd(N_VARS);
 }
 
@@ -588,11 +582,9 @@ static void free_slot(Slot *s)
             begin(F_FreeFMUstate);
             const int misuse = wrong_state(s, F_FreeFMUstate);
             const fmi2Status st = finish(s, api.FreeFMUstate(s->c, &s->held[k].state), misuse);
-            if (st > fmi2Warning) {
-                /* the instance refused (e.g. Fatal): free it ourselves, as the layer
-                 * allocates states with malloc */
-                free(s->held[k].state);
-            }
+            /* a refused free (e.g. after Fatal) leaves the state to the layer, which keeps
+             * every live state it handed out (never freed behind its back) */
+            (void)st;
             s->held[k].state = NULL;
         }
         free(s->blob[k].data);
@@ -611,6 +603,7 @@ static void act_setup(Slot *s)
     fmi2Boolean tol_defined = chance(50), stop_defined = chance(40);
     double tol = chance(80) ? pow(10.0, -12.0 + 10.0 * unif()) : hostile_double();
     double start = chance(70) ? 0.0 : (chance(70) ? g_step * 100 * normal() : hostile_double());
+    if (chance(3)) start = 1e16 * (0.5 + unif());   /* huge: a step may not move time at all */
     double stop = start + g_step * pow(10.0, 4.0 * unif());
     if (chance(15)) stop = chance(50) ? hostile_double() : start - 1.0;
     int misuse = misuse_state || !isfinite(start) ||
@@ -745,8 +738,8 @@ static void act_set_real(Slot *s)
                 for (size_t k = 0; k < n; k++) {
                     int later = 0;      /* a later duplicate vr overrides */
                     for (size_t j = k + 1; j < n; j++) later |= vr[j] == vr[k];
-                    if (!later && VAR_INFO[vr[k]].kind != KIND_STATE && y[k] != x[k])
-                        violation("%s set to %.17g reads back as %.17g", VAR_INFO[vr[k]].name,
+                    if (!later && VARS[vr[k]].kind != KIND_STATE && y[k] != x[k])
+                        violation("%s set to %.17g reads back as %.17g", VARS[vr[k]].name,
                                   x[k], y[k]);
                 }
             free(y);
@@ -763,8 +756,8 @@ static void act_get(Slot *s, int fn)
     int misuse = wrong_state(s, fn);
     for (size_t k = 0; k < n; k++) {
         vr[k] = random_vr();
-        const int real = vr[k] < N_VARS && VAR_INFO[vr[k]].type == TYPE_REAL;
-        const int integer = vr[k] < N_VARS && VAR_INFO[vr[k]].type == TYPE_INTEGER;
+        const int real = vr[k] < N_VARS && VARS[vr[k]].type == TYPE_REAL;
+        const int integer = vr[k] < N_VARS && VARS[vr[k]].type == TYPE_INTEGER;
         if ((fn == F_GetReal && !real) || (fn == F_GetInteger && !integer) ||
             fn == F_GetBoolean || fn == F_GetString)
             misuse = 1;
@@ -850,7 +843,7 @@ static void check_states_kept(Slot *s, const char *after)
     if (st > fmi2Discard)
         violation("the states cannot be read after %s", after);
     for (int i = 0; i < N_STATES && st <= fmi2Warning; i++)
-        if (!isfinite(x[i])) violation("state %s = %g after %s", VAR_INFO[STATE_VR[i]].name, x[i],
+        if (!isfinite(x[i])) violation("state %s = %g after %s", VARS[STATE_VR[i]].name, x[i],
                                       after);
 }
 
@@ -993,10 +986,13 @@ static void act_do_step(Slot *s)
         case 2: h = NAN; break;
         case 3: h = INFINITY; break;
         case 4: h = -0.0; break;
-        default: h = 1e-300; break;          /* valid: a step that does not move time */
+        default: h = 1e-300; break;          /* a step below the resolution of time */
         }
         if (!(isfinite(h) && h > 0)) misuse = 1;
     }
+    /* a step that would not advance the FMU's time (t + h == t: huge t, tiny h) is refused,
+     * never answered fmi2OK without advancing */
+    if (known && isfinite(h) && h > 0 && !(s->time + h > s->time)) misuse = 1;
     if (known && s->stop_defined && isfinite(h) && s->time + h > s->stop_time * (1 + 1e-9) + 1e-9)
         misuse = 1;
     if (!known && !misuse) return;     /* would be a step from an unknown time */
@@ -1006,7 +1002,7 @@ static void act_do_step(Slot *s)
         unsigned all[N_VARS];
         for (unsigned k = 0; k < N_VARS; k++) all[k] = k;
         api.GetReal(s->c, all, N_VARS, v);
-        for (unsigned k = 0; k < N_VARS; k++) fprintf(stderr, "  %s = %.17g\n", VAR_INFO[k].name, v[k]);
+        for (unsigned k = 0; k < N_VARS; k++) fprintf(stderr, "  %s = %.17g\n", VARS[k].name, v[k]);
         fprintf(stderr, "  step t = %.17g, h = %.17g\n", t, h);
     }
     begin(F_DoStep);
@@ -1015,8 +1011,13 @@ static void act_do_step(Slot *s)
         violation("(the step above: t = %.17g, h = %.17g, mirror time %.17g, stop %d %.17g)", t,
                   h, s->time, s->stop_defined, s->stop_time);
     if (st == fmi2OK) {
+        const double before = s->time;
         s->mirror = M_STEPC;
         s->time = s->time + h;
+        s->time_known = 0;                   /* ask the FMU: it must have moved on */
+        if (query_time(s) && !(s->time > before))
+            violation("fmi2DoStep returned OK at t = %.17g without advancing time (h = %g)",
+                      before, h);
     } else if (st == fmi2Discard) {
         s->mirror = M_STEPF;
         s->time_known = 0;
@@ -1093,12 +1094,12 @@ static void act_directional(Slot *s)
     for (size_t j = 0; j < nu; j++) {
         u[j] = chance(80) ? random_vr_of_kind(chance(50) ? KIND_DERIVATIVE : KIND_OUTPUT)
                           : random_vr();
-        if (u[j] >= N_VARS || VAR_INFO[u[j]].type != TYPE_REAL) misuse = 1;
+        if (u[j] >= N_VARS || VARS[u[j]].type != TYPE_REAL) misuse = 1;
     }
     for (size_t j = 0; j < nk; j++) {
         k[j] = chance(80) ? random_vr_of_kind(chance(70) ? KIND_STATE : KIND_INPUT) : random_vr();
         dk[j] = chance(90) ? normal() : hostile_double();
-        if (k[j] >= N_VARS || (VAR_INFO[k[j]].kind != KIND_STATE && VAR_INFO[k[j]].kind != KIND_INPUT))
+        if (k[j] >= N_VARS || (VARS[k[j]].kind != KIND_STATE && VARS[k[j]].kind != KIND_INPUT))
             misuse = 1;
         if (!isfinite(dk[j])) misuse = 1;
     }
@@ -1277,7 +1278,10 @@ static void act_deserialize(Slot *s)
         memcpy(copy + HEADER_CHECKSUM, &sum, sizeof sum);
     }
     const int null_data = chance(3);
-    fmi2FMUstate state = NULL;
+    /* into a new state, or into one this slot holds (reused in place) */
+    Held *h = &s->held[rnd(N_HELD)];
+    const int reuse = h->state && chance(40);
+    fmi2FMUstate state = reuse ? h->state : NULL;
     begin(F_DeSerializeFMUstate);
     const fmi2Status st = finish(s, api.DeSerializeFMUstate(s->c, null_data ? NULL : copy, size, &state),
                                  wrong_state(s, F_DeSerializeFMUstate) || damaged || null_data);
@@ -1290,11 +1294,10 @@ static void act_deserialize(Slot *s)
         violation("fmi2DeSerializeFMUstate returned OK and no state");
         return;
     }
-    Held *h = &s->held[rnd(N_HELD)];
-    if (h->state) {
+    if (reuse && state != h->state) violation("fmi2DeSerializeFMUstate moved an existing state");
+    if (h->state && !reuse) {
         begin(F_FreeFMUstate);
         finish(s, api.FreeFMUstate(s->c, &h->state), wrong_state(s, F_FreeFMUstate));
-        if (h->state) free(h->state);
     }
     h->state = state;
     h->mirror = forged ? M_UNKNOWN : b->mirror;
@@ -1322,6 +1325,8 @@ static Api other;
 static const char *other_guid;
 static fmi2Component other_c;
 static fmi2FMUstate other_state;
+static fmi2Byte *other_blob;             /* other_state serialized by the other FMU */
+static size_t other_blob_size;
 
 static void act_foreign_state(Slot *s)
 {
@@ -1331,12 +1336,33 @@ static void act_foreign_state(Slot *s)
     (void)st;
     size_t size = 0;
     begin(F_SerializedFMUstateSize);
-    if (finish(s, api.SerializedFMUstateSize(s->c, other_state, &size), 0) == fmi2OK && size > 0 &&
-        size < (1u << 24)) {
-        fmi2Byte *data = malloc(size);
-        begin(F_SerializeFMUstate);
-        finish(s, api.SerializeFMUstate(s->c, other_state, data, size), 1);
-        free(data);
+    finish(s, api.SerializedFMUstateSize(s->c, other_state, &size), 1);
+    fmi2Byte buffer[64];
+    begin(F_SerializeFMUstate);
+    finish(s, api.SerializeFMUstate(s->c, other_state, buffer, sizeof buffer), 1);
+    if (other_blob && chance(50)) {
+        /* the other model's serialized bytes: refused (another model), into a new state or
+         * into the other model's live state (which must not be written: it is smaller) */
+        fmi2FMUstate into = chance(50) ? NULL : other_state;
+        begin(F_DeSerializeFMUstate);
+        finish(s, api.DeSerializeFMUstate(s->c, other_blob, other_blob_size, &into), 1);
+        if (into && into != other_state) violation("a foreign blob was deserialized");
+    }
+    if (chance(30)) {
+        /* a valid blob of this model into a state of the other model: refused untouched */
+        Slot *from = random_live_slot();
+        Blob *b = from ? &from->blob[pick_held(from, 1)] : NULL;
+        if (b && b->data) {
+            fmi2FMUstate into = other_state;
+            begin(F_DeSerializeFMUstate);
+            finish(s, api.DeSerializeFMUstate(s->c, b->data, b->size, &into), 1);
+            if (into != other_state) violation("fmi2DeSerializeFMUstate replaced a foreign state");
+        }
+    }
+    if (chance(20)) {
+        fmi2FMUstate gone = other_state;      /* freeing a foreign state: refused */
+        begin(F_FreeFMUstate);
+        finish(s, api.FreeFMUstate(s->c, &gone), 1);
     }
     if (chance(50)) {
         Held *h = &s->held[rnd(N_HELD)];
@@ -1358,6 +1384,14 @@ static void setup_other(const char *lib, const char *guid)
     if (!other_c || other.GetFMUstate(other_c, &other_state) != fmi2OK) {
         fprintf(stderr, "cannot take a state of the other FMU\n");
         exit(2);
+    }
+    if (other.SerializedFMUstateSize(other_c, other_state, &other_blob_size) == fmi2OK &&
+        other_blob_size > 0 && other_blob_size < (1u << 24)) {
+        other_blob = malloc(other_blob_size);
+        if (other.SerializeFMUstate(other_c, other_state, other_blob, other_blob_size) != fmi2OK) {
+            free(other_blob);
+            other_blob = NULL;
+        }
     }
 }
 
@@ -1473,6 +1507,8 @@ static int fuzz(long n_calls)
     for (int k = 0; k < N_SLOTS; k++) free_slot(&slots[k]);
     if (other_c) {
         other.FreeFMUstate(other_c, &other_state);
+        free(other_blob);
+        other_blob = NULL;
         other.FreeInstance(other_c);
     }
     summary();
