@@ -36,11 +36,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 
-from ..checks import count, optional_number
+from ..checks import count, number, optional_number
 from .lqr import SpinAxisLQR
-from .riccati import sampled_model
 from .spin import SPIN_INPUTS, SpinController, bound_command
 
 __all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
@@ -148,6 +148,7 @@ class LTVQP:
                              warm_starting=True, verbose=False)
         self.settings.update(settings)
         self._build()
+        self._const = self._constants()
         self._solver = None
         self._last_z = self._last_y = None
 
@@ -192,6 +193,10 @@ class LTVQP:
                     block(r, self.ui(j - 1).start, m, m)
                 r += m
         self.n_rows = r
+        # the slew rows' values: +I for u_j, -I for u_{j-1} (constant)
+        eye_m = np.eye(m).ravel()
+        self._slew_values = np.concatenate([eye_m] + [np.concatenate([eye_m, -eye_m])
+                                                      for _ in range(N - 1)])
         rows, cols = np.asarray(rows), np.asarray(cols)
         pattern = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                                 shape=(r, self.nz))
@@ -230,58 +235,83 @@ class LTVQP:
         stage (same rows, other values: the sparsity stays); ``first_slew`` replaces ``Δ``
         for the first move (the time since the last applied input may differ from a
         stage)."""
+        Pdata, q, Adata, l, u = self.values(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
+                                            G_stages, first_slew)
+        Pcsc, Acsc = self._P.copy(), self._A.copy()
+        Pcsc.data, Acsc.data = Pdata, Adata
+        return Pcsc, q, Acsc, l, u
+
+    def values(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages=None,
+               first_slew=None):
+        """As :meth:`matrices`, with the CSC data arrays of ``P`` and ``A`` (fixed
+        pattern) instead of the matrices: whole-horizon array operations into templates of
+        the constant entries, no loop over the stages."""
         n, m, N = self.n, self.m, self.N
+        c = self._const
         sx, su = self.x_scale, self.u_scale
         r = np.broadcast_to(np.asarray(r, float), (N + 1, n)) / sx
         u_ref = np.broadcast_to(np.asarray(u_ref, float), (N, m)) / su
-        Qs = self.Q * np.outer(sx, sx)
-        Rs = self.R * np.outer(su, su)
-        PN = 0.5 * (np.asarray(P_N, float) + np.asarray(P_N, float).T) * np.outer(sx, sx)
-        sN = np.asarray(s_N, float) * sx
-        H = np.zeros((self.nz, self.nz))
-        q = np.zeros(self.nz)
-        for j in range(N):
-            H[self.xi(j), self.xi(j)] = 2 * Qs
-            q[self.xi(j)] = -2 * Qs @ r[j]
-            H[self.ui(j), self.ui(j)] = 2 * Rs
-            q[self.ui(j)] = -2 * Rs @ u_ref[j]
-        H[self.xi(N), self.xi(N)] = 2 * PN
-        q[self.xi(N)] = -2 * PN @ r[N] + 2 * sN
-        Pvals = H[self._p_rows, self._p_cols] * self.cost_scale
-        q = q * self.cost_scale
-        Adense = np.zeros((self.n_rows, self.nz))
-        l = np.full(self.n_rows, -np.inf)
-        u = np.full(self.n_rows, np.inf)
-        Adense[:n, :n] = np.eye(n)
+        PN = 0.5 * (np.asarray(P_N, float) + np.asarray(P_N, float).T) * c["sxx"]
+        Pdata = c["P"].copy()
+        Pdata[c["P_N"]] = 2 * self.cost_scale * PN[c["triu"]]
+        q = np.empty(self.nz)
+        q[: N * n] = (r[:N] @ c["Q2"]).ravel()
+        q[N * n: self.nx] = -2 * self.cost_scale * (PN @ r[N] - np.asarray(s_N, float) * sx)
+        q[self.nx:] = (u_ref @ c["R2"]).ravel()
+        Adata = c["A"].copy()
+        Adata[c["Phi"]] = (np.asarray(Phi, float) * c["phi_scale"]).ravel()
+        Adata[c["Gam"]] = (np.asarray(Gam, float) * c["gam_scale"]).ravel()
+        if G_stages is not None:
+            Adata[c["G"]] = (np.asarray(G_stages, float) * su).ravel()
+        l, u = c["l"].copy(), c["u"].copy()
+        u[self._poly_rows: self._slew_rows] = np.tile(self.g, N)     # g may change
         l[:n] = u[:n] = np.asarray(x0, float) / sx
-        for j in range(N):
-            rr = slice(self._dyn_rows + j * n, self._dyn_rows + (j + 1) * n)
-            Adense[rr, self.xi(j)] = -Phi[j] * np.outer(1 / sx, sx)
-            Adense[rr, self.xi(j + 1)] = np.eye(n)
-            Adense[rr, self.ui(j)] = -Gam[j] * np.outer(1 / sx, su)
-            l[rr] = u[rr] = d[j] / sx
-        p = len(self.g)
-        for j in range(N):
-            rr = slice(self._poly_rows + j * p, self._poly_rows + (j + 1) * p)
-            Adense[rr, self.ui(j)] = (self.G if G_stages is None else G_stages[j]) * su
-            u[rr] = self.g
+        l[n: n + N * n] = u[n: n + N * n] = (np.asarray(d, float) / sx).ravel()
+        if self.slew is not None:
+            d0 = self.slew / su if first_slew is None else np.asarray(first_slew, float) / su
+            u0 = np.asarray(u_prev, float) / su
+            k = self._slew_rows
+            l[k: k + m], u[k: k + m] = u0 - d0, u0 + d0
+        return Pdata, q, Adata, l, u
+
+    def _constants(self) -> dict:
+        """The instance-independent parts of :meth:`values`: templates of the data arrays
+        (in CSC order) and the positions of the changing blocks in them."""
+        n, m, N, p = self.n, self.m, self.N, len(self.g)
+        sx, su = self.x_scale, self.u_scale
+        Qs, Rs = self.Q * np.outer(sx, sx), self.R * np.outer(su, su)
+        ix, iu = np.triu_indices(n), np.triu_indices(m)
+        where_a = np.empty_like(self._a_entry)          # entry k -> its CSC data position
+        where_a[self._a_entry] = np.arange(len(self._a_entry))
+        where_p = np.empty_like(self._p_entry)
+        where_p[self._p_entry] = np.arange(len(self._p_entry))
+        # A's entries in _build order: x0 identity, per stage (Phi, identity, Gam), the
+        # polytopes, the slew rows
+        stage = 2 * n * n + n * m
+        k0 = n * n + np.arange(N)[:, None] * stage
+        phi = (k0 + np.arange(n * n)).ravel()
+        gam = (k0 + 2 * n * n + np.arange(n * m)).ravel()
+        g0 = n * n + N * stage
+        entries = [np.eye(n).ravel(),
+                   np.hstack([np.zeros((N, n * n)), np.tile(np.eye(n).ravel(), (N, 1)),
+                              np.zeros((N, n * m))]).ravel(),
+                   np.tile((self.G * su).ravel(), N)]
+        if self.slew is not None:
+            entries.append(self._slew_values)
+        A = np.concatenate(entries)[self._a_entry]
+        P = np.concatenate([np.tile(2 * Qs[ix], N), np.zeros(len(ix[0])),
+                            np.tile(2 * Rs[iu], N)])[self._p_entry] * self.cost_scale
+        l, u = np.full(self.n_rows, -np.inf), np.full(self.n_rows, np.inf)
         if self.slew is not None:
             ds = self.slew / su
-            for j in range(N):
-                rr = slice(self._slew_rows + j * m, self._slew_rows + (j + 1) * m)
-                Adense[rr, self.ui(j)] = np.eye(m)
-                if j > 0:
-                    Adense[rr, self.ui(j - 1)] = -np.eye(m)
-                    l[rr], u[rr] = -ds, ds
-                else:
-                    d0 = ds if first_slew is None else np.asarray(first_slew, float) / su
-                    l[rr] = np.asarray(u_prev, float) / su - d0
-                    u[rr] = np.asarray(u_prev, float) / su + d0
-        Pcsc = self._P.copy()
-        Pcsc.data = Pvals[self._p_entry]
-        Acsc = self._A.copy()
-        Acsc.data = Adense[self._a_rows, self._a_cols][self._a_entry]
-        return Pcsc, q, Acsc, l, u
+            l[self._slew_rows:] = np.tile(-ds, N)
+            u[self._slew_rows:] = np.tile(ds, N)
+        return {"A": A, "P": P, "l": l, "u": u, "triu": ix, "sxx": np.outer(sx, sx),
+                "Phi": where_a[phi], "Gam": where_a[gam],
+                "G": where_a[g0 + np.arange(N * p * m)],
+                "P_N": where_p[N * len(ix[0]) + np.arange(len(ix[0]))],
+                "phi_scale": -np.outer(1 / sx, sx), "gam_scale": -np.outer(1 / sx, su),
+                "Q2": -2 * self.cost_scale * Qs, "R2": -2 * self.cost_scale * Rs}
 
     def solve(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, warm=None,
               G_stages=None, first_slew=None) -> QPSolution:
@@ -291,13 +321,15 @@ class LTVQP:
         one stage."""
         import osqp
 
-        P, q, A, l, u = self.matrices(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
-                                      G_stages, first_slew)
         if self._solver is None:
+            P, q, A, l, u = self.matrices(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
+                                          G_stages, first_slew)
             self._solver = osqp.OSQP()
             self._solver.setup(P, q, A, l, u, **self.settings)
         else:
-            self._solver.update(q=q, l=l, u=u, Px=P.data, Ax=A.data)
+            Px, q, Ax, l, u = self.values(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
+                                          G_stages, first_slew)
+            self._solver.update(q=q, l=l, u=u, Px=Px, Ax=Ax)
         if warm is None and self._last_z is not None:
             warm = self.shifted(self._last_z, self._last_y)
         if warm is not None:
@@ -351,17 +383,30 @@ class CurrentMPC(SpinController):
         the terminal cost).
     first_iterations : int
         Re-linearizations at the first update (no previous plan to linearize along).
+    relinearize : float
+        How far a stage's linearization point may move (in the QP's scales) before the
+        stage is linearized again (see :meth:`stage_models`); 0: every stage at every
+        update.
     polygon_sides : int
         Sides of the polygon approximating the peak-current disc.
     osqp : dict
-        OSQP settings.
+        OSQP settings (default: eps_abs = eps_rel = 1e-4, no polishing: polishing costs a
+        factorization per solve and changes the commands by less than 1% of the limit;
+        1e-3 would take a third of the ADMM iterations with the same pointing on the slew
+        of bench_mpc, but meets the slew and magnitude bounds only to that tolerance).
+
+    Real time: the matrices are a few times ten; a multithreaded BLAS only adds wake-up
+    latency to them (OPENBLAS_NUM_THREADS=1 took scipy's 8x8 expm from milliseconds to
+    64 us on a loaded 2-core machine).
     """
 
     def __init__(self, *, horizon: int = 16, slew_rate_limit: float | None = None,
                  pointing_scale: float = math.radians(1.0), spin_rate_scale: float = 0.0,
                  current_scale: float | None = None, first_iterations: int = 3,
-                 polygon_sides: int = 8, osqp: dict | None = None, **options):
+                 polygon_sides: int = 8, osqp: dict | None = None, relinearize: float = 1.0,
+                 **options):
         super().__init__(**options)
+        self.relinearize = number("relinearize", relinearize, nonnegative=True)
         self.horizon = count("horizon", horizon, maximum=4096)
         self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
         first_iterations = count("first_iterations", first_iterations, maximum=100)
@@ -381,7 +426,8 @@ class CurrentMPC(SpinController):
         u_scale = self.current_limit if current_scale is None else current_scale
         self.qp = LTVQP(4, len(self.inputs), self.horizon, self.Q, self.R, G, g, slew,
                         x_scale=x_scale, u_scale=u_scale,
-                        **{"eps_abs": 1e-4, "eps_rel": 1e-4, **(osqp or {})})
+                        **{"eps_abs": 1e-4, "eps_rel": 1e-4, "polishing": False,
+                           **(osqp or {})})
         self.first_iterations = int(first_iterations)
         self.model = self.averaged_model()
         self._cols = [SPIN_INPUTS.index(n) for n in self.inputs]
@@ -392,6 +438,8 @@ class CurrentMPC(SpinController):
         super().reset(t0)
         self.history = []
         self._plan = None          # (ν of the plan, predicted x, planned u)
+        self._stages = {}          # stage start (in units of h) -> (x, u, (F, G, c))
+        self.linearizations = 0
         if hasattr(self, "qp"):
             self.qp._last_z = self.qp._last_y = None
 
@@ -399,18 +447,59 @@ class CurrentMPC(SpinController):
 
     def prediction_model(self, nu: float, x_bar, u_bar):
         """``(Φ_j, Γ_j, d_j)`` over the horizon from ``ν``, linearized at the midpoints of the
-        trajectory ``x_bar`` (N+1, n) with the inputs ``u_bar`` (N, m)."""
-        N, h, m = self.horizon, self.h, len(self.inputs)
-        Phi, Gam, d = np.zeros((N, 4, 4)), np.zeros((N, 4, m)), np.zeros((N, 4))
-        for j in range(N):
-            xm = 0.5 * (x_bar[j] + x_bar[j + 1])
-            xm[:3] /= np.linalg.norm(xm[:3])
-            u_full = self.full_input(u_bar[j])
-            F, G, c = sampled_model(self.model, nu + j * h, h, xm, u_full)
-            Phi[j], Gam[j] = F, G[:, self._cols]
-            # inputs not controlled (a fixed program) enter the drift
-            d[j] = c + G @ u_full - G[:, self._cols] @ u_bar[j]
-        return Phi, Gam, d
+        trajectory ``x_bar`` (N+1, n) with the inputs ``u_bar`` (N, m) (see
+        :meth:`stage_models`)."""
+        xm = 0.5 * (x_bar[:-1] + x_bar[1:])
+        xm[:, :3] /= np.linalg.norm(xm[:, :3], axis=1, keepdims=True)
+        u_full = np.array([self.full_input(u) for u in u_bar])
+        F, G, c = self.stage_models(nu, xm, u_full)
+        Gam = G[:, :, self._cols]
+        # inputs not controlled (a fixed program) enter the drift
+        d = c + np.einsum("jik,jk->ji", G, u_full) - np.einsum("jik,jk->ji", Gam, u_bar)
+        return F, Gam, d
+
+    def stage_models(self, nu: float, xm, u_full):
+        """``(F_j, G_j, c_j)``: each stage ``[(k + j) h, (k + j + 1) h]`` (``k h`` the point
+        of the update grid nearest to ``ν``) as
+        ``x⁺ = F x + G u + c`` (all three inputs), the model linearized at the stage's
+        midpoint time, state ``xm[j]`` and inputs ``u_full[j]`` and discretized exactly
+        (zero-order hold, as :func:`spintether_fmu.controllers.riccati.sampled_model`).
+
+        A stage keeps its model from an earlier update while its linearization point has
+        moved less than ``relinearize`` (in the QP's scales: pointing_scale, the current
+        limit): the plan shifts by one stage per update, so typically only the new last
+        stage is linearized (exact Jacobians from the FMU) and the rest reused; the
+        matrix exponentials of the new stages are taken together."""
+        N, h, n = self.horizon, self.h, 4
+        x_scale, u_scale = self.qp.x_scale, self.current_limit
+        # stages on the grid of the updates (nu = k h): an update a little off the grid
+        # (the plant's samples fall between its points) predicts with the grid's stages
+        grid = round(nu / h)
+        keys = [grid + j for j in range(N)]
+        models: list = [None] * N
+        todo = []
+        for j, key in enumerate(keys):
+            kept = self._stages.get(key)
+            if kept is not None and np.max(np.abs(xm[j] - kept[0]) / x_scale) <= \
+                    self.relinearize and np.max(np.abs(u_full[j] - kept[1])) <= \
+                    self.relinearize * u_scale:
+                models[j] = kept[2]
+            else:
+                todo.append(j)
+        if todo:
+            mm = u_full.shape[1]
+            M = np.zeros((len(todo), n + mm + 1, n + mm + 1))
+            for i, j in enumerate(todo):
+                f, A, B = self.model.evaluate((keys[j] + 0.5) * h, xm[j], u_full[j])
+                M[i, :n, :n], M[i, :n, n:n + mm] = A, B
+                M[i, :n, -1] = f - A @ xm[j] - B @ u_full[j]
+            E = scipy.linalg.expm(M * h)
+            for i, j in enumerate(todo):
+                models[j] = (E[i, :n, :n], E[i, :n, n:n + mm], E[i, :n, -1])
+                self._stages[keys[j]] = (xm[j].copy(), u_full[j].copy(), models[j])
+            self.linearizations += len(todo)
+        self._stages = {k: v for k, v in self._stages.items() if k >= grid}
+        return tuple(np.array([mdl[k] for mdl in models]) for k in range(3))
 
     def polygons(self, u_bar) -> np.ndarray | None:
         """Each stage's current polygon, a vertex turned toward the planned direction of

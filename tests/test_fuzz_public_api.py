@@ -365,7 +365,7 @@ _OPTIONS = {
                   ["--orbits", "V"], ["--starts", "V"], ["--steps", "V"], ["--out", "V"],
                   ["--scheduler", "V"]],
     "reproduce": [["--out", "V"], ["--full"], ["--sections", "V"], ["--no-progress"]],
-    "bench": [["--quick"], ["--out", "V"], ["--only", "V"]],
+    "bench": [["--quick"], ["--out", "V"], ["--only", "V"], ["--checkout", "V"]],
     "demo": [["--out", "V"]],
     "maneuver optimal": [["--inclination", "V"], ["--element", "V"], ["--plot", "V"],
                          ["--altitude", "V"], ["--length", "V"], ["--current", "V"]],
@@ -450,6 +450,8 @@ def fake_work(monkeypatch, tmp_path):
     monkeypatch.setattr(report, "reproduce", record("reproduce", tmp_path / "report.md"))
     monkeypatch.setattr(demo, "run_demo", record("demo"))
     monkeypatch.setattr(runpy, "run_path", record("bench"))
+    from spintether_fmu.app import cli
+    monkeypatch.setattr(cli, "run_benchmarks", record("bench", 0))
     from spintether_fmu.app import maneuver
     from spintether_fmu.cosim import maneuvering
     monkeypatch.setattr(maneuvering, "sample_orbit", record("sample_orbit", fails))

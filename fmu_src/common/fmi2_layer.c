@@ -337,8 +337,13 @@ static fmi2Status reject_value(Instance *inst, const char *function, int vr, dou
     char range[80], kind[64] = "finite";
     range_text(vr, range, sizeof range);
     if (vi->multiple > 0.0) snprintf(kind, sizeof kind, "an integer multiple of %g", vi->multiple);
-    if (vr == VR_cs_integrator)
-        snprintf(kind, sizeof kind, "one of the integrator codes of its description");
+    if (vr == VR_cs_integrator && x == floor(x) && x >= vi->min && x <= vi->max) {
+        /* an integer in range that names no integrator of this model: list the codes */
+        size_t used = (size_t)snprintf(kind, sizeof kind, "one of the integrator codes");
+        for (int code = 0; code < 8 && used < sizeof kind; code++)
+            if ((CS_INTEGRATOR_MASK >> code) & 1u)
+                used += (size_t)snprintf(kind + used, sizeof kind - used, " %d", code);
+    }
     return fail_call(inst, "%s: %s = %.17g is invalid: it must be %s and in %s %s",
                      function, vi->name, x, kind, range, vi->unit);
 }

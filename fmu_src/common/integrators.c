@@ -507,7 +507,9 @@ static int fixed_step_count(const OdeSettings *set, double t0, double t1, long *
     return ODE_OK;
 }
 
-/* Taylor series of the order for rtol in equal steps; a refused point fails the call. */
+/* Taylor series of the order for rtol in equal steps; a refused point fails the call (the
+ * state is kept at the last step: a new point is checked, by its coefficients or at the
+ * end by its right-hand side, before it is accepted). */
 static int taylor_fixed(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
                         double t0, double t1, double *x, double *work, double *t_reached,
                         char *message, size_t message_size)
@@ -517,31 +519,34 @@ static int taylor_fixed(const OdeSystem *sys, const OdeSettings *set, OdeStats *
     if (fixed_step_count(set, t0, t1, &steps, message, message_size) != ODE_OK)
         return ODE_DISCARD;
     const double H = (t1 - t0) / (double)steps;
-    double *jet = work, *nodes = jet + 2 * n * ODE_TAYLOR_STRIDE;
+    double *jet = work, *jet_next = jet + n * ODE_TAYLOR_STRIDE;
+    double *nodes = jet_next + n * ODE_TAYLOR_STRIDE;
     double *y = nodes + sys->taylor_nodes * ODE_TAYLOR_STRIDE, *f = y + n;
     *t_reached = t0;
     stats->order = order;
-    for (long s = 0; s < steps; s++) {
+    int st = taylor_jet(sys, stats, t0, x, order, jet, nodes);
+    for (long s = 0; s < steps && st == ODE_OK; s++) {
         const double t = t0 + (double)s * H, t_next = s + 1 == steps ? t1 : t + H;
-        int st = taylor_jet(sys, stats, t, x, order, jet, nodes);
-        if (st == ODE_OK) {
-            taylor_sum(n, jet, order, H, y);
-            for (int i = 0; i < n && st == ODE_OK; i++)
-                if (!isfinite(y[i])) st = ODE_DISCARD;
-        }
-        if (st == ODE_OK && s + 1 == steps)
-            st = sys->rhs(sys->context, t1, y, f) == MODEL_OK_ ? ODE_OK : ODE_DISCARD;
-        if (st != ODE_OK) {
-            snprintf(message, message_size, "with fixed Taylor steps of %g the model refused "
-                     "a point after t = %.17g (a fixed step cannot be shortened; adaptive "
-                     "steps can)", H, t);
-            return st;
-        }
+        taylor_sum(n, jet, order, H, y);
+        for (int i = 0; i < n && st == ODE_OK; i++)
+            if (!isfinite(y[i])) st = ODE_DISCARD;
+        if (st == ODE_OK)
+            st = s + 1 < steps ? taylor_jet(sys, stats, t_next, y, order, jet_next, nodes)
+                               : (sys->rhs(sys->context, t1, y, f) == MODEL_OK_ ? ODE_OK
+                                                                                 : ODE_DISCARD);
+        if (st != ODE_OK) break;
         memcpy(x, y, sizeof(double) * (size_t)n);
+        double *swap = jet;
+        jet = jet_next;
+        jet_next = swap;
         stats->n_steps++;
         *t_reached = t_next;
     }
-    return ODE_OK;
+    if (st != ODE_OK)
+        snprintf(message, message_size, "with fixed Taylor steps of %g the model refused a "
+                 "point after t = %.17g (a fixed step cannot be shortened; adaptive steps "
+                 "can)", H, *t_reached);
+    return st;
 }
 
 static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,

@@ -663,7 +663,8 @@ class TaylorProgram:
         """The program as data: ``nodes`` (op, operand ids, data: a number, a variable
         name, an exponent, or for ``frozen`` and ``integral`` a Python expression in the
         variables' names, ``frozen_sign`` and ``invariant``), ``derivatives`` (the node of
-        each state's right-hand side), ``integrals`` (node, derivative node), ``states``."""
+        each state's right-hand side), ``integrals`` (node, derivative node), ``states``,
+        ``time`` (the name of the independent variable in those expressions)."""
         self._finish()
         rows = []
         for n in self.nodes:
@@ -673,6 +674,7 @@ class TaylorProgram:
             rows.append((n.op, n.args, data))
         needed = set(self._needed())
         return {"states": [var for _, var in self.states],
+                "time": str(self.time),
                 "nodes": rows,
                 "derivatives": list(self._f),
                 "integrals": [(a, b) for a, b in self._g if a in needed]}

@@ -7,6 +7,7 @@ parameter and input values it is specialized for (the first that applies is
 used): for tests and benchmarks. Not used by the package itself."""
 
 PROGRAMS = {'one_bar_plain': {'states': ['theta', 'phi', 'theta_rate', 'phi_rate'],
+                   'time': 'nu',
                    'nodes': [('state', (), 0), ('state', (), 1), ('state', (), 2),
                              ('state', (), 3), ('time', (), None),
                              ('param', (), 'inclination'), ('param', (), 'eps'),
@@ -41,6 +42,7 @@ PROGRAMS = {'one_bar_plain': {'states': ['theta', 'phi', 'theta_rate', 'phi_rate
                    'integrals': [],
                    'conditions': {'current_modulation': 0.0}},
  'one_bar_general': {'states': ['theta', 'phi', 'theta_rate', 'phi_rate'],
+                     'time': 'nu',
                      'nodes': [('state', (), 0), ('state', (), 1), ('state', (), 2),
                                ('state', (), 3), ('time', (), None),
                                ('param', (), 'inclination'), ('param', (), 'eps'),

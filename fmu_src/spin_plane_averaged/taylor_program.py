@@ -7,6 +7,7 @@ parameter and input values it is specialized for (the first that applies is
 used): for tests and benchmarks. Not used by the package itself."""
 
 PROGRAMS = {'spin_plane_averaged_gg': {'states': ['k_x', 'k_y', 'k_z', 'spin_rate'],
+                            'time': 'nu',
                             'nodes': [('state', (), 0), ('state', (), 1),
                                       ('state', (), 2), ('state', (), 3),
                                       ('time', (), None), ('param', (), 'inclination'),
@@ -102,6 +103,7 @@ PROGRAMS = {'spin_plane_averaged_gg': {'states': ['k_x', 'k_y', 'k_z', 'spin_rat
                                            'current_cos2phi': 0.0,
                                            'current_sin2phi': 0.0}},
  'spin_plane_averaged_aligned_dc': {'states': ['k_x', 'k_y', 'k_z', 'spin_rate'],
+                                    'time': 'nu',
                                     'nodes': [('state', (), 0), ('state', (), 1),
                                               ('state', (), 2), ('state', (), 3),
                                               ('time', (), None),
@@ -242,6 +244,7 @@ PROGRAMS = {'spin_plane_averaged_gg': {'states': ['k_x', 'k_y', 'k_z', 'spin_rat
                                                    'current_cos2phi': 0.0,
                                                    'current_sin2phi': 0.0}},
  'spin_plane_averaged_general': {'states': ['k_x', 'k_y', 'k_z', 'spin_rate'],
+                                 'time': 'nu',
                                  'nodes': [('state', (), 0), ('state', (), 1),
                                            ('state', (), 2), ('state', (), 3),
                                            ('time', (), None),

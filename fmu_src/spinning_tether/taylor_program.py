@@ -8,6 +8,7 @@ used): for tests and benchmarks. Not used by the package itself."""
 
 PROGRAMS = {'spinning_tether_gg': {'states': ['iB_x', 'iB_y', 'iB_z', 'h_x', 'h_y', 'h_z', 'nu',
                                    'kref_x', 'kref_y', 'kref_z'],
+                        'time': 'tau',
                         'nodes': [('state', (), 0), ('state', (), 1), ('state', (), 2),
                                   ('state', (), 3), ('state', (), 4), ('state', (), 5),
                                   ('state', (), 6), ('state', (), 7), ('state', (), 8),
@@ -83,6 +84,7 @@ PROGRAMS = {'spinning_tether_gg': {'states': ['iB_x', 'iB_y', 'iB_z', 'h_x', 'h_
                         'conditions': {'current': 0.0}},
  'spinning_tether_aligned': {'states': ['iB_x', 'iB_y', 'iB_z', 'h_x', 'h_y', 'h_z',
                                         'nu', 'kref_x', 'kref_y', 'kref_z'],
+                             'time': 'tau',
                              'nodes': [('state', (), 0), ('state', (), 1),
                                        ('state', (), 2), ('state', (), 3),
                                        ('state', (), 4), ('state', (), 5),
@@ -192,6 +194,7 @@ PROGRAMS = {'spinning_tether_gg': {'states': ['iB_x', 'iB_y', 'iB_z', 'h_x', 'h_
                              'conditions': {'dipole_tilt': 0.0}},
  'spinning_tether_general': {'states': ['iB_x', 'iB_y', 'iB_z', 'h_x', 'h_y', 'h_z',
                                         'nu', 'kref_x', 'kref_y', 'kref_z'],
+                             'time': 'tau',
                              'nodes': [('state', (), 0), ('state', (), 1),
                                        ('state', (), 2), ('state', (), 3),
                                        ('state', (), 4), ('state', (), 5),

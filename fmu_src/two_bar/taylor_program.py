@@ -8,6 +8,7 @@ used): for tests and benchmarks. Not used by the package itself."""
 
 PROGRAMS = {'two_bar_plain': {'states': ['theta1', 'phi1', 'theta2', 'phi2', 'theta1_rate',
                               'phi1_rate', 'theta2_rate', 'phi2_rate'],
+                   'time': 'nu',
                    'nodes': [('state', (), 0), ('state', (), 1), ('state', (), 2),
                              ('state', (), 3), ('state', (), 4), ('state', (), 5),
                              ('state', (), 6), ('state', (), 7), ('time', (), None),
@@ -251,6 +252,7 @@ PROGRAMS = {'two_bar_plain': {'states': ['theta1', 'phi1', 'theta2', 'phi2', 'th
                    'conditions': {'current_modulation': 0.0, 'hinge_damping': 0.0}},
  'two_bar_general': {'states': ['theta1', 'phi1', 'theta2', 'phi2', 'theta1_rate',
                                 'phi1_rate', 'theta2_rate', 'phi2_rate'],
+                     'time': 'nu',
                      'nodes': [('state', (), 0), ('state', (), 1), ('state', (), 2),
                                ('state', (), 3), ('state', (), 4), ('state', (), 5),
                                ('state', (), 6), ('state', (), 7), ('time', (), None),
