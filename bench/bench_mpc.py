@@ -5,8 +5,9 @@ The 30° slew of closed loop 2 (SpinningTether, i = 50°, e = 0.2, Ω = 30, peak
 through the master. Reported:
 
 * the MPC's time per update (re-linearization of SpinPlaneAveraged along the predicted
-  trajectory + the OSQP solve), median and p99, against the update period — the time
-  between updates, in seconds of flight at the default semi-major axis (27 000 km);
+  trajectory -- the stages whose point moved -- + the OSQP solve), median and p99, against
+  the update period -- the time between updates, in seconds of flight at the default
+  semi-major axis (27 000 km) -- and against 1 ms;
 * the QP alone, our direct formulation (set up once, ``update()`` of the values, warm
   start) against the same QP written in cvxpy with parameters (DPP, so cvxpy compiles it
   once too) and solved by OSQP at the same tolerances, on the QP instances of the run.
@@ -142,7 +143,7 @@ def time_cvxpy(mpc: RecordingMPC, instances, eps: float | None = None):
             par["d"][j].value = ins["d"][j] / sx
             par["G"][j].value = (mpc.qp.G if ins["G"] is None else ins["G"][j]) * su
         prob.solve(solver=cp.OSQP, warm_start=True, eps_abs=eps, eps_rel=eps,
-                   max_iter=200000, polishing=True)
+                   max_iter=200000, polishing=mpc.qp.settings["polishing"])
         times.append(time.perf_counter() - t0)
         sols.append(None if u.value is None else u.value * su)
     return times, sols
@@ -151,17 +152,22 @@ def time_cvxpy(mpc: RecordingMPC, instances, eps: float | None = None):
 def run(quick: bool = False) -> list[Row]:
     orbits = 1.5 if quick else 5.0
     mpc = run_slew(orbits)
+    iters = [h["iterations"] for h in mpc.history]
     updates = [h["update_seconds"] for h in mpc.history]
     solves = [h["solve_seconds"] for h in mpc.history]
     med, p99 = median_and_p99(updates)
     # the update interval h in ν, in seconds of flight (dτ/dν = 1 on average over an orbit)
     period = mpc.h / mpc.mean_motion
     statuses = ", ".join(f"{k} {v}" for k, v in mpc.statuses().items())
-    rows = [Row("MPC update (linearize + OSQP), update period / p99 time",
-                period / p99,
-                f"median {med * 1e3:.1f} ms, p99 {p99 * 1e3:.1f} ms (OSQP alone median "
-                f"{statistics.median(solves) * 1e3:.2f} ms) vs the {period:.0f} s between "
-                f"updates; {len(updates)} updates, {statuses}", goal=">= 1000x")]
+    detail = (f"median {med * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms (first update, "
+              f"{mpc.first_iterations} linearizations of the horizon: "
+              f"{updates[0] * 1e3:.1f} ms; OSQP alone median "
+              f"{statistics.median(solves) * 1e3:.2f} ms, {statistics.median(iters):.0f} "
+              f"iterations); {mpc.linearizations} stage linearizations in {len(updates)} "
+              f"updates; {statuses}")
+    rows = [Row("MPC update (linearize + OSQP), update period / p99 time", period / p99,
+                f"{detail}; {period:.0f} s between updates", goal=">= 1000x"),
+            Row("MPC update: 1 ms / p99 time", 1e-3 / p99, detail, goal="p99 <= 1 ms")]
     instances = [ins for ins in mpc.instances if ins["u"] is not None]
     direct, ours = time_direct(mpc, instances)
     try:
@@ -182,7 +188,7 @@ def run(quick: bool = False) -> list[Row]:
                     c_med / d_med,
                     f"median {d_med * 1e3:.2f} ms vs {c_med * 1e3:.2f} ms per solve "
                     f"(eps 1e-4) over {len(instances)} instances of the run; solved to 1e-9 "
-                    f"the first moves agree to {agree:.1e} A", goal=">= 3x"))
+                    f"the first moves agree to {agree:.1e} A", goal=">= 10x"))
     mpc.close()
     return rows
 

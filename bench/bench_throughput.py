@@ -71,7 +71,8 @@ def run_fmpy(tol: float, stop: float) -> np.ndarray:
     """fmpy.simulate_fmu on an FMU extracted once (as FMPy users do for repeated runs)."""
     if not _UNZIPPED:
         _UNZIPPED.append(fmpy.extract(str(spintether_fmu.fmu_path("TwoBarTether"))))
-    inputs = np.array([(0.0, EPS1), (stop, EPS1)], dtype=[("time", float), ("eps1", float)])
+    inputs = np.array([(0.0, EPS1, 0.0), (stop, EPS1, 0.0)],
+                      dtype=[("time", float), ("eps1", float), ("eps2", float)])
     r = fmpy.simulate_fmu(_UNZIPPED[0], fmi_type="ModelExchange", stop_time=stop,
                           relative_tolerance=tol,
                           output_interval=stop / ORBITS, input=inputs,
@@ -122,8 +123,9 @@ def run(quick: bool = False, target: float = 1e-6) -> list[Row]:
     rows = []
     for name, (seconds, tol, err) in results.items():
         if seconds == seconds:
-            detail = (f"{seconds * 1e3:.1f} ms at tol {tol:g}, end-state error {err:.1e} "
-                      f"(scipy {base * 1e3:.0f} ms)")
+            detail = f"{seconds * 1e3:.1f} ms at tol {tol:g}, end-state error {err:.1e}"
+            detail += f" (scipy {base * 1e3:.0f} ms)" if base == base else \
+                " (scipy did not reach the target: no ratio)"
         else:
             detail = (f"did not reach the end-state error {target:g} at any tolerance "
                       f"1e-5..1e-12 (last {err:.1e}; tighter runs stop at the solver's "

@@ -73,21 +73,41 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
-    bench = Path(__file__).resolve().parent.parent / "bench" / "run_all.py"
-    if not bench.is_file():
-        print("spintether bench: the benchmarks live in bench/ of a source checkout",
-              file=sys.stderr)
-        return 2
-    import runpy
+def find_benchmarks(checkout: str | None = None) -> Path | None:
+    """``bench/run_all.py`` of a source checkout: ``checkout`` if given, else the current
+    folder or one of its parents, else the checkout this package runs from (editable
+    install)."""
+    if checkout is not None:
+        candidates = [Path(checkout)]
+    else:
+        here = Path.cwd().resolve()
+        candidates = [here, *here.parents, Path(__file__).resolve().parents[2]]
+    for folder in candidates:
+        script = folder / "bench" / "run_all.py"
+        if script.is_file() and (folder / "pyproject.toml").is_file():
+            return script
+    return None
 
-    sys.argv = [str(bench)] + (["--quick"] if args.quick else []) + \
-        (["--out", args.out] if args.out else []) + (["--only", *args.only] if args.only else [])
-    try:
-        runpy.run_path(str(bench), run_name="__main__")
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    bench = find_benchmarks(args.checkout)
+    if bench is None:
+        where = (f"{args.checkout} is not" if args.checkout else
+                 "neither the current folder nor its parents are")
+        print(f"spintether bench: {where} a source checkout with bench/run_all.py; run it "
+              "inside a clone or pass --checkout DIR", file=sys.stderr)
+        return 2
+    argv = (["--quick"] if args.quick else []) + (["--out", args.out] if args.out else []) \
+        + (["--only", *args.only] if args.only else [])
+    return run_benchmarks(bench, argv)
+
+
+def run_benchmarks(script: Path, argv: list[str]) -> int:
+    """Run bench/run_all.py in a process of its own (it pins the BLAS threads before numpy
+    loads); its exit code."""
+    import subprocess
+
+    return subprocess.run([sys.executable, str(script), *argv]).returncode
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -151,6 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--out", default=None, help="also write the Markdown table here")
     p.add_argument("--only", nargs="*", default=None, help="only these benchmarks")
+    p.add_argument("--checkout", default=None,
+                   help="the source checkout (default: the current folder or a parent)")
     p.set_defaults(func=_cmd_bench)
 
     from .commands import add_commands   # stability, reproduce

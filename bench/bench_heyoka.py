@@ -1,0 +1,210 @@
+"""Benchmark 5: the FMUs' own integrators against heyoka (Taylor's method, LLVM-compiled),
+at equal end-state accuracy, for every model with an explicit ODE.
+
+Both integrate the same equations: heyoka gets the Taylor program that the model's
+derive.py generates for the FMU (``taylor_program.py``, the elementary operations of the
+right-hand side; for TwoBarTether the mass-matrix system solved by elimination), built with
+:mod:`taylor_programs`. Same start (the FMU's initialized state), same end-state error
+against a reference (heyoka in extended precision, ``long double``, tol 1e-19), targets
+1e-6 and 1e-9, runs of 20 and 1000 orbits (``--quick``: 20). Each path runs at the loosest
+tolerance of the grid 10^(-k/2) that meets the target, timed as the best of 3; the FMU at
+its fastest Co-Simulation integrator (Taylor, GBS, DOPRI5: each one's time is in the
+detail). An FMU run is fmi2Reset, parameters, initialization and one fmi2DoStep over the
+whole run; a heyoka run resets the state and propagates (its JIT compilation, like the
+FMU's build, is not timed).
+
+heyoka is a benchmark-only dependency (``pip install heyoka``, extra ``bench``): without it
+the rows are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import spintether_fmu
+from spintether_fmu.fmi import FMIError, open_fmu
+
+from common import Row
+from taylor_programs import heyoka_system, program_for
+
+DEG = math.pi / 180
+TARGETS = (1e-6, 1e-9)
+FMU_TOLERANCES = [10 ** (-k / 2) for k in range(8, 29)]       # 1e-4 .. 1e-14
+HEYOKA_TOLERANCES = [10 ** (-k / 2) for k in range(8, 33)]    # 1e-4 .. 1e-16
+INTEGRATORS = {"taylor": 2, "gbs": 1, "dopri5": 0}
+
+
+@dataclass
+class Case:
+    """A model run: parameters (and inputs), the states compared and their scales."""
+
+    model: str
+    parameters: dict
+    states: list[str]
+    scale: dict[str, float] = field(default_factory=dict)    # error = |dx| / scale
+
+    def error(self, x: np.ndarray, ref: np.ndarray) -> float:
+        s = np.array([self.scale.get(n, 1.0) for n in self.states])
+        return float(np.max(np.abs(x - ref) / s))
+
+
+SPIN = dict(inclination=50 * DEG, eccentricity=0.75, spin_rate0=50.0, theta0=30 * DEG,
+            beta0=70 * DEG)
+CASES = [
+    Case("SpinningTether", dict(SPIN, phi0=0.0),
+         ["iB_x", "iB_y", "iB_z", "h_x", "h_y", "h_z"], {"h_x": 50, "h_y": 50, "h_z": 50}),
+    Case("SpinPlaneAveraged", dict(SPIN), ["k_x", "k_y", "k_z", "spin_rate"],
+         {"spin_rate": 50}),
+    Case("OneBarTether", dict(inclination=20 * DEG, eps=0.3, theta=-0.05, phi=0.02),
+         ["theta", "phi", "theta_rate", "phi_rate"]),
+    Case("TwoBarTether", dict(inclination=20 * DEG, eps1=0.3, theta1=-0.05, phi1=0.02,
+                              theta2=0.03, phi2=-0.01),
+         ["theta1", "phi1", "theta2", "phi2", "theta1_rate", "phi1_rate", "theta2_rate",
+          "phi2_rate"]),
+]
+
+
+def best_of(fn, repeat: int = 3) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+class FMUPath:
+    """One Co-Simulation instance, reused (reset) for every run."""
+
+    def __init__(self, case: Case):
+        self.case = case
+        self.fmu = open_fmu(spintether_fmu.fmu_path(case.model))
+        self.inst = self.fmu.instantiate("CoSimulation")
+        names = [v.name for v in self.fmu.model_description.modelVariables if v.type == "Real"]
+        self.inst.initialize(case.parameters, 0.0)
+        self.values = dict(zip(names, self.inst.get(names)))     # after initialization
+        self.state_names = [d.variable.derivative.name
+                            for d in self.fmu.model_description.derivatives]
+
+    def run(self, integrator: str, tol: float, stop: float) -> np.ndarray:
+        self.inst.reset()
+        self.inst.initialize(dict(self.case.parameters, cs_tolerance=tol,
+                                  cs_integrator=INTEGRATORS[integrator]), 0.0, stop)
+        self.inst.do_step(0.0, stop)
+        return self.inst.get(self.case.states)
+
+    def close(self):
+        self.inst.free()
+
+
+class HeyokaPath:
+    """heyoka on the FMU's Taylor program, from the FMU's initialized state."""
+
+    def __init__(self, fmu: FMUPath):
+        import heyoka as hy
+
+        self.hy = hy
+        _, program = program_for(fmu.case.model, fmu.values)
+        self.system, self.x0 = heyoka_system(program, fmu.values, fmu.values, 0.0)
+        self.index = [program["states"].index(n) for n in fmu.case.states]
+        self.integrators = {}
+
+    def integrator(self, tol: float, fp_type=float):
+        key = (tol, fp_type)
+        if key not in self.integrators:
+            x0 = np.array(self.x0, dtype=fp_type)
+            self.integrators[key] = self.hy.taylor_adaptive(self.system, x0, tol=fp_type(tol),
+                                                            fp_type=fp_type)
+        return self.integrators[key]
+
+    def run(self, tol: float, stop: float, fp_type=float) -> np.ndarray:
+        ta = self.integrator(tol, fp_type)
+        ta.time = fp_type(0.0)
+        ta.state[:] = np.array(self.x0, dtype=fp_type)
+        ta.propagate_until(fp_type(stop))
+        return np.array(ta.state[self.index], dtype=float)
+
+    def reference(self, stop: float) -> np.ndarray:
+        ld = np.longdouble
+        return self.run(1e-19, stop, fp_type=ld)
+
+
+def cheapest(run, tolerances, error, targets):
+    """For each target: (seconds, tol, error) at the loosest tolerance meeting it, or
+    (nan, nan, best error reached)."""
+    found, best = {}, math.inf
+    for tol in tolerances:
+        try:
+            x = run(tol)
+        except FMIError:
+            continue
+        err = error(x)
+        best = min(best, err)
+        for target in targets:
+            if target not in found and err <= target:
+                found[target] = (best_of(lambda: run(tol)), tol, err)
+        if len(found) == len(targets):
+            break
+    return {t: found.get(t, (math.nan, math.nan, best)) for t in targets}
+
+
+def _fmt(seconds, tol, err) -> str:
+    if seconds != seconds:
+        return f"not reached (best error {err:.1e})"
+    return f"{seconds * 1e3:.1f} ms (tol {tol:.0e}, error {err:.1e})"
+
+
+def compare(case: Case, orbits: int, integrators=("taylor", "gbs", "dopri5")) -> list[Row]:
+    stop = 2 * math.pi * orbits
+    fmu = FMUPath(case)
+    hey = HeyokaPath(fmu)
+    ref = hey.reference(stop)
+    error = lambda x: case.error(x, ref)
+    results = {"heyoka": cheapest(lambda tol: hey.run(tol, stop), HEYOKA_TOLERANCES, error,
+                                  TARGETS)}
+    for name in integrators:
+        results[name] = cheapest(lambda tol: fmu.run(name, tol, stop), FMU_TOLERANCES, error,
+                                 TARGETS)
+    fmu.close()
+    rows = []
+    for target in TARGETS:
+        ours = {n: results[n][target] for n in integrators}
+        fastest = min(ours, key=lambda n: ours[n][0] if ours[n][0] == ours[n][0] else math.inf)
+        h, o = results["heyoka"][target], ours[fastest]
+        ratio = h[0] / o[0] if h[0] == h[0] and o[0] == o[0] else math.nan
+        detail = (f"heyoka {_fmt(*h)}; FMU " + "; ".join(
+            f"{n} {_fmt(*ours[n])}" for n in integrators))
+        if ratio != ratio:
+            detail += (" -- no ratio: a path does not reach the target in double precision "
+                       "at any tolerance of the grid")
+        rows.append(Row(f"{case.model} {orbits} orbits, end-state error <= {target:g}: "
+                        f"heyoka / FMU ({fastest})", ratio, detail, goal=">= 1.0x"))
+    return rows
+
+
+def run(quick: bool = False) -> list[Row]:
+    try:
+        import heyoka  # noqa: F401
+    except ImportError:
+        print("bench_heyoka: heyoka not installed, its rows are skipped (pip install "
+              "heyoka, or the bench extra)", file=sys.stderr)
+        return []
+    rows = []
+    for orbits in (20,) if quick else (20, 1000):
+        for case in CASES:
+            # DOPRI5 over 1000 orbits at 1e-9 takes minutes: its 20-orbit rows show it
+            integrators = ("taylor", "gbs", "dopri5") if orbits <= 20 else ("taylor", "gbs")
+            rows += compare(case, orbits, integrators)
+    return rows
+
+
+if __name__ == "__main__":
+    from common import machine, table
+
+    print(machine())
+    print(table(run(quick="--quick" in sys.argv)))

@@ -1,0 +1,123 @@
+"""Benchmark 7: how the cost grows with the work.
+
+* Wall time against the length of the run (10, 100, 1000, 10^4 orbits; ``--quick``: up to
+  1000) for each simulation path of the throughput benchmark (two-bar tether, its case,
+  every path at tolerance 1e-10): the FMU's Co-Simulation integrators in one fmi2DoStep,
+  heyoka on the same equations, the master (Model Exchange, CVode), and SciPy (up to 100
+  orbits: 10^4 would take hours). Reported: the exponent of a power-law fit over the runs of
+  100 orbits and more (1 = linear; the shortest runs carry the fixed costs).
+* A stability sweep (the Fig. 5 grid of benchmark 2, 8 inclinations x n values of eps,
+  continuation) against the number of points and the workers: one process, two worker
+  processes, and a Dask LocalCluster of two workers; efficiency = speed-up / workers.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from spintether_fmu.app.report import PROSEDS
+from spintether_fmu.cosim.sweep import sweep
+from spintether_fmu.cosim.tether_stability import two_bar_problem
+
+from bench_heyoka import CASES, FMUPath, HeyokaPath
+from bench_stability import INCLINATIONS
+from bench_throughput import run_master, run_scipy
+from common import Row
+
+TOLERANCE = 1e-10
+
+
+def slope(work, seconds, smallest: float = 100) -> float:
+    """Exponent p of seconds ~ work^p over the runs of at least ``smallest``."""
+    pts = [(o, s) for o, s in zip(work, seconds) if o >= smallest]
+    if len(pts) < 2:
+        return math.nan
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def length_rows(quick: bool) -> list[Row]:
+    counts = (10, 100, 1000) if quick else (10, 100, 1000, 10_000)
+    case = next(c for c in CASES if c.model == "TwoBarTether")
+    fmu = FMUPath(case)
+    paths = {"FMU CS taylor": (lambda stop: fmu.run("taylor", TOLERANCE, stop), counts),
+             "FMU CS gbs": (lambda stop: fmu.run("gbs", TOLERANCE, stop), counts),
+             "ME (CVode) via master": (
+                 lambda stop: run_master("ModelExchange", TOLERANCE, stop), counts[:3]),
+             "scipy DOP853": (lambda stop: run_scipy(TOLERANCE, stop), counts[:2])}
+    try:
+        hey = HeyokaPath(fmu)
+        hey.run(TOLERANCE, 1.0)                            # JIT compilation
+        paths["heyoka"] = (lambda stop: hey.run(TOLERANCE, stop), counts)
+    except ImportError:
+        print("bench_scaling: heyoka not installed, no heyoka row", file=sys.stderr)
+    rows = []
+    for name, (fn, orbits) in paths.items():
+        seconds = [timed(lambda: fn(2 * math.pi * o)) for o in orbits]
+        p = slope(orbits, seconds)
+        per = ", ".join(f"{o}: {s * 1e3:.4g} ms" for o, s in zip(orbits, seconds))
+        rows.append(Row(f"two-bar run length: wall time ~ orbits^p, {name} (tol "
+                        f"{TOLERANCE:g})", p, f"{per}; {seconds[-1] / orbits[-1] * 1e3:.3g} "
+                        f"ms/orbit at {orbits[-1]} orbits", goal="p = 1.0 (linear)"))
+    fmu.close()
+    return rows
+
+
+def grid_seconds(n_eps: int, **backend) -> float:
+    chains = [[{"inclination": math.radians(d), "eps1": float(e)}
+               for e in np.linspace(0.0, 0.6 / math.sin(math.radians(d)), n_eps)]
+              for d in INCLINATIONS]
+    return sweep(two_bar_problem(PROSEDS, labels=False), chains, **backend).wall_seconds
+
+
+def sweep_rows(quick: bool) -> list[Row]:
+    sizes = (8, 16) if quick else (8, 16, 32)
+    serial = {n: grid_seconds(n, workers=0) for n in sizes}
+    local = {n: grid_seconds(n, workers=2) for n in sizes}
+    rows = []
+    points = {n: n * len(INCLINATIONS) for n in sizes}
+    per = ", ".join(f"{points[n]}: {serial[n]:.2f} s" for n in sizes)
+    rows.append(Row("stability sweep: time ~ points^p, 1 process", slope(
+        [points[n] for n in sizes], [serial[n] for n in sizes], smallest=0),
+        f"{per} ({serial[sizes[-1]] / points[sizes[-1]] * 1e3:.1f} ms/point)",
+        goal="p = 1.0 (linear)"))
+    n = sizes[-1]
+    rows.append(Row(f"stability sweep {points[n]} points: 1 process / 2 worker processes",
+                    serial[n] / local[n], f"1 process {serial[n]:.2f} s, 2 workers "
+                    f"{local[n]:.2f} s: efficiency {serial[n] / local[n] / 2:.0%}",
+                    goal=">= 1.7x"))
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        print("bench_scaling: dask.distributed not installed, no Dask row (pip install "
+              "'spintether-fmu[dask]')", file=sys.stderr)
+        return rows
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        grid_seconds(sizes[0], scheduler=client)          # workers import and build once
+        dask_s = grid_seconds(n, scheduler=client)
+    rows.append(Row(f"stability sweep {points[n]} points: 1 process / Dask LocalCluster "
+                    "(2 workers)", serial[n] / dask_s, f"Dask {dask_s:.2f} s: efficiency "
+                    f"{serial[n] / dask_s / 2:.0%}", goal=">= 1.7x"))
+    return rows
+
+
+def run(quick: bool = False) -> list[Row]:
+    return length_rows(quick) + sweep_rows(quick)
+
+
+if __name__ == "__main__":
+    from common import machine, table
+
+    print(machine())
+    print(table(run(quick="--quick" in sys.argv)))
