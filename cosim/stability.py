@@ -37,6 +37,7 @@ import numpy as np
 
 from spintether_fmu.checks import (count, describe_value, number, numbers_by_name,
                                    optional_number, vector)
+from spintether_fmu.declaration import CS_INTEGRATORS
 from spintether_fmu.fmi import FMIError, FMUInstance, open_fmu
 
 __all__ = [
@@ -81,7 +82,10 @@ def _nominal(var) -> float:
 
 _u32p = ctypes.c_void_p
 #: the Co-Simulation integrator settings of our FMUs (spintether_fmu.declaration)
-_SETTINGS = ("cs_tolerance", "cs_max_step", "cs_fixed_step", "cs_extrapolation_order")
+_SETTINGS = ("cs_tolerance", "cs_max_step", "cs_fixed_step", "cs_extrapolation_order",
+             "cs_integrator")
+#: cs_integrator's code of GBS: the extrapolation whose order ``order`` sets
+_GBS = float(CS_INTEGRATORS["gbs"][0])
 
 
 class Flow:
@@ -205,6 +209,7 @@ class Flow:
                "cs_fixed_step": float(self.fixed_step or 0.0)}
         if self.order is not None:
             out["cs_extrapolation_order"] = float(self.order)
+            out["cs_integrator"] = _GBS        # the order is GBS's, whatever the default
         return {k: self._values.get(k, v) for k, v in out.items() if k in self._settable}
 
     @property

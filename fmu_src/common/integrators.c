@@ -480,7 +480,8 @@ static int taylor(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
         t = t_new;
         *t_reached = t;
         stats->n_steps++;
-        stats->h = truncated ? h_natural : h;
+        /* a series that ends (a state at rest) proposes an infinite step */
+        stats->h = truncated && isfinite(h_natural) ? h_natural : h;
         limit = HUGE_VAL;
     }
     return ODE_OK;

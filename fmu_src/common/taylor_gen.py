@@ -13,7 +13,8 @@ f, each by a rule of its operation (Moore 1966; Jorba & Zou 2005, Exp. Math. 14)
     s, c = sin a, cos a
                      s_k = sum_{j=1..k} j a_j c_{k-j} / k,  c_k = -sum j a_j s_{k-j} / k
 
-An expression is split into such elementary operations once (a DAG: shared
+(a root of a quantity that is zero at the expansion point has no series: it is kept at
+zero over the step). An expression is split into such elementary operations once (a DAG: shared
 subexpressions are computed once); quantities that depend only on parameters and inputs
 (constant over a step) are computed once, before the recurrences, and multiply as scalars;
 polynomials in t (t itself: degree 1) shorten the sums. Functions whose derivative is
@@ -442,7 +443,7 @@ class TaylorProgram:
         for j, a in enumerate(darg):
             out.append(f"    double *d{names[a]} = work + {len(arrays) + j} * {stride};\n")
         for i in arrays:
-            if self._n(i).op in ("div", "pow"):
+            if self._n(i).op in ("div", "pow", "sqrt"):
                 out.append(f"    double r{i} = 0.0;\n")
         integrals = [(node, g) for node, g in self._g if node in needed]
         for node, _ in integrals:
@@ -462,18 +463,14 @@ class TaylorProgram:
                 out.append("            double " + ", ".join(
                     f"{a} = 0.0" for a in accs[chunk:chunk + 8]) + ";\n")
         # a loop per group of sums: the accumulators of a group stay in registers
-        for start in range(0, len(sums), ACCUMULATORS):
-            group = sums[start:start + ACCUMULATORS]
-            out.append("            for (int j = 1; j < k; j++) {\n")
-            if any("dj" in term for _, term in group):
-                out.append("                const double dj = (double)j;\n")
-            out += [f"                {acc} += {term};\n" for acc, term in group]
-            out.append("            }\n")
-        for start in range(0, len(half), ACCUMULATORS):
-            out.append("            for (int j = 1; 2 * j < k; j++) {\n")
-            out += [f"                {acc} += {term};\n"
-                    for acc, term in half[start:start + ACCUMULATORS]]
-            out.append("            }\n")
+        for condition, terms in (("j < k", sums), ("2 * j < k", half)):
+            for start in range(0, len(terms), ACCUMULATORS):
+                group = terms[start:start + ACCUMULATORS]
+                out.append(f"            for (int j = 1; {condition}; j++) {{\n")
+                if any("dj" in term for _, term in group):
+                    out.append("                const double dj = (double)j;\n")
+                out += [f"                {acc} += {term};\n" for acc, term in group]
+                out.append("            }\n")
         for i in arrays:
             out.append(self._code(self._n(i), names))
         for a in darg:
@@ -560,8 +557,9 @@ class TaylorProgram:
             num = f"{a[0]}[0]" if not self._n(n.args[0]).const else a[0]
             return (f"{ind}r{n.id} = 1.0 / {a[1]}[0];\n"
                     f"{ind}{N}[0] = {num} * r{n.id};\n")
-        if n.op == "sqrt":
-            return f"{ind}{N}[0] = sqrt({a[0]}[0]);\n"
+        if n.op == "sqrt":       # sqrt(0) (e.g. |h| at rest) has no series: kept at 0
+            return (f"{ind}{N}[0] = sqrt({a[0]}[0]);\n"
+                    f"{ind}r{n.id} = {N}[0] > 0.0 ? 0.5 / {N}[0] : 0.0;\n")
         if n.op == "pow":
             return (f"{ind}{N}[0] = pow({a[0]}[0], {n.data!r});\n"
                     f"{ind}r{n.id} = 1.0 / {a[0]}[0];\n")
@@ -644,7 +642,7 @@ class TaylorProgram:
             return f"{ind}{N}[k] = ({num} - s{i} - {a[1]}[k] * {N}[0]) * r{i};\n"
         if n.op == "sqrt":
             return (f"{ind}{N}[k] = ({a[0]}[k] - 2.0 * s{i} - (k % 2 == 0 ? {N}[k / 2] * "
-                    f"{N}[k / 2] : 0.0)) / (2.0 * {N}[0]);\n")
+                    f"{N}[k / 2] : 0.0)) * r{i};\n")
         if n.op == "pow":
             e = n.data
             return (f"{ind}{N}[k] = ({e!r} * k * ({a[0]}[k] * {N}[0] + s{i}) - "
@@ -725,3 +723,17 @@ def generated_files(variants, generator: str, guard: str) -> tuple[str, str]:
           "PROGRAMS = " + pprint.pformat(tables, width=88, compact=True, sort_dicts=False)
           + "\n")
     return c, py
+
+
+def write_generated(files: dict, check: bool) -> int:
+    """Write the generated files (path -> text), or with ``check`` only say whether the
+    committed ones are what the derivation produces; the exit code of a derive.py."""
+    stale = [p.name for p, t in files.items() if not p.exists() or p.read_text() != t]
+    if check:
+        print("out of date: " + ", ".join(stale) if stale else "generated files are up to date")
+        return 1 if stale else 0
+    for p, t in files.items():
+        p.write_text(t)
+    print("wrote", ", ".join(p.name for p in files), "(changed: " + (", ".join(stale) or "none")
+          + ")")
+    return 0

@@ -289,15 +289,7 @@ def main(argv=None):
         "fmu_src/one_bar/derive.py", "ONE_BAR_TAYLOR_H")
     files = {HERE / "one_bar_generated.h": c_text, HERE / "reference_rhs.py": py_text,
              HERE / "one_bar_taylor.h": taylor_c, HERE / "taylor_program.py": taylor_py}
-    stale = [p.name for p, t in files.items() if not p.exists() or p.read_text() != t]
-    if args.check:
-        print("out of date: " + ", ".join(stale) if stale else "generated files are up to date")
-        return 1 if stale else 0
-    for p, t in files.items():
-        p.write_text(t)
-    print("wrote", ", ".join(p.name for p in files), "(changed: " + (", ".join(stale) or "none")
-          + ")")
-    return 0
+    return taylor_gen.write_generated(files, args.check)
 
 
 if __name__ == "__main__":

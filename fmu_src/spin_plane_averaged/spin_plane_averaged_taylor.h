@@ -844,6 +844,7 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
     double *n183 = work + 141 * ODE_TAYLOR_STRIDE;
     double *n184 = work + 142 * ODE_TAYLOR_STRIDE;
     double *dn22 = work + 143 * ODE_TAYLOR_STRIDE;
+    double r29 = 0.0;
     double r30 = 0.0;
     double r159 = 0.0;
     double r183 = 0.0;
@@ -861,6 +862,7 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
             n26[0] = X1[0] * X1[0];
             n27[0] = n25[0] + n26[0];
             n29[0] = sqrt(n27[0]);
+            r29 = n29[0] > 0.0 ? 0.5 / n29[0] : 0.0;
             r30 = 1.0 / n29[0];
             n30[0] = c28 * r30;
             n32[0] = X1[0] * n30[0];
@@ -1110,7 +1112,7 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
             n25[k] = 2.0 * (s25 + X0[0] * X0[k]) + (k % 2 == 0 ? X0[k / 2] * X0[k / 2] : 0.0);
             n26[k] = 2.0 * (s26 + X1[0] * X1[k]) + (k % 2 == 0 ? X1[k / 2] * X1[k / 2] : 0.0);
             n27[k] = n25[k] + n26[k];
-            n29[k] = (n27[k] - 2.0 * s29 - (k % 2 == 0 ? n29[k / 2] * n29[k / 2] : 0.0)) / (2.0 * n29[0]);
+            n29[k] = (n27[k] - 2.0 * s29 - (k % 2 == 0 ? n29[k / 2] * n29[k / 2] : 0.0)) * r29;
             n30[k] = (0.0 - s30 - n29[k] * n30[0]) * r30;
             n32[k] = s32 + X1[0] * n30[k] + X1[k] * n30[0];
             n33[k] = -n32[k];

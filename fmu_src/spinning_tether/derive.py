@@ -162,15 +162,7 @@ def main(argv=None):
          for name, cond, subs in VARIANTS],
         "fmu_src/spinning_tether/derive.py", "SPINNING_TETHER_TAYLOR_H")
     files = {HERE / "spinning_tether_taylor.h": taylor_c, HERE / "taylor_program.py": taylor_py}
-    stale = [p.name for p, t in files.items() if not p.exists() or p.read_text() != t]
-    if args.check:
-        print("out of date: " + ", ".join(stale) if stale else "generated files are up to date")
-        return 1 if stale else 0
-    for p, t in files.items():
-        p.write_text(t)
-    print("wrote", ", ".join(p.name for p in files), "(changed: " + (", ".join(stale) or "none")
-          + ")")
-    return 0
+    return taylor_gen.write_generated(files, args.check)
 
 
 if __name__ == "__main__":

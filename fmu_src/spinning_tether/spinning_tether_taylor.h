@@ -108,6 +108,7 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
     double *n101 = work + 58 * ODE_TAYLOR_STRIDE;
     double *n102 = work + 59 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 60 * ODE_TAYLOR_STRIDE;
+    double r68 = 0.0;
     for (int k = 0; k <= order; k++) {
         if (k == 0) {
             n20[0] = sin(X6[0]);
@@ -142,6 +143,7 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
             n66[0] = X5[0] * X5[0];
             n67[0] = n64[0] + n65[0] + n66[0];
             n68[0] = sqrt(n67[0]);
+            r68 = n68[0] > 0.0 ? 0.5 / n68[0] : 0.0;
             n69[0] = X2[0] * X4[0];
             n72[0] = c71 * X0[0];
             n73[0] = X1[0] * X5[0];
@@ -249,7 +251,7 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
             n65[k] = 2.0 * (s65 + X4[0] * X4[k]) + (k % 2 == 0 ? X4[k / 2] * X4[k / 2] : 0.0);
             n66[k] = 2.0 * (s66 + X5[0] * X5[k]) + (k % 2 == 0 ? X5[k / 2] * X5[k / 2] : 0.0);
             n67[k] = n64[k] + n65[k] + n66[k];
-            n68[k] = (n67[k] - 2.0 * s68 - (k % 2 == 0 ? n68[k / 2] * n68[k / 2] : 0.0)) / (2.0 * n68[0]);
+            n68[k] = (n67[k] - 2.0 * s68 - (k % 2 == 0 ? n68[k / 2] * n68[k / 2] : 0.0)) * r68;
             n69[k] = s69 + X2[0] * X4[k] + X2[k] * X4[0];
             n72[k] = c71 * X0[k];
             n73[k] = s73 + X1[0] * X5[k] + X1[k] * X5[0];
@@ -438,6 +440,7 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
     double *n124 = work + 80 * ODE_TAYLOR_STRIDE;
     double *n125 = work + 81 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 82 * ODE_TAYLOR_STRIDE;
+    double r92 = 0.0;
     for (int k = 0; k <= order; k++) {
         if (k == 0) {
             n20[0] = sin(X6[0]);
@@ -494,6 +497,7 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
             n90[0] = X5[0] * X5[0];
             n91[0] = n88[0] + n89[0] + n90[0];
             n92[0] = sqrt(n91[0]);
+            r92 = n92[0] > 0.0 ? 0.5 / n92[0] : 0.0;
             n93[0] = X2[0] * X4[0];
             n96[0] = c95 * X0[0];
             n97[0] = X1[0] * X5[0];
@@ -640,7 +644,7 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
             n89[k] = 2.0 * (s89 + X4[0] * X4[k]) + (k % 2 == 0 ? X4[k / 2] * X4[k / 2] : 0.0);
             n90[k] = 2.0 * (s90 + X5[0] * X5[k]) + (k % 2 == 0 ? X5[k / 2] * X5[k / 2] : 0.0);
             n91[k] = n88[k] + n89[k] + n90[k];
-            n92[k] = (n91[k] - 2.0 * s92 - (k % 2 == 0 ? n92[k / 2] * n92[k / 2] : 0.0)) / (2.0 * n92[0]);
+            n92[k] = (n91[k] - 2.0 * s92 - (k % 2 == 0 ? n92[k / 2] * n92[k / 2] : 0.0)) * r92;
             n93[k] = s93 + X2[0] * X4[k] + X2[k] * X4[0];
             n96[k] = c95 * X0[k];
             n97[k] = s97 + X1[0] * X5[k] + X1[k] * X5[0];
@@ -850,6 +854,7 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
     double *n132 = work + 93 * ODE_TAYLOR_STRIDE;
     double *n133 = work + 94 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 95 * ODE_TAYLOR_STRIDE;
+    double r100 = 0.0;
     for (int k = 0; k <= order; k++) {
         if (k == 0) {
             n10[0] = t;
@@ -919,6 +924,7 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
             n98[0] = X5[0] * X5[0];
             n99[0] = n96[0] + n97[0] + n98[0];
             n100[0] = sqrt(n99[0]);
+            r100 = n100[0] > 0.0 ? 0.5 / n100[0] : 0.0;
             n101[0] = X2[0] * X4[0];
             n104[0] = c103 * X0[0];
             n105[0] = X1[0] * X5[0];
@@ -1080,7 +1086,7 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
             n97[k] = 2.0 * (s97 + X4[0] * X4[k]) + (k % 2 == 0 ? X4[k / 2] * X4[k / 2] : 0.0);
             n98[k] = 2.0 * (s98 + X5[0] * X5[k]) + (k % 2 == 0 ? X5[k / 2] * X5[k / 2] : 0.0);
             n99[k] = n96[k] + n97[k] + n98[k];
-            n100[k] = (n99[k] - 2.0 * s100 - (k % 2 == 0 ? n100[k / 2] * n100[k / 2] : 0.0)) / (2.0 * n100[0]);
+            n100[k] = (n99[k] - 2.0 * s100 - (k % 2 == 0 ? n100[k / 2] * n100[k / 2] : 0.0)) * r100;
             n101[k] = s101 + X2[0] * X4[k] + X2[k] * X4[0];
             n104[k] = c103 * X0[k];
             n105[k] = s105 + X1[0] * X5[k] + X1[k] * X5[0];
