@@ -1,0 +1,43 @@
+"""`spintether bench` finds the benchmarks of the checkout it is run in (or the one named),
+and the table's notes summarize what the benchmarks printed (issue: packaging, point 4)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from spintether_fmu.app import cli
+
+CHECKOUT = Path(__file__).resolve().parent.parent
+
+
+def test_bench_is_found_from_the_checkout_or_a_subfolder(monkeypatch):
+    """From the checkout's root and from one of its folders, and with --checkout, the
+    command finds bench/run_all.py."""
+    script = CHECKOUT / "bench" / "run_all.py"
+    monkeypatch.chdir(CHECKOUT / "tests")
+    assert cli.find_benchmarks() == script
+    assert cli.find_benchmarks(str(CHECKOUT)) == script
+
+
+def test_a_folder_without_benchmarks_is_named(tmp_path, capsys):
+    """--checkout of a folder that is no checkout: exit code 2 and a message naming it."""
+    assert cli.main(["bench", "--checkout", str(tmp_path)]) == 2
+    assert str(tmp_path) in capsys.readouterr().err
+
+
+def test_notes_count_the_distinct_lines(monkeypatch):
+    """Printed lines become one note each, counted; lines that differ only in numbers
+    (CVode's 'At t = ...') are one note."""
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.setenv(var, "1")      # run_all sets them at import: restored after
+    spec = importlib.util.spec_from_file_location("run_all", CHECKOUT / "bench" / "run_all.py")
+    run_all = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run_all)
+    lines = ['Warning: missing input for variable "eps2"'] * 3 + [
+        "[ERROR][rank 0][cvode.c:1478][CVode] At t = 1.07, mxstep steps taken",
+        "[ERROR][rank 0][cvode.c:1478][CVode] At t = 0.79, mxstep steps taken", ""]
+    notes = run_all.notes("bench_x", lines)
+    assert notes == ['bench_x: Warning: missing input for variable "eps2" (3x)',
+                     "bench_x: [ERROR][rank 0][cvode.c:1478][CVode] At t = 1.07, mxstep steps "
+                     "taken (2x)"]
