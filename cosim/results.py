@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -156,18 +156,59 @@ class Result:
 
     def max(self, name: str, after: float | None = None, before: float | None = None,
             absolute: bool = False) -> float:
-        """Largest value of ``name`` (of ``|name|`` if ``absolute``) in a time window."""
+        """Largest value of ``name`` (of ``|name|`` if ``absolute``) in a time window.
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+        after, before : float, optional
+            The window ``after <= t <= before`` (FMU time units); default: the whole run.
+        absolute : bool
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded (or ambiguous).
+        ValueError
+            No output point lies in the window.
+        """
         y = self._window(name, after, before)
         return float(np.max(np.abs(y) if absolute else y))
 
     def min(self, name: str, after: float | None = None, before: float | None = None) -> float:
+        """Smallest value of ``name`` in a time window.
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+        after, before : float, optional
+            The window ``after <= t <= before`` (FMU time units); default: the whole run.
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded (or ambiguous).
+        ValueError
+            No output point lies in the window.
+        """
         return float(np.min(self._window(name, after, before)))
 
     def final(self, name: str) -> float:
+        """Value of ``name`` at the last recorded time (the stop time, or the failure
+        time of a failed run).
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded (or ambiguous).
+        """
         return float(self[name][-1])
 
     def at(self, name: str, t: float) -> float:
-        """Value at time ``t`` (linear interpolation between output points)."""
+        """Value of ``name`` at time ``t`` (linear interpolation between output points;
+        the first or last value outside the recorded times)."""
         return float(np.interp(t, self.time, self[name]))
 
     # -- export ---------------------------------------------------------------------------
@@ -180,6 +221,36 @@ class Result:
         for name, _ in dtype:
             out[name] = arrays[name]
         return out
+
+    def to_pandas(self, names: Sequence[str] | None = None):
+        """A ``pandas.DataFrame`` indexed by ``time``, one column per series (optional
+        dependency: ``pip install 'spintether-fmu[pandas]'``).
+
+        The units and descriptions are in ``frame.attrs["units"]`` and
+        ``frame.attrs["descriptions"]``, the run's metadata in ``frame.attrs["metadata"]``.
+
+        Parameters
+        ----------
+        names : list of str, optional
+            Series to include (default: all).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Result.to_pandas needs pandas: pip install "
+                              "'spintether-fmu[pandas]'") from None
+        cols = [self.resolve(n) for n in (names or self.names)]
+        frame = pd.DataFrame({c: self[c] for c in cols},
+                             index=pd.Index(self.time, name="time"))
+        frame.attrs.update(units={c: self.units.get(c, "") for c in cols},
+                           descriptions={c: self.descriptions.get(c, "") for c in cols},
+                           metadata=self.metadata, status=self.status)
+        return frame
 
     def to_csv(self, path: str | Path, names: Sequence[str] | None = None) -> Path:
         """CSV in the FMPy/fmusim convention: a quoted header, ``time`` first."""
@@ -197,7 +268,7 @@ class Result:
         return Path(path)
 
     def _meta(self) -> dict[str, Any]:
-        return {"format": "spintether-result", "version": 1, "names": self.names,
+        return {"format": "spintether-result", "version": 2, "names": self.names,
                 "units": self.units, "descriptions": self.descriptions,
                 "events": [asdict(e) for e in self.events], "metadata": self.metadata,
                 "status": self.status, "failure": self.failure,
@@ -207,22 +278,45 @@ class Result:
                                 for k, c in self.controllers.items()}}
 
     def save(self, path: str | Path) -> Path:
-        """Self-describing binary (``.npz``): arrays plus JSON metadata (names, units,
-        descriptions, events, controller logs, run metadata, status)."""
+        """Write a self-describing ``.npz`` (numpy's zip of arrays; read it back with
+        :meth:`load`, or with ``numpy.load`` alone).
+
+        Its arrays:
+
+        * ``time``: the output times;
+        * ``series/<fmu>.<variable>``: one array per recorded series;
+        * ``controller/<name>/time``, ``.../measured.<key>``, ``.../commanded.<key>``,
+          ``.../step_seconds``: each controller's samples;
+        * ``meta.json``: a string (a 0-d unicode array: ``str(data["meta.json"])``) of
+          JSON with ``format`` (``"spintether-result"``), ``version`` (2), ``names``,
+          ``units``, ``descriptions``, ``events``, ``metadata`` (solver settings, FMUs,
+          wall time, FMI call counts), ``status``, ``failure`` and ``controllers`` (each
+          one's period and measurement and command keys).
+
+        Version 1 files (``meta.json`` as UTF-8 bytes in a ``uint8`` array) still load.
+        """
         arrays = {"time": self.time}
         arrays.update({f"series/{n}": self[n] for n in self.names})
         for cname, log in self.controllers.items():
             for key, arr in log.as_arrays().items():
                 arrays[f"controller/{cname}/{key}"] = arr
-        arrays["meta.json"] = np.frombuffer(json.dumps(self._meta(), default=float).encode(),
-                                            dtype=np.uint8)
+        arrays["meta.json"] = np.array(json.dumps(self._meta(), default=float, indent=1))
         atomic_write(Path(path), lambda handle: np.savez_compressed(handle, **arrays))
         return Path(path)
 
     @classmethod
     def load(cls, path: str | Path) -> "Result":
+        """Read a result written by :meth:`save`.
+
+        Raises
+        ------
+        ValueError
+            The file is not a spintether result file.
+        """
         with np.load(path) as data:
-            meta = json.loads(bytes(data["meta.json"]).decode())
+            raw = data["meta.json"]
+            text = str(raw) if raw.dtype.kind == "U" else bytes(raw).decode()   # v2, v1
+            meta = json.loads(text)
             if meta.get("format") != "spintether-result":
                 raise ValueError(f"{path} is not a spintether result file")
             res = cls(meta["names"], meta["units"], meta["descriptions"])
@@ -245,32 +339,72 @@ class Result:
 
     # -- plots ----------------------------------------------------------------------------
 
-    def plot(self, names: Sequence[str] | None = None, path: str | Path | None = None,
-             time_scale: float = 1.0, time_label: str = "time", title: str | None = None):
-        """One subplot per variable; returns the figure (and saves it if ``path``)."""
+    def plot(self, names: Sequence[str | Sequence[str]] | None = None,
+             path: str | Path | None = None, time_scale: float | None = None,
+             time_label: str | None = None, title: str | None = None,
+             derived: Mapping[str, tuple[np.ndarray, str]] | None = None,
+             log: Sequence[str] = (), figsize: tuple[float, float] | None = None):
+        """Plot recorded (and derived) series against time.
+
+        The instances of one variable (``constant.bend_angle``, ``lqr.bend_angle``) are
+        overlaid in one panel with a legend; angles are shown in degrees; runs of our
+        tether models are plotted in orbits (see :mod:`spintether_fmu.cosim.plots`).
+
+        Parameters
+        ----------
+        names : list, optional
+            Series names (``"fmu.variable"``, or a unique bare ``"variable"``); a nested
+            list is one panel with exactly those curves. Default: every recorded series.
+        path : path, optional
+            Also write the figure here (PNG unless the suffix says otherwise).
+        time_scale, time_label : optional
+            The time axis shows ``time / time_scale``, labelled ``time_label``. Default:
+            orbits for our tether models, else the FMU time.
+        title : str, optional
+        derived : mapping, optional
+            Further curves by name: ``{name: (values at self.time, unit)}``, e.g. a
+            pointing error computed from the recorded series.
+        log : list of str
+            Names (or bare variable names) whose panels get a log y axis of ``|value|``.
+        figsize : (width, height) in inches, optional
+            Default: 2.1 in per panel, at most six panels stacked per column.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib
 
         if path is not None:
             matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+        from .plots import Curve, panels_for, plot_panels, save_figure, time_axis
 
-        names = [self.resolve(n) for n in (names or self.names)]
-        fig, axes = plt.subplots(len(names), 1, sharex=True,
-                                 figsize=(8, 1.8 * len(names) + 1), squeeze=False)
-        for ax, name in zip(axes[:, 0], names):
-            ax.plot(self.time / time_scale, self[name])
-            unit = self.units.get(name, "")
-            ax.set_ylabel(f"{name.split('.', 1)[-1]}" + (f" [{unit}]" if unit else ""))
-            ax.grid(True, alpha=0.3)
-            for ev in self.events:
-                if ev.kind == "failure":
-                    ax.axvline(ev.time / time_scale, color="r", ls="--")
-        axes[-1, 0].set_xlabel(time_label)
-        if title:
-            fig.suptitle(title)
-        fig.tight_layout()
+        derived = dict(derived or {})
+
+        def lookup(name: str) -> Curve:
+            if name in derived:
+                values, unit = derived[name]
+                values = np.asarray(values, dtype=float)
+                if values.shape != self.time.shape:
+                    raise ValueError(f"derived series {name!r} has shape {values.shape}; "
+                                     f"the run has {len(self.time)} output points")
+                return Curve(name, values, unit)
+            full = self.resolve(name)
+            return Curve(full, self[full], self.units.get(full, ""))
+
+        spec = names if names is not None else self.names + list(derived)
+        panels = panels_for(spec, lookup, log)
+        auto_scale, auto_label = time_axis(self.metadata)
+        fig = plot_panels(
+            self.time, panels,
+            time_scale=auto_scale if time_scale is None else float(time_scale),
+            time_label=(time_label if time_label is not None else auto_label
+                        if time_scale is None else f"time / {float(time_scale):g}"),
+            title=title,
+            failures=[ev.time for ev in self.events if ev.kind == "failure"],
+            figsize=figsize)
         if path is not None:
-            atomic_write(Path(path), lambda handle: fig.savefig(handle, format=Path(path).suffix[1:] or "png", dpi=110))
+            save_figure(fig, path)
         return fig
 
     def __repr__(self) -> str:

@@ -44,9 +44,10 @@ from pathlib import Path
 from typing import Any
 
 from .master import ConfigurationError, Master, SimulationError
+from .plots import DerivedSeries
 from .results import Result
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario"]
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "plot_scenario"]
 
 _TOP = {"simulation", "fmu", "connection", "controller", "plot"}
 _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communication_step",
@@ -54,7 +55,8 @@ _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communicat
 _FMU = {"model", "path", "kind", "parameters", "solver", "jacobian", "max_step"}
 _CONNECTION = {"from", "to"}
 _CONTROLLER = {"class", "period", "delay", "measurements", "commands", "options"}
-_PLOT = {"variables", "time_scale", "time_label", "title"}
+_PLOT = {"variables", "time_scale", "time_label", "title", "log", "derived"}
+_DERIVED = {"expression", "unit"}
 
 
 class ScenarioError(ValueError):
@@ -182,7 +184,8 @@ class Scenario:
         except ConfigurationError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
         self.plot_options = data.get("plot", {})
-        _check_keys(f"{where}: [plot]", self.plot_options, _PLOT)
+        self.derived = _check_plot(f"{where}: [plot]", self.plot_options, self.master,
+                                   self.run_options.get("outputs"))
 
     def run(self, progress: bool = False, on_failure: str = "raise") -> Result:
         try:
@@ -231,16 +234,102 @@ def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool
         scenario.close()
 
 
+def _check_plot(where: str, table: Any, master: Master,
+                outputs: list[str] | None) -> list[DerivedSeries]:
+    """Check the ``[plot]`` table before the run (a typo must not cost a long run); return
+    its derived series."""
+    _check_keys(where, table, _PLOT)
+    for key in ("title", "time_label"):
+        if key in table and not isinstance(table[key], str):
+            raise ScenarioError(f"{where} {key} = {table[key]!r} must be a string")
+    if "time_scale" in table:
+        _number(f"{where} time_scale", table["time_scale"], positive=True)
+    log = table.get("log", [])
+    if not isinstance(log, list) or not all(isinstance(n, str) for n in log):
+        raise ScenarioError(f"{where} log must be a list of variable names")
+    derived = _derived_series(f"{where[:-1]}.derived]", table.get("derived", {}), master,
+                              outputs)
+    variables = table.get("variables", [])
+    if not isinstance(variables, list):
+        raise ScenarioError(f"{where} variables must be a list (of names, or of lists of "
+                            "names: one panel each)")
+    known = {d.name for d in derived}
+    for entry in variables:
+        for name in [entry] if isinstance(entry, str) else entry if isinstance(entry, list) \
+                else [entry]:
+            if not isinstance(name, str):
+                raise ScenarioError(f"{where} variables: {name!r} is not a name")
+            if name in known:
+                continue
+            if outputs is not None and name not in outputs:
+                hint = difflib.get_close_matches(name, sorted(outputs) + sorted(known), n=1)
+                raise ScenarioError(f"{where} variables: {name!r} is neither recorded "
+                                    "([simulation] outputs) nor derived ([plot.derived])"
+                                    + (f"; did you mean {hint[0]!r}?" if hint else ""))
+            try:
+                master._ref(name)
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{where} variables: {exc}") from None
+    return derived
+
+
+def _derived_series(where: str, table: Any, master: Master,
+                    outputs: list[str] | None) -> list[DerivedSeries]:
+    """The ``[plot.derived]`` series, checked against the FMUs and the recorded outputs."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table of name = {{ expression = ..., "
+                            "unit = ... }} entries")
+    found = []
+    for name, spec in table.items():
+        here = f"{where} {name!r}"
+        _check_keys(here, spec, _DERIVED, {"expression"})
+        if not all(isinstance(spec.get(k, ""), str) for k in _DERIVED):
+            raise ScenarioError(f"{here}: expression and unit must be strings")
+        try:
+            series = DerivedSeries(name, spec["expression"], spec.get("unit", ""))
+        except ValueError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        for ref in series.series:
+            instance = ref.split(".")[0]
+            if instance not in master.nodes:
+                hint = difflib.get_close_matches(instance, list(master.nodes), n=1)
+                raise ScenarioError(f"{here}: no FMU named {instance!r} (in {ref})"
+                                    + (f"; did you mean {hint[0]!r}?" if hint else ""))
+            try:
+                master.nodes[instance].variable(ref.split(".", 1)[1])
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{here}: {exc}") from None
+            if outputs is not None and ref not in outputs:
+                raise ScenarioError(f"{here}: {ref} is not recorded; add it to "
+                                    "[simulation] outputs")
+        found.append(series)
+    return found
+
+
+def plot_scenario(scenario: Scenario, result: Result, path: str | Path | None = None):
+    """The figure of a scenario's ``[plot]`` table for ``result`` (saved if ``path``)."""
+    opts = scenario.plot_options
+    derived = {}
+    for series in scenario.derived:
+        try:
+            derived[series.name] = (series.evaluate(result), series.unit)
+        except KeyError as exc:
+            raise ScenarioError(f"{scenario.path or 'scenario'}: [plot.derived] "
+                                f"{series.name!r}: {exc.args[0]}") from None
+    scale = opts.get("time_scale")
+    return result.plot(opts.get("variables"), path=path,
+                       time_scale=None if scale is None else float(scale),
+                       time_label=opts.get("time_label"),
+                       title=opts.get("title", scenario.name), derived=derived,
+                       log=opts.get("log", ()))
+
+
 def _write(scenario: Scenario, result: Result, out: Path, plot: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / f"{scenario.name}.csv")
     result.save(out / f"{scenario.name}.npz")
     if plot:
-        opts = scenario.plot_options
-        fig = result.plot(opts.get("variables"), path=out / f"{scenario.name}.png",
-                          time_scale=float(opts.get("time_scale", 1.0)),
-                          time_label=opts.get("time_label", "time"),
-                          title=opts.get("title", scenario.name))
+        fig = plot_scenario(scenario, result, out / f"{scenario.name}.png")
         import matplotlib.pyplot as plt
 
         plt.close(fig)

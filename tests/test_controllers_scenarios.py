@@ -9,7 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from spintether_fmu.cosim.scenario import load_scenario
+import numpy as np
+
+from spintether_fmu.cosim.scenario import load_scenario, plot_scenario
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.toml"))
 
@@ -23,18 +25,50 @@ def test_every_closed_loop_has_a_scenario():
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_scenario_runs(path):
+def test_scenario_runs_and_plots(path):
     """The scenario's FMUs and controllers are set up from the file, and the first eighth
-    of an orbit runs to completion with every controller sampled."""
+    of an orbit runs to completion with every controller sampled. Its [plot] draws every
+    curve it names, each panel labelled by instance (a legend of instance names where
+    they share a panel), against orbits; a plotted pointing error is the angle between
+    the spin-plane normal and the normal its controller commands (what the closed-loop
+    tests assert on)."""
     scenario = load_scenario(path)
     try:
         options = dict(scenario.run_options, stop_time=2 * math.pi / 8)
         result = scenario.master.run(**options)
+        fig = plot_scenario(scenario, result)
+        targets = {slot.commands["current"][0]: slot.controller.normal
+                   for slot in scenario.master.slots if hasattr(slot.controller, "normal")}
     finally:
         scenario.close()
     assert result.status == "completed"
     assert result.controllers and all(len(log.times) > 0
                                       for log in result.controllers.values())
+    names = [n for entry in scenario.plot_options["variables"]
+             for n in ([entry] if isinstance(entry, str) else entry)]
+    drawn = [ax for ax in fig.axes if ax.get_visible()]
+    assert sum(len(ax.lines) for ax in drawn) == len(names)
+    for ax in drawn:
+        legend = ax.get_legend()
+        instances = {n.split(".")[0] for n in names}
+        assert ax.get_ylabel().split(".")[0] in instances or (
+            legend and {t.get_text().split(".")[0] for t in legend.get_texts()} <= instances)
+    assert drawn[-1].get_xlabel().startswith("orbits")
+    for series in scenario.derived:
+        instance = series.name.split(".")[0]
+        if series.name.endswith("pointing_error") and instance in targets:
+            k = np.column_stack([result[f"{instance}.kB_{c}"] for c in "xyz"]) \
+                if f"{instance}.kB_x" in result else None
+            if k is None:     # the commanded normal has no x component (theta_ref = 0)
+                assert targets[instance][0] == pytest.approx(0.0, abs=1e-15)
+                k = np.column_stack([np.zeros_like(result.time), result[f"{instance}.kB_y"],
+                                     result[f"{instance}.kB_z"]])
+            expected = np.arccos(np.clip(k @ targets[instance], -1.0, 1.0))
+            # arccos near 1 resolves angles to sqrt(2 eps) = 1.5e-8 rad only
+            np.testing.assert_allclose(series.evaluate(result), expected, atol=1e-7)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 def test_the_format_example_in_the_scenario_docstring_runs():

@@ -1,0 +1,319 @@
+"""Figures of co-simulation results: panels of time series, readable as they come.
+
+* Every curve is named by its FMU instance: ``lqr.bend_angle``, never a bare
+  ``bend_angle`` that three instances share.
+* Several instances of one variable are overlaid in one panel, with a legend.
+* Angles are shown in degrees (a series in ``rad`` is converted, ``rad/s`` too).
+* The time axis says what time is: our tether models run on a dimensionless orbit angle
+  (2π per orbit), so they are plotted in orbits; other FMUs in their time unit.
+* Many panels are laid out in columns, so that no figure grows taller than a screen.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Curve", "Panel", "DerivedSeries", "panels_for", "time_axis", "display", "plot_panels",
+           "save_figure"]
+
+#: most panels stacked in one column before a new column is started
+ROWS_PER_COLUMN = 6
+#: unit shown for a stored unit, and the factor from stored to shown
+DISPLAY_UNITS = {"rad": ("deg", 180 / math.pi), "rad/s": ("deg/s", 180 / math.pi),
+                 "1": ("", 1.0)}
+#: Greek letters for the symbols the model declarations spell out
+_GREEK = {"nu": "ν", "tau": "τ", "omega": "ω"}
+
+
+def display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
+    """``values`` in the unit people read (degrees for angles) and that unit."""
+    shown, factor = DISPLAY_UNITS.get(unit, (unit, 1.0))
+    return np.asarray(values, dtype=float) * factor, shown
+
+
+@dataclass
+class Curve:
+    """One plotted line: its full name (``"fmu.variable"``), values and stored unit."""
+
+    name: str
+    values: np.ndarray
+    unit: str = ""
+
+    @property
+    def instance(self) -> str:
+        return self.name.split(".", 1)[0] if "." in self.name else ""
+
+    @property
+    def variable(self) -> str:
+        return self.name.split(".", 1)[-1]
+
+
+@dataclass
+class Panel:
+    """Curves drawn in one axes; ``log``: a logarithmic y axis (of the absolute value)."""
+
+    curves: list[Curve]
+    log: bool = False
+
+    def ylabel(self) -> str:
+        units = {display(np.zeros(0), c.unit)[1] for c in self.curves}
+        unit = units.pop() if len(units) == 1 else ""
+        variables = {c.variable for c in self.curves}
+        if len(self.curves) == 1:
+            text = self.curves[0].name
+        elif len(variables) == 1:     # one variable of several instances: the legend names them
+            text = variables.pop()
+        else:
+            text = ""
+        negative = any(np.nanmin(c.values, initial=0.0) < 0 for c in self.curves)
+        text = ("|" + text + "|") if self.log and text and negative else text
+        return f"{text} [{unit}]" if unit else text
+
+    def legend_labels(self) -> list[str] | None:
+        if len(self.curves) == 1:
+            return None
+        if len({c.variable for c in self.curves}) == 1 and all(c.instance for c in self.curves):
+            return [c.instance for c in self.curves]
+        return [c.name for c in self.curves]
+
+
+def panels_for(spec: Sequence[str | Sequence[str]], lookup, log: Sequence[str] = ()) \
+        -> list[Panel]:
+    """Panels from a list of names: a nested list is one panel as given; in a flat list the
+    instances of one variable (same unit) share a panel, in the order first named.
+
+    Parameters
+    ----------
+    spec : list of str or list of lists of str
+    lookup : callable
+        ``name -> Curve``.
+    log : list of str
+        Names or bare variable names whose panels get a log y axis.
+    """
+    panels: list[Panel] = []
+    by_variable: dict[tuple[str, str], Panel] = {}
+    for entry in spec:
+        if isinstance(entry, str):
+            curve = lookup(entry)
+            key = (curve.variable, curve.unit)
+            if key in by_variable:
+                by_variable[key].curves.append(curve)
+                continue
+            panel = by_variable[key] = Panel([curve])
+        else:
+            panel = Panel([lookup(name) for name in entry])
+        panels.append(panel)
+    wanted = set(log)
+    for panel in panels:
+        panel.log = any(c.name in wanted or c.variable in wanted for c in panel.curves)
+    return panels
+
+
+def time_axis(metadata: Mapping[str, Any]) -> tuple[float, str]:
+    """(divisor, label) of the time axis for a run with these metadata.
+
+    Runs of our tether models, whose FMU time is an orbit angle (dimensionless, 2π per
+    orbit), are shown in orbits; runs of models with a time unit in that unit; others in
+    plain FMU time."""
+    from spintether_fmu.registry import describe
+
+    times = set()
+    for info in (metadata.get("fmus") or {}).values():
+        try:
+            decl = describe(info.get("model", ""))
+        except (KeyError, FileNotFoundError):
+            return 1.0, "time"
+        what = decl.time_description.split(" (")[0].split(" = ")[0].split(",")[0]
+        what = " ".join(_GREEK.get(word, word) for word in what.split())
+        times.add((decl.time_unit, what))
+    if len(times) != 1:
+        return 1.0, "time"
+    unit, what = times.pop()
+    if unit == "1":
+        return 2 * math.pi, f"orbits ({what} / 2π)"
+    return 1.0, f"{what} [{unit}]"
+
+
+def plot_panels(time: np.ndarray, panels: Sequence[Panel], *, time_scale: float,
+                time_label: str, title: str | None = None,
+                failures: Sequence[float] = (), figsize: tuple[float, float] | None = None):
+    """A figure with one axes per panel, ``ROWS_PER_COLUMN`` rows per column at most."""
+    import matplotlib.pyplot as plt
+
+    n = max(len(panels), 1)
+    cols = math.ceil(n / ROWS_PER_COLUMN)
+    rows = math.ceil(n / cols)
+    if figsize is None:
+        width = 8.0 if cols == 1 else 4.6 * cols
+        figsize = (width, (2.1 if cols == 1 else 1.9) * rows + (1.1 if title else 0.6))
+    fig, axes = plt.subplots(rows, cols, sharex=True, figsize=figsize, squeeze=False)
+    t = np.asarray(time, dtype=float) / time_scale
+    instances = list(dict.fromkeys(c.instance or c.name for p in panels for c in p.curves))
+    color = {key: f"C{k % 10}" for k, key in enumerate(instances)}  # one per instance
+    for k, ax in enumerate(axes.T.flat):          # fill column by column
+        if k >= len(panels):
+            ax.set_visible(False)
+            continue
+        panel = panels[k]
+        labels = panel.legend_labels()
+        by_instance = len({c.instance or c.name for c in panel.curves}) == len(panel.curves)
+        for j, curve in enumerate(panel.curves):
+            values, _ = display(curve.values, curve.unit)
+            if panel.log:
+                values = np.abs(values)
+            ax.plot(t, values, lw=1.0, label=labels[j] if labels else None,
+                    color=color[curve.instance or curve.name] if by_instance else None)
+        if panel.log:
+            ax.set_yscale("log")
+            # a run that starts exactly on its target would spend decades on t = 0
+            late = t >= t[0] + 0.02 * (t[-1] - t[0]) if len(t) else t
+            shown = np.abs(np.concatenate([display(c.values, c.unit)[0][late]
+                                           for c in panel.curves]))
+            shown = shown[np.isfinite(shown) & (shown > 0)]
+            if len(shown):
+                ax.set_ylim(bottom=shown.min() / 2)
+        ax.set_ylabel(panel.ylabel())
+        ax.grid(True, which="both" if panel.log else "major", alpha=0.3)
+        for tf in failures:
+            ax.axvline(tf / time_scale, color="r", ls="--", lw=1.0,
+                       label="failure" if labels is not None else None)
+        if labels:
+            ax.legend(fontsize="small", loc="best")
+    for c in range(cols):                 # the x label under the lowest visible axes
+        column = [axes[r, c] for r in range(rows) if r * 1 + c * rows < len(panels)]
+        if column:
+            column[-1].set_xlabel(time_label)
+            column[-1].xaxis.set_tick_params(labelbottom=True)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` atomically (format from the suffix, PNG without one)."""
+    from .results import atomic_write
+
+    path = Path(path)
+    atomic_write(path, lambda handle: fig.savefig(handle, format=path.suffix[1:] or "png",
+                                                  dpi=dpi))
+    return path
+
+
+# ---- derived series: arithmetic on recorded series, for plots ---------------------------
+
+#: what an expression may call or name besides ``<fmu>.<variable>`` and ``time``
+FUNCTIONS = {name: getattr(np, name) for name in (
+    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh",
+    "sqrt", "exp", "log", "log10", "abs", "hypot", "degrees", "radians", "clip",
+    "minimum", "maximum", "where", "sign")}
+CONSTANTS = {"pi": math.pi, "deg": math.pi / 180}
+#: functions of a series and a time span, evaluated on the run's output grid
+WINDOW_FUNCTIONS = ("delay", "peak", "average")
+
+
+def delay(time: np.ndarray, x: np.ndarray, lag: float) -> np.ndarray:
+    """``x(t - lag)`` (linear interpolation; NaN before ``t0 + lag``)."""
+    x = np.broadcast_to(np.asarray(x, dtype=float), time.shape)
+    return np.interp(time - lag, time, x, left=np.nan)
+
+
+def peak(time: np.ndarray, x: np.ndarray, window: float) -> np.ndarray:
+    """The largest ``|x|`` over the last ``window`` time units at each output time (the
+    envelope of an oscillation, e.g. per orbit with ``window = 2 pi``); NaNs are skipped."""
+    from scipy.ndimage import maximum_filter1d
+
+    y = np.abs(np.broadcast_to(np.asarray(x, dtype=float), time.shape))
+    if len(time) < 2:
+        return y.copy()
+    n = max(1, int(round(window / float(np.median(np.diff(time))))) + 1)
+    filled = maximum_filter1d(np.where(np.isnan(y), -np.inf, y), n, origin=(n - 1) // 2,
+                              mode="nearest")
+    return np.where(np.isinf(filled), np.nan, filled)
+
+
+def average(time: np.ndarray, x: np.ndarray, window: float) -> np.ndarray:
+    """The mean of ``x`` over the last ``window`` time units (trapezoidal, on the output
+    grid; NaN until a whole window has passed), e.g. an orbit-mean current."""
+    x = np.broadcast_to(np.asarray(x, dtype=float), time.shape)
+    area = np.concatenate([[0.0], np.cumsum(np.diff(time) * (x[1:] + x[:-1]) / 2)])
+    before = np.interp(time - window, time, area, left=np.nan)
+    return (area - before) / window
+_ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Call, ast.Name, ast.Attribute,
+            ast.Constant, ast.Load, ast.Compare, ast.operator, ast.unaryop, ast.cmpop)
+
+
+class DerivedSeries:
+    """A series computed from recorded ones, e.g. a pointing error::
+
+        arccos(clip(-closed.kB_y * sin(70 * deg) + closed.kB_z * cos(70 * deg), -1, 1))
+
+    An expression holds numbers, ``+ - * / **``, comparisons, ``time``, ``pi``, ``deg``
+    (π/180), the numpy functions of :data:`FUNCTIONS`, ``delay(x, lag)`` (:func:`delay`),
+    ``peak(x, window)`` (:func:`peak`), ``average(x, window)`` (:func:`average`) and
+    recorded series written ``<fmu>.<variable>``; nothing else (no other names,
+    attributes, subscripts).
+
+    Raises
+    ------
+    ValueError
+        Naming the expression and what is not allowed in it.
+    """
+
+    def __init__(self, name: str, expression: str, unit: str = ""):
+        self.name, self.expression, self.unit = name, expression, unit
+        try:
+            tree = ast.parse(expression, mode="eval")
+        except SyntaxError as exc:
+            raise ValueError(f"derived series {name!r}: {expression!r} is not an expression "
+                             f"({exc.msg})") from None
+        self.series: list[str] = []
+        callable_names = set(FUNCTIONS) | set(WINDOW_FUNCTIONS)
+        for node in ast.walk(tree):
+            if not isinstance(node, _ALLOWED):
+                raise ValueError(f"derived series {name!r}: {type(node).__name__} is not "
+                                 f"allowed in {expression!r}")
+            if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name)
+                                                   and node.func.id in callable_names):
+                raise ValueError(f"derived series {name!r}: only the functions "
+                                 f"{', '.join(sorted(callable_names))} may be called")
+            if isinstance(node, ast.Attribute):
+                if not isinstance(node.value, ast.Name) or node.attr.startswith("_"):
+                    raise ValueError(f"derived series {name!r}: write recorded series as "
+                                     f"<fmu>.<variable> in {expression!r}")
+                self.series.append(f"{node.value.id}.{node.attr}")
+            if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
+                raise ValueError(f"derived series {name!r}: {node.value!r} is not a number")
+        self.series = sorted(set(self.series))
+        self.instances = {s.split(".")[0] for s in self.series}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Name) and node.id not in callable_names \
+                    and node.id not in CONSTANTS and node.id != "time" \
+                    and node.id not in self.instances:
+                raise ValueError(f"derived series {name!r}: unknown name {node.id!r} in "
+                                 f"{expression!r} (series are written <fmu>.<variable>)")
+        self._code = compile(tree, f"<derived {name}>", "eval")
+
+    def evaluate(self, result) -> np.ndarray:
+        """The series' values at ``result.time``."""
+        from functools import partial
+        from types import SimpleNamespace
+
+        time = result.time
+        scope: dict[str, Any] = {"__builtins__": {}, "time": time, **FUNCTIONS, **CONSTANTS,
+                                 **{f.__name__: partial(f, time) for f in (delay, peak, average)}}
+        for instance in self.instances:
+            scope[instance] = SimpleNamespace(**{
+                s.split(".", 1)[1]: result[s] for s in self.series
+                if s.split(".")[0] == instance})
+        with np.errstate(all="ignore"):
+            values = np.broadcast_to(np.asarray(eval(self._code, scope), dtype=float),
+                                     result.time.shape)
+        return np.array(values)
