@@ -114,11 +114,18 @@ class Master:
 
     Examples
     --------
-    >>> m = Master()                                            # doctest: +SKIP
-    >>> m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
-    >>> m.add_controller(ctrl, measurements={"phi": "tether.phi1"},
-    ...                  commands={"eps": "tether.eps1"}, period=0.05)
-    >>> result = m.run(stop_time=62.8, output_interval=0.1)
+    >>> from spintether_fmu.cosim.master import Master
+    >>> def modulation(t, y):            # a controller: any callable, given a period
+    ...     return {"eps": 0.2 * (1 - 2.0 * y["phi"])}
+    >>> with Master() as m:
+    ...     m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
+    ...     m.add_controller(modulation, measurements={"phi": "tether.phi1"},
+    ...                      commands={"eps": "tether.eps1"}, period=0.05)
+    ...     result = m.run(stop_time=62.8, output_interval=0.1)
+    >>> sorted(result.controllers)
+    ['modulation']
+    >>> result.status
+    'completed'
     """
 
     def __init__(self) -> None:
@@ -222,9 +229,19 @@ class Master:
         delay : bool
             Apply each sample's commands one period later (a computation delay of one
             sample); until the first delayed command arrives the inputs keep their values.
+        name : str, optional
+            The controller's name in the result (``result.controllers[name]``). Default:
+            a function's ``__name__``, an object's class name (``"controller"`` for a
+            lambda), with ``_2``, ``_3``, ... if taken.
+
+        Measurements may name any variable of an FMU: outputs, states, inputs,
+        parameters, calculated parameters and local variables; each is read at every
+        sample (so a calculated parameter such as a derived scale factor is available to
+        the controller). Commands must name inputs.
         """
         ctrl = as_controller(controller, period)
-        name = name or f"{type(ctrl).__name__}{len(self.slots)}"
+        if name is None:
+            name = _default_name(controller, {s.name for s in self.slots})
         if any(s.name == name for s in self.slots):
             raise ConfigurationError(f"a controller named {name!r} was already added")
 
@@ -630,6 +647,20 @@ class Master:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _default_name(controller: Any, taken: set[str]) -> str:
+    """A function's ``__name__``, else an object's class name, made unique."""
+    if hasattr(controller, "step"):
+        base = type(controller).__name__
+    else:
+        base = getattr(controller, "__name__", "")
+        base = base if base.isidentifier() else "controller"      # "<lambda>"
+    name, k = base, 1
+    while name in taken:
+        k += 1
+        name = f"{base}_{k}"
+    return name
 
 
 class _Terminate(Exception):

@@ -47,7 +47,8 @@ from .master import ConfigurationError, Master, SimulationError
 from .plots import DerivedSeries
 from .results import Result
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "plot_scenario"]
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "plot_scenario",
+           "shipped_scenarios"]
 
 _TOP = {"simulation", "fmu", "connection", "controller", "plot"}
 _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communication_step",
@@ -197,9 +198,35 @@ class Scenario:
         self.master.close()
 
 
+def shipped_scenarios() -> dict[str, Path]:
+    """The scenario files that come with the package, by name (``spin_hold``, ...): the
+    closed loops of the controllers. In a source checkout they are ``scenarios/``."""
+    package = Path(__file__).resolve().parent.parent      # spintether_fmu/ when installed
+    for folder in (package / "scenarios", package.parent / "scenarios"):
+        if folder.is_dir():
+            return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    return {}
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and check a scenario file (all errors name the file and the entry)."""
+    """Read and check a scenario file (all errors name the file and the entry).
+
+    Parameters
+    ----------
+    path : str or path
+        A scenario file, or the name of a shipped one (:func:`shipped_scenarios`, e.g.
+        ``"spin_hold"``).
+    """
     path = Path(path)
+    shipped = shipped_scenarios()
+    if not path.exists() and path.parent == Path(".") and path.stem in shipped \
+            and path.suffix in ("", ".toml"):
+        path = shipped[path.stem]
+    elif not path.exists() and path.parent == Path(".") and path.suffix == "":
+        hint = difflib.get_close_matches(path.name, list(shipped), n=1)
+        raise ScenarioError(f"no scenario file {path} and no shipped scenario of that name"
+                            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                            + f"; shipped: {', '.join(shipped)}")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:

@@ -4,7 +4,9 @@
 Spinning tether: the spec's example tether (m_S = 100, m_B = 20, m_t = 10 kg: ε = 0.333 per
 ampere) on an orbit i = 50°, e = 0.2, spin rate Ω = 30 (fast-spin ratio Ω²/K = 154 at
 perigee), peak current 10 A. Two-bar tether: ProSEDS at i = 45°, mean ε1 = 0.5.
-The numbers asserted are those measured when the tests were written, with margins.
+The numbers asserted are those measured when the tests were written, with margins. The
+assertions are the testing kit's (spintether_fmu.cosim.testing): a failure says when and
+by how much, and saves the plot of the signal.
 """
 
 from __future__ import annotations
@@ -19,7 +21,11 @@ from spintether_fmu.controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR
 from spintether_fmu.controllers.spin import spin_plane_normal
 from spintether_fmu.controllers.mpc import CurrentMPC
 from spintether_fmu.cosim.master import Master
+from spintether_fmu.cosim.testing import (assert_commands_within, assert_settles,
+                                          assert_within, settling_time)
 from spintether_fmu.cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY
+
+pytestmark = pytest.mark.long        # every test here runs closed loops over orbits
 
 DEG = math.pi / 180
 ORBIT = 2 * math.pi
@@ -53,16 +59,18 @@ def run_spin(controller, beta0: float, orbits: float, omega: float = OMEGA,
     return r, error, r.time / ORBIT
 
 
-def settling_orbits(error, orbits, tol=1.0 * DEG) -> float:
-    """First time (orbits) after which the error stays below ``tol``."""
-    above = np.nonzero(error > tol)[0]
-    if len(above) == 0:
-        return 0.0
-    return float(orbits[above[-1] + 1]) if above[-1] + 1 < len(orbits) else math.inf
+def settling_orbits(result, error, tol=1.0 * DEG) -> float:
+    """First time (orbits) after which the pointing error stays below ``tol``."""
+    return settling_time(result, error, 0.0, tol, label="pointing error") / ORBIT
 
 
-def commanded_currents(result) -> np.ndarray:
-    return np.asarray(result.controllers["ctrl"].commands["current"])
+def assert_pointing(result, error, high, after=None):
+    assert_within(result, error, high=high, after=after, label="pointing error", unit="rad")
+
+
+def assert_current_limit(result, name="ctrl.current"):
+    """Every commanded current sample within ±10 A."""
+    assert_commands_within(result, name, low=-LIMIT, high=LIMIT)
 
 
 # ---- 1. hold the spin plane 20° from the orbit plane ------------------------------------
@@ -77,10 +85,10 @@ def test_hold_spin_plane_away_from_equilibrium_for_20_orbits():
                        beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS)
     r, err, _ = run_spin(ctrl, HOLD_BETA, 20)
     _, err_open, _ = run_spin(None, HOLD_BETA, 20)
-    assert np.max(err) < 0.3 * DEG
+    assert_pointing(r, err, 0.3 * DEG)
     assert np.max(err_open) > 30 * DEG
     assert np.max(err_open) > 100 * np.max(err)
-    assert np.max(np.abs(commanded_currents(r))) <= LIMIT
+    assert_current_limit(r)
     assert np.max(ctrl.peak_currents()) <= LIMIT * (1 + 1e-12)
 
 
@@ -99,8 +107,8 @@ def slews():
              "mpc": CurrentMPC(slew_rate_limit=SLEW_RATE, horizon=16, **opts)}
     out = {}
     for name, ctrl in ctrls.items():
-        r, err, orbits = run_spin(ctrl, INC, 5)
-        out[name] = dict(ctrl=ctrl, result=r, error=err, settle=settling_orbits(err, orbits))
+        r, err, _ = run_spin(ctrl, INC, 5)
+        out[name] = dict(ctrl=ctrl, result=r, error=err, settle=settling_orbits(r, err))
     ctrls["mpc"].close()
     return out
 
@@ -110,10 +118,11 @@ def test_slew_lqr_is_fast_but_breaks_the_slew_rate_limit(slews):
     orbits (measured 2.6) at the 10 A peak, but its amplitudes ramp at up to 24 A/rad,
     above the 15 A/rad limit (it has no notion of it)."""
     lqr = slews["lqr"]
-    assert lqr["settle"] < 3.0
+    assert_settles(lqr["result"], lqr["error"], target=0.0, tolerance=1.0 * DEG,
+                   by=3.0 * ORBIT, label="pointing error", unit="rad")
     assert np.max(lqr["ctrl"].slew_rates()) > 1.4 * SLEW_RATE
     assert np.max(lqr["ctrl"].peak_currents()) <= LIMIT * (1 + 1e-12)
-    assert np.max(np.abs(commanded_currents(lqr["result"]))) <= LIMIT
+    assert_current_limit(lqr["result"])
 
 
 def test_slew_mpc_respects_magnitude_and_slew_rate(slews):
@@ -127,10 +136,10 @@ def test_slew_mpc_respects_magnitude_and_slew_rate(slews):
     assert np.max(ctrl.slew_rates()) <= SLEW_RATE * (1 + 1e-9)
     assert np.max(ctrl.peak_currents()) <= LIMIT * (1 + 1e-9)
     assert max(h["clipped"] for h in ctrl.history) < 0.05
-    assert np.max(np.abs(commanded_currents(mpc["result"]))) <= LIMIT
-    assert mpc["settle"] < 3.5
-    late = mpc["result"].time > 4 * ORBIT
-    assert np.max(mpc["error"][late]) < 0.4 * DEG
+    assert_current_limit(mpc["result"])
+    assert_settles(mpc["result"], mpc["error"], target=0.0, tolerance=1.0 * DEG,
+                   by=3.5 * ORBIT, label="pointing error", unit="rad")
+    assert_pointing(mpc["result"], mpc["error"], 0.4 * DEG, after=4 * ORBIT)
 
 
 def test_slew_lqr_meets_the_rate_limit_only_by_clipping_and_loses_time(slews):
@@ -166,14 +175,14 @@ def test_spin_rate_regulated_against_deorbit_current_spin_down():
     r_open, _, _ = run_spin(None, HOLD_BETA, 10, current=1.0)
     omega, omega_open = r["t.spin_rate"], r_open["t.spin_rate"]
     assert OMEGA - omega_open[-1] > 12.0
-    assert np.max(np.abs(omega - OMEGA)) < 0.6
+    assert_within(r, "t.spin_rate", low=OMEGA - 0.6, high=OMEGA + 0.6)
     perigees = [r.at("t.spin_rate", ORBIT * j) for j in range(11)]
     assert np.max(np.abs(np.array(perigees) - OMEGA)) < 0.15
-    assert np.max(err) < 1.0 * DEG
+    assert_pointing(r, err, 1.0 * DEG)
     log = ctrl.update_log()
     mean_current = np.trapezoid(log["current"], log["nu"]) / (log["nu"][-1] - log["nu"][0])
     assert abs(mean_current - 1.0) < 0.02
-    assert np.max(np.abs(commanded_currents(r))) <= LIMIT
+    assert_current_limit(r)
     assert np.max(ctrl.peak_currents()) <= LIMIT * (1 + 1e-12)
     # the naive regulator (no charge weight) gives the deorbit current up
     naive = SpinAxisLQR(**opts)
@@ -226,6 +235,8 @@ def test_two_bar_lateral_motion_bounded_at_fixed_mean_current():
         dev = lateral_deviation(r, lqr)
         per_orbit = dev[: 50 * 128].reshape(50, 128).max(axis=1)
         runs[name] = (per_orbit, np.asarray(r.controllers["ctrl"].commands["eps1"]))
+        if name != "constant":
+            assert_commands_within(r, "ctrl.eps1", low=0.0, high=2 * EPS0)
     const, lqr_dev, energy = runs["constant"][0], runs["lqr"][0], runs["energy"][0]
     assert const[-1] > 10 * const[0]
     assert np.max(lqr_dev) <= lqr_dev[0] * (1 + 1e-9)
@@ -233,9 +244,7 @@ def test_two_bar_lateral_motion_bounded_at_fixed_mean_current():
     assert np.max(energy[10:]) < energy[0]
     assert lqr_dev[5] * 10 < energy[5]
     for name in ("lqr", "energy"):
-        eps = runs[name][1]
-        assert np.all((eps >= 0.0) & (eps <= 2 * EPS0))
-        assert abs(np.mean(eps) - EPS0) < 1e-3
+        assert abs(np.mean(runs[name][1]) - EPS0) < 1e-3
 
 
 # ---- 5. robustness: averaged-model design on the full model, in Ω -------------------------
@@ -250,9 +259,9 @@ def test_lqr_from_averaged_model_on_full_model_until_the_averaging_fails():
     for omega, bound in bounds.items():
         ctrl = SpinAxisLQR(inclination=INC, eccentricity=ECC, spin_rate=omega, theta_ref=0.0,
                            beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS)
-        r, err, orbits = run_spin(ctrl, HOLD_BETA, 5, omega=omega)
-        assert np.max(err[orbits >= 1]) < bound * DEG, omega
-        assert np.max(np.abs(commanded_currents(r))) <= LIMIT
+        r, err, _ = run_spin(ctrl, HOLD_BETA, 5, omega=omega)
+        assert_pointing(r, err, bound * DEG, after=ORBIT)
+        assert_current_limit(r)
     lost = SpinAxisLQR(inclination=INC, eccentricity=ECC, spin_rate=4.0, theta_ref=0.0,
                        beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS)
     _, err, orbits = run_spin(lost, HOLD_BETA, 5, omega=4.0)
@@ -260,8 +269,8 @@ def test_lqr_from_averaged_model_on_full_model_until_the_averaging_fails():
     averaged = SpinAxisLQR(inclination=INC, eccentricity=ECC, spin_rate=4.0, theta_ref=0.0,
                            beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS,
                            plant="averaged")
-    _, err, _ = run_spin(averaged, HOLD_BETA, 5, omega=4.0, plant="averaged")
-    assert np.max(err) < 0.5 * DEG
+    r, err, _ = run_spin(averaged, HOLD_BETA, 5, omega=4.0, plant="averaged")
+    assert_pointing(r, err, 0.5 * DEG)
 
 
 @pytest.mark.slow
@@ -272,8 +281,8 @@ def test_robustness_threshold_in_spin_rate():
     for omega in (4.25, 4.5, 5.0, 6.0, 8.0):
         ctrl = SpinAxisLQR(inclination=INC, eccentricity=ECC, spin_rate=omega, theta_ref=0.0,
                            beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS)
-        _, err, _ = run_spin(ctrl, HOLD_BETA, 10, omega=omega)
-        assert np.max(err) < 7 * DEG, omega
+        r, err, _ = run_spin(ctrl, HOLD_BETA, 10, omega=omega)
+        assert_pointing(r, err, 7 * DEG)
     ctrl = SpinAxisLQR(inclination=INC, eccentricity=ECC, spin_rate=4.0, theta_ref=0.0,
                        beta_ref=HOLD_BETA, current_limit=LIMIT, inputs=HARMONICS)
     _, err, _ = run_spin(ctrl, HOLD_BETA, 10, omega=4.0)

@@ -1,19 +1,56 @@
 """The flagship demo (README's main command): constant current lets the lateral motion of
-the two-bar tether grow; both modulation laws bound it at the same mean current."""
+the two-bar tether grow; both modulation laws bound it at the same mean current; the
+README's numbers are the demo's."""
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
+import pytest
+
 from spintether_fmu.app.demo import run_demo
 
+README = Path(__file__).resolve().parents[1] / "README.md"
 
-def test_demo_shows_instability_and_its_control(tmp_path):
-    """12 orbits: constant current grows the lateral deviation (multiplier ~1.07/orbit:
-    >= 1.8x), the energy law shrinks it, the LQR shrinks it >= 1000x; mean eps1 = 0.5."""
-    out = run_demo(tmp_path, orbits=12)
-    g = out["growth"]
-    assert g["constant current"] > 1.8
-    assert g["energy-rate law"] < 0.7
-    assert g["periodic LQR"] < 1e-3
-    for law, mean in out["mean_eps"].items():
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    return run_demo(tmp_path_factory.mktemp("demo"))
+
+
+def number(pattern: str) -> str:
+    """The number the README states where ``pattern`` (with one group) matches."""
+    text = " ".join(README.read_text(encoding="utf-8").split())
+    found = re.findall(pattern, text)
+    assert len(found) == 1, pattern
+    return found[0]
+
+
+@pytest.mark.long
+def test_demo_shows_instability_and_its_control(demo):
+    """50 orbits: constant current grows the lateral deviation (multiplier ~1.07/orbit:
+    >= 10x), the energy law shrinks it, the LQR shrinks it >= 1e6x; mean eps1 = 0.5."""
+    g = demo["growth"]
+    assert g["constant current"] > 10
+    assert g["energy-rate law"] < 0.2
+    assert g["periodic LQR"] < 1e-6
+    for law, mean in demo["mean_eps"].items():
         assert abs(mean - 0.5) < 2e-3, law
-    assert out["plot"].is_file() and (tmp_path / "two_bar_periodic.csv").is_file()
+    assert demo["plot"].is_file() and (demo["plot"].parent / "two_bar_periodic.csv").is_file()
+
+
+@pytest.mark.long
+def test_the_readme_states_the_demos_numbers(demo):
+    """Every number of the README's demo paragraph is what `spintether demo` computes, to
+    the digits the README gives (the LQR's floor, set by the integration accuracy, to its
+    order of magnitude)."""
+    g, mult = demo["growth"], demo["multipliers"]
+    assert int(number(r"grows (\d+)x in 50 orbits")) == round(g["constant current"])
+    assert number(r"largest Floquet multiplier is ([\d.]+) per orbit") == \
+        f"{mult['open loop']:.3f}"
+    assert number(r"baseline law it shrinks to ([\d.]+) of its start") == \
+        f"{g['energy-rate law']:.2g}"
+    assert number(r"closed-loop multiplier ([\d.]+) per orbit") == f"{mult['periodic LQR']:.3f}"
+    floor = float(number(r"it shrinks to (\de-\d+) of its start"))
+    assert floor / 10 < g["periodic LQR"] < floor * 10

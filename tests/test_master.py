@@ -131,7 +131,7 @@ def test_unchanged_commands_do_not_restart_the_solver(harmonic):
         m.add_controller(lambda t, y: {"u": 0.25}, ["osc.x"], ["osc.u"], period=0.01)
         result = m.run(stop_time=5.0, output_interval=0.5)
     assert result.metadata["fmus"]["osc"]["cvode_restarts"] == 1
-    assert result.metadata["controllers"]["FunctionController0"]["samples"] == 501
+    assert result.metadata["controllers"]["controller"]["samples"] == 501
 
 
 # -- state events ---------------------------------------------------------------------------
@@ -264,8 +264,8 @@ def test_results_round_trip_through_csv_and_npz(harmonic, tmp_path):
     loaded = Result.load(r.save(tmp_path / "r.npz"))
     np.testing.assert_array_equal(loaded["x"], r["x"])
     assert loaded.units == r.units and loaded.metadata["rtol"] == r.metadata["rtol"]
-    assert loaded.controllers["FunctionController0"].commands["u"] == \
-        r.controllers["FunctionController0"].commands["u"]
+    assert loaded.controllers["controller"].commands["u"] == \
+        r.controllers["controller"].commands["u"]
     assert r.max("x", after=1.0) == pytest.approx(np.max(r["x"][r.time >= 1.0]))
 
 

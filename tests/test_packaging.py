@@ -7,6 +7,8 @@ import os
 import re
 import subprocess
 import sys
+import tarfile
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -89,3 +91,138 @@ def test_readme_snippets_run_in_a_project_with_its_own_cosim_and_controllers(
         out = subprocess.run([sys.executable, "-c", code + "\n" + check], cwd=project,
                              env=env, capture_output=True, text=True, timeout=600)
         assert out.returncode == 0, f"README snippet {k + 1}:\n{code}\n{out.stderr}"
+
+
+def test_the_wheel_carries_every_model_source_and_the_scenarios(wheel_site):
+    """Every file of fmu_src/ (C sources, declarations, READMEs, the derivation scripts the
+    physics tests run) and every scenario file is in the wheel; the installed package
+    finds its scenarios by name."""
+    wheel, site = wheel_site
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    sources = {f"spintether_fmu/_fmu_src/{p.relative_to(ROOT / 'fmu_src').as_posix()}"
+               for p in (ROOT / "fmu_src").rglob("*") if p.is_file()
+               and "__pycache__" not in p.parts}
+    scenarios = {f"spintether_fmu/scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.toml")}
+    assert sources and not sources - names
+    assert scenarios and not scenarios - names
+    env = dict(os.environ, PYTHONPATH=str(site))
+    code = ("from spintether_fmu.cosim.scenario import shipped_scenarios as s; "
+            "print(sorted(s())); print(s()['spin_hold'])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=site.parent, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    listed, hold = out.stdout.splitlines()
+    assert listed == str(sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml")))
+    assert hold.startswith(str(site))
+
+
+# ---- the sdist and the dependency floors ---------------------------------------------------
+
+def floors() -> list[str]:
+    """``name==version`` for every core dependency at its lowest declared version."""
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    pins = []
+    for dep in deps:
+        match = re.fullmatch(r"([A-Za-z0-9_.-]+)>=([0-9][0-9.]*)", dep)
+        assert match, f"dependency {dep!r} has no plain lower bound (name>=version)"
+        pins.append(f"{match[1]}=={match[2]}")
+    return pins
+
+
+def test_every_dependency_declares_a_floor():
+    assert len(floors()) >= 8
+
+
+@pytest.fixture(scope="module")
+def sdist(tmp_path_factory) -> Path:
+    """The sdist of the checkout (python -m build --sdist), unpacked; its root folder."""
+    tmp = tmp_path_factory.mktemp("sdist")
+    subprocess.run([sys.executable, "-m", "build", "--sdist", "--outdir", str(tmp / "dist"),
+                    str(ROOT)], check=True, capture_output=True, timeout=600)
+    archive = next((tmp / "dist").glob("spintether_fmu-*.tar.gz"))
+    with tarfile.open(archive) as tar:
+        tar.extractall(tmp / "unpacked", filter="data")
+    return next((tmp / "unpacked").iterdir())
+
+
+def tracked_files() -> list[str] | None:
+    """The files git tracks in this checkout (None outside a git checkout, e.g. in an
+    unpacked sdist)."""
+    try:
+        out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                             timeout=60)
+    except FileNotFoundError:
+        return None
+    return out.stdout.splitlines() if out.returncode == 0 and out.stdout else None
+
+
+@pytest.mark.long
+def test_the_sdist_carries_every_file_of_the_checkout(sdist):
+    """Every tracked file is in the sdist (tests with tests/models and tests/c, scenarios,
+    examples, bench, the derivation scripts), except the CI script and .gitignore."""
+    tracked = tracked_files()
+    if tracked is None:
+        pytest.skip("not a git checkout")
+    missing = [f for f in tracked if not f.startswith(".") and not (sdist / f).is_file()]
+    assert not missing, f"not in the sdist: {missing}"
+
+
+#: a smoke subset of the fast tier that touches every core dependency: fmpy's CVode and
+#: the FMU build (markdown), the CLI with its progress bar (tqdm) and plot (matplotlib),
+#: control and scipy (LQR), osqp (MPC), the README snippets, and files only the sdist
+#: carries (tests/models, scenarios/, examples/)
+SMOKE = ["tests/test_master.py::test_results_round_trip_through_csv_and_npz",
+         "tests/test_master.py::test_scenario_runs_from_the_command_line",
+         "tests/test_controllers_lqr.py::test_periodic_lqr_with_constant_matrices_is_dlqr",
+         "tests/test_controllers_lqr.py::test_discretize_is_exact_for_a_double_integrator",
+         "tests/test_controllers_mpc.py::test_qp_equals_dense_scipy_solution_random_instance",
+         "tests/test_plots.py", "tests/test_plugin.py",
+         "tests/test_controllers_scenarios.py::test_every_closed_loop_has_a_scenario",
+         "tests/test_examples.py::test_simulate_with_fmpy",
+         "tests/test_packaging.py::test_readme_snippets_run_in_a_project_with_its_own_"
+         "cosim_and_controllers[checkout]"]
+
+
+def venv_with(tmp: Path, *requirements: str) -> Path:
+    """A fresh venv in ``tmp`` with ``requirements`` installed by pip; its python."""
+    subprocess.run([sys.executable, "-m", "venv", str(tmp / "venv")], check=True, timeout=300)
+    python = tmp / "venv" / "bin" / "python"
+    out = subprocess.run([str(python), "-m", "pip", "install", "-q", *requirements],
+                         capture_output=True, text=True, timeout=1200)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    return python
+
+
+def run_tests(python: Path, root: Path, tmp: Path, *args: str) -> subprocess.CompletedProcess:
+    """pytest of the venv on the tests under ``root`` (the installed package, not the
+    folder, is imported: pytest is started as a script, so root is not on sys.path)."""
+    env = dict(os.environ, SPINTETHER_FMU_DIR=str(tmp / "fmus"), MPLBACKEND="Agg")
+    env.pop("PYTHONPATH", None)
+    return subprocess.run([str(python.parent / "pytest"), "-p", "no:cacheprovider", *args],
+                          cwd=root, env=env, capture_output=True, text=True, timeout=1800)
+
+
+@pytest.mark.long
+def test_the_sdist_installs_at_the_dependency_floors_and_passes_its_smoke_tests(
+        sdist, tmp_path):
+    """A fresh venv gets exactly the lowest declared version of every core dependency
+    (pip resolves them together with the package's own requirements, so a floor that
+    contradicts another's requirement fails here) and the package from the unpacked
+    sdist; the sdist's own tests of the smoke subset pass there."""
+    python = venv_with(tmp_path, str(sdist), *floors(), "pytest", "hypothesis")
+    versions = subprocess.run([str(python), "-m", "pip", "freeze"], capture_output=True,
+                              text=True, check=True).stdout.lower().splitlines()
+    assert not {pin.lower() for pin in floors()} - set(versions)
+    run = run_tests(python, sdist, tmp_path, "-q", "-m", "not slow and not long", *SMOKE)
+    assert run.returncode == 0, run.stdout[-6000:] + run.stderr[-3000:]
+    assert re.search(r"\d+ passed", run.stdout) and "failed" not in run.stdout
+
+
+@pytest.mark.slow
+def test_the_sdist_passes_its_fast_tier(sdist, tmp_path):
+    """The unpacked sdist, installed with its test extra in a fresh venv, passes the whole
+    fast tier (pytest -m 'not slow and not long') from its own tests."""
+    python = venv_with(tmp_path, f"{sdist}[test]")
+    run = run_tests(python, sdist, tmp_path, "-q", "-n", "2", "-m", "not slow and not long")
+    assert run.returncode == 0, run.stdout[-6000:] + run.stderr[-3000:]

@@ -190,3 +190,38 @@ def test_plot_table_mistakes_are_named_before_the_run(harmonic, tmp_path, change
     with pytest.raises(ScenarioError) as err:
         load_scenario(path).close()
     assert message in str(err.value) and "broken.toml" in str(err.value)
+
+
+# ---- the other views of a result: pandas, the .npz read without us -----------------------
+
+def test_to_pandas_keeps_names_units_and_time():
+    pd = pytest.importorskip("pandas")
+    r = synthetic({"a.angle": "rad", "a.cmd": "A"})
+    frame = r.to_pandas()
+    assert isinstance(frame, pd.DataFrame) and list(frame.columns) == ["a.angle", "a.cmd"]
+    assert frame.index.name == "time"
+    np.testing.assert_array_equal(frame.index.to_numpy(), r.time)
+    np.testing.assert_array_equal(frame["a.cmd"].to_numpy(), r["a.cmd"])
+    assert frame.attrs["units"] == {"a.angle": "rad", "a.cmd": "A"}
+    assert list(r.to_pandas(["cmd"]).columns) == ["a.cmd"]
+
+
+def test_npz_metadata_is_readable_json_text(tmp_path):
+    """numpy alone reads the metadata of a saved result as a JSON string (version 2);
+    a version 1 file (JSON as uint8 bytes) still loads."""
+    import json
+
+    r = synthetic({"a.angle": "rad"})
+    r.metadata["note"] = "ν"
+    path = r.save(tmp_path / "r.npz")
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta.json"]))
+        assert data["meta.json"].dtype.kind == "U"
+        arrays = dict(data)
+    assert meta["version"] == 2 and meta["units"] == {"a.angle": "rad"}
+    assert meta["metadata"]["note"] == "ν"
+    meta["version"] = 1
+    arrays["meta.json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    np.savez(tmp_path / "v1.npz", **arrays)
+    old = Result.load(tmp_path / "v1.npz")
+    np.testing.assert_array_equal(old["a.angle"], r["a.angle"])

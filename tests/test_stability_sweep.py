@@ -1,5 +1,6 @@
 """spintether_fmu.cosim.sweep: continuation along chains, the local process pool's per-point reporting of
-failures, crashes and hangs, and the Dask backend (skipped when distributed is absent)."""
+failures, crashes and hangs, and the Dask backend (a LocalCluster; dask[distributed] is
+in the test extra)."""
 
 from __future__ import annotations
 
@@ -102,11 +103,11 @@ def test_quadratic_continuation_needs_few_newton_steps_inside_a_chain(step, newt
     assert max(result.values("residual")) < 1e-11
 
 
-distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed")
-
-
 @pytest.fixture(scope="module")
 def dask_client():
+    # dask[distributed] is in the test extra, so these run in every test run; without it
+    # only they are skipped, not the local-pool tests of this module
+    pytest.importorskip("distributed", reason="dask[distributed] not installed")
     from distributed import Client, LocalCluster
 
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -117,6 +118,7 @@ def dask_client():
     cluster.close()
 
 
+@pytest.mark.long
 def test_dask_sweep_matches_the_local_pool(dask_client):
     """The same sweep on a Dask LocalCluster gives the local pool's results."""
     problem = two_bar_problem(PROSEDS, labels=False)
@@ -130,6 +132,7 @@ def test_dask_sweep_matches_the_local_pool(dask_client):
         assert np.max(np.abs(a["multipliers"] - b["multipliers"])) < 1e-12
 
 
+@pytest.mark.long
 def test_dask_sweep_isolates_a_failing_point(dask_client):
     """A chain with a failing point on Dask: the point is reported, the others computed."""
     import cloudpickle

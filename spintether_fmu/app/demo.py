@@ -52,7 +52,8 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     -------
     dict
         ``{"plot": path, "growth": {law: last/first orbit's peak deviation},
-        "mean_eps": {law: mean command}}``.
+        "mean_eps": {law: mean command}, "multipliers": {"open loop": largest |Floquet
+        multiplier| at constant current, "periodic LQR": the closed loop's}}``.
     """
     import matplotlib
 
@@ -72,9 +73,11 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     lqr = PeriodicOrbitLQR("TwoBarTether", PROSEDS, nominal={"eps1": MEAN_EPS},
                            bounds={"eps1": [0.0, 2 * MEAN_EPS]},
                            symmetry=[1, -1, 1, -1, 1, -1, 1, -1], samples=128)
+    multipliers = {"open loop": float(np.max(np.abs(lqr.open_loop_multipliers))),
+                   "periodic LQR": float(np.max(np.abs(lqr.gain.closed_loop_multipliers)))}
     print(f"periodic orbit at eps1 = {MEAN_EPS}: largest Floquet multiplier "
-          f"{np.max(np.abs(lqr.open_loop_multipliers)):.4f} per orbit (open loop), "
-          f"{np.max(np.abs(lqr.gain.closed_loop_multipliers)):.3f} with the LQR")
+          f"{multipliers['open loop']:.4f} per orbit (open loop), "
+          f"{multipliers['periodic LQR']:.3f} with the LQR")
     x0 = lqr.orbit.x0.copy()
     x0[3] += kick
     laws = {
@@ -108,7 +111,11 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     n = np.arange(1, orbits + 1)
     for label, dev in per_orbit.items():
         ax1.semilogy(n, np.degrees(dev), marker="o", ms=3, label=label)
-    ax1.set_ylabel("peak lateral deviation [deg]")
+    floor = per_orbit["periodic LQR"]
+    if floor[-1] < 1e-9 * floor[0]:        # the LQR reaches what the integration resolves
+        ax1.annotate("the accuracy of the integration", (orbits, np.degrees(floor[-1])),
+                     xytext=(0, 8), textcoords="offset points", ha="right", fontsize="small")
+    ax1.set_ylabel("peak lateral deviation from\nthe periodic orbit, per orbit [deg]")
     ax1.set_xlabel("orbit")
     ax1.grid(True, which="both", alpha=0.3)
     ax1.legend()
@@ -116,6 +123,7 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
         ax2.plot(t / ORBIT, eps, lw=0.8, label=label)
     ax2.set_ylabel("commanded ε1")
     ax2.set_xlabel("orbits (the first six)")
+    ax2.legend(fontsize="small", ncol=3, loc="lower right")
     ax2.set_xlim(0, 6)
     ax2.grid(True, alpha=0.3)
     fig.suptitle("ProSEDS two-bar tether, i = 45°, mean drag current ε1 = 0.5:\n"
@@ -126,4 +134,4 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     fig.savefig(png, dpi=120)
     plt.close(fig)
     print(f"wrote {png}")
-    return {"plot": png, "growth": growth, "mean_eps": mean_eps}
+    return {"plot": png, "growth": growth, "mean_eps": mean_eps, "multipliers": multipliers}
