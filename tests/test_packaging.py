@@ -195,12 +195,19 @@ def venv_with(tmp: Path, *requirements: str) -> Path:
 
 
 def run_tests(python: Path, root: Path, tmp: Path, *args: str) -> subprocess.CompletedProcess:
-    """pytest of the venv on the tests under ``root`` (the installed package, not the
-    folder, is imported: pytest is started as a script, so root is not on sys.path)."""
+    """pytest of the venv on the tests under ``root``, importing the installed package,
+    not the source folder: pytest is started as a script from another folder, so neither
+    it nor the tests' subprocesses (``python -m spintether_fmu``) find root on sys.path."""
     env = dict(os.environ, SPINTETHER_FMU_DIR=str(tmp / "fmus"), MPLBACKEND="Agg")
     env.pop("PYTHONPATH", None)
-    return subprocess.run([str(python.parent / "pytest"), "-p", "no:cacheprovider", *args],
-                          cwd=root, env=env, capture_output=True, text=True, timeout=1800)
+    elsewhere = tmp / "cwd"
+    elsewhere.mkdir(exist_ok=True)
+    paths = [str(root / a) if a.startswith("tests/") else a for a in args]
+    return subprocess.run([str(python.parent / "pytest"), "-p", "no:cacheprovider",
+                           "-p", "no:warnings", "--tb=short", "-rfE", "--rootdir", str(root),
+                           "-c", str(root / "pyproject.toml"), *paths],
+                          cwd=elsewhere, env=env, capture_output=True, text=True,
+                          timeout=1800)
 
 
 @pytest.mark.long
@@ -211,9 +218,13 @@ def test_the_sdist_installs_at_the_dependency_floors_and_passes_its_smoke_tests(
     contradicts another's requirement fails here) and the package from the unpacked
     sdist; the sdist's own tests of the smoke subset pass there."""
     python = venv_with(tmp_path, str(sdist), *floors(), "pytest", "hypothesis")
-    versions = subprocess.run([str(python), "-m", "pip", "freeze"], capture_output=True,
-                              text=True, check=True).stdout.lower().splitlines()
-    assert not {pin.lower() for pin in floors()} - set(versions)
+    check = ("import sys\nfrom importlib.metadata import version\n"
+             "from packaging.version import Version\n"
+             "for pin in sys.argv[1:]:\n    name, floor = pin.split('==')\n"
+             "    if Version(version(name)) != Version(floor): print(pin, version(name))\n")
+    off = subprocess.run([str(python), "-c", check, *floors()], capture_output=True,
+                         text=True, timeout=120)
+    assert off.returncode == 0 and not off.stdout, f"not at the floor: {off.stdout}{off.stderr}"
     run = run_tests(python, sdist, tmp_path, "-q", "-m", "not slow and not long", *SMOKE)
     assert run.returncode == 0, run.stdout[-6000:] + run.stderr[-3000:]
     assert re.search(r"\d+ passed", run.stdout) and "failed" not in run.stdout
