@@ -17,12 +17,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
+from .progress import Progress, quiet
+from .published import FORMATION_HALF_CONE_ANGLE_DEG, FORMATION_HALF_CONE_CRITERION_DEG
 from .stability import Flow, ModelView, state_names
 
-__all__ = ["FormationFloquet", "formation_floquet", "rigid_body_multipliers"]
+__all__ = ["FormationFloquet", "formation_floquet", "rigid_body_multipliers",
+           "HalfConeAngle", "RigidModeMatch", "StabilityMap", "stability_map",
+           "FormationStudy", "formation_study"]
 
 MODEL = "TetheredFormation"
 
@@ -128,104 +133,223 @@ def _calculated(parameters: Mapping[str, float]) -> dict:
         flow.close()
 
 
-def report_section(rep) -> None:
-    """Section 7 of the reproduction report (spintether_fmu.app.report)."""
-    import matplotlib.pyplot as plt
+@dataclass(frozen=True)
+class HalfConeAngle:
+    """The Likins-Pringle half-cone angle of a thesis case: the thesis's and the FMU's.
 
+    Attributes
+    ----------
+    case : str
+    thesis_deg, ours_deg : float
+    inertia_ratio : float
+        k_t of the case (FMU).
+    """
+
+    case: str
+    thesis_deg: float
+    ours_deg: float
+    inertia_ratio: float
+
+
+@dataclass(frozen=True)
+class RigidModeMatch:
+    """A rigid-body multiplier ``exp(2πi ω_k/|ν̂_s|)`` and the nearest five-body one.
+
+    Attributes
+    ----------
+    predicted, nearest : complex
+    frequency_predicted, frequency_five_body : float
+        ``ω_k`` (per ω_c) from the polynomial and from the five-body multiplier's angle.
+    """
+
+    predicted: complex
+    nearest: complex
+    frequency_predicted: float
+    frequency_five_body: float
+
+    @property
+    def distance(self) -> float:
+        return abs(self.nearest - self.predicted)
+
+
+@dataclass
+class StabilityMap:
+    """The thesis's stability map over spin ratio and L/D (m_s = 200 kg, m_e = 100 kg,
+    D = 10 km).
+
+    Attributes
+    ----------
+    spin_ratios, size_ratios : numpy.ndarray
+    code : numpy.ndarray
+        Per (L/D, spin): 0 no equilibrium, 1 rigid unstable, 2 stable but a tether slack,
+        3 stable and taut with Φ below the criterion, 4 every criterion met.
+    criterion_deg : float
+        Smallest Φ of the criterion (the thesis's 88°).
+    """
+
+    spin_ratios: np.ndarray
+    size_ratios: np.ndarray
+    code: np.ndarray
+    criterion_deg: float
+
+    def good_spans(self) -> list[tuple[float, float, float, int]]:
+        """Per L/D with a grid point meeting every criterion: (L/D, lowest spin ratio,
+        highest, number of grid points)."""
+        good = self.code == 4
+        return [(float(ld), float(self.spin_ratios[row].min()),
+                 float(self.spin_ratios[row].max()), int(row.sum()))
+                for ld, row in zip(self.size_ratios, good) if row.any()]
+
+    def slack_after_spans(self) -> list[bool]:
+        """Per span of :meth:`good_spans`: whether the next slower spin on the grid (the
+        next spin ratio toward zero) leaves a tether slack (code 2)."""
+        out = []
+        for row in self.code:
+            good = np.flatnonzero(row == 4)
+            if len(good):
+                k = good.max() + 1
+                out.append(bool(k < len(row) and row[k] == 2))
+        return out
+
+
+def stability_map(spin_ratios: np.ndarray, size_ratios: np.ndarray,
+                  criterion_deg: float = FORMATION_HALF_CONE_CRITERION_DEG.value
+                  ) -> StabilityMap:
+    """Rigid linear stability (b1 > 0, b2 > 0, b1² > 4b2), tautness of all nine tethers
+    at the equilibrium (five-body statics, 72 spin phases) and the half-cone criterion.
+
+    Parameters
+    ----------
+    spin_ratios : numpy.ndarray
+        ν_s/ω_c (spin relative to the orbit frame).
+    size_ratios : numpy.ndarray
+        L/D with D = 10 km.
+    criterion_deg : float
+        Smallest half-cone angle Φ accepted.
+
+    Returns
+    -------
+    StabilityMap
+    """
     from spintether_fmu import formation as theory
 
-    rep.add("## 7. Tethered formation about the Likins–Pringle equilibrium (thesis)\n")
-    cases = theory.THESIS_CASES
-    thesis_phi = {"reference": 88.1514, "spin -3": 87.2265, "m_s/m_e = 3": 87.1810,
-                  "L/D = 9": 88.5493}
-    rows = []
-    for name, p in cases.items():
-        c = _calculated(p)
-        rows.append([name, f"{thesis_phi[name]:.4f}", f"{math.degrees(c['half_cone_angle']):.4f}",
-                     f"{c['k_t']:.4f}"])
-    ref = _calculated(cases["reference"])
-    rep.add("Half-cone angle Φ of the equilibrium, from the FMU's calculated parameters "
-            f"(I_t = {ref['inertia_transverse'] / 1e6:,.0f} kg·km², I_a = "
-            f"{ref['inertia_axial'] / 1e6:,.0f} kg·km²; thesis 330,000 and 20,000; "
-            f"k_t = {ref['k_t']:.4f}, thesis −0.9394):\n")
-    rep.table(["case", "thesis Φ [°]", "ours Φ [°]", "k_t"], rows)
-    mirrored = _calculated({**cases["reference"], "spin_ratio": 2.0})
-    rep.add(f"Φ(ν̂_s) + Φ(−ν̂_s) = {math.degrees(ref['half_cone_angle'] + mirrored['half_cone_angle']):.10f}° "
-            "(thesis: 180°). Minimum spin for taut tethers, m_e/m_s = 0.5: thesis's "
-            f"approximation √(1 + 2m_e/m_s) = {theory.approximate_minimum_spin_ratio(200, 100):.4f}; "
-            "five-body statics (all nine tensions > 0 over a spin turn): "
-            f"|ν̂_s| ≥ {abs(theory.minimum_spin_ratio(200, 100, 80e3, 10e3)):.4f}.\n")
-    # rigid-body polynomial vs five-body Floquet multipliers
-    fl = formation_floquet(cases["reference"], steps=360 if rep.full else 180)
-    pred = fl.predicted()
-    lam = fl.multipliers
-    rows = []
-    for p in pred[::2]:
-        j = int(np.argmin(np.abs(lam - p)))
-        rows.append([f"{p:.5f}", f"{lam[j]:.5f}", f"{abs(lam[j] - p):.1e}",
-                     f"{abs(np.angle(p)) / (2 * np.pi) * abs(fl.calculated['spin_ratio']):.5f}",
-                     f"{abs(np.angle(lam[j])) / (2 * np.pi) * abs(fl.calculated['spin_ratio']):.5f}"])
-    rep.add("**Rigid-body modes among the five-body Floquet multipliers** (reference case, "
-            "one spin period T = 2π/|ν_s|; monodromy of the 30-state FMU by the exponential "
-            "midpoint rule on its exact Jacobian along the Likins–Pringle motion, "
-            f"{fl.steps} steps, in coordinates spinning with the formation). The rigid polynomial's "
-            f"b1 = {fl.calculated['stability_b1']:.4f}, b2 = {fl.calculated['stability_b2']:.4f} "
-            "give modal frequencies ω_k (per ω_c) and multipliers exp(±2πi ω_k/|ν̂_s|):\n")
-    rep.table(["rigid-body multiplier", "nearest five-body multiplier", "distance",
-               "ω_k (polynomial)", "ω_k (five-body)"], rows)
-    others = lam[np.abs(lam - 1) > 0.05]
-    rep.add(f"All 30 multipliers: largest modulus away from +1 = {np.max(np.abs(others)):.6f} "
-            f"(on the unit circle: the attitude, shape and axial modes); the multipliers at +1 "
-            f"(moduli {', '.join(f'{abs(x):.4f}' for x in lam[np.abs(lam - 1) <= 0.05])}) "
-            "form neutral Jordan blocks (e.g. spin phase and spin rate: a spin-rate change "
-            "makes the phase drift linearly), whose numerical splitting ~ sqrt(error) halves "
-            "when the steps are doubled. The small distances above are the tethers' "
-            "elasticity: the rigid-body polynomial is the rigid limit.\n")
-    # stability map
-    ratios = np.linspace(-4.0, -0.5, 36 if rep.full else 15)
-    LD = np.linspace(6, 15, 19 if rep.full else 10)
-    code = np.zeros((len(LD), len(ratios)))
-    for a, ld in enumerate(LD):
+    code = np.zeros((len(size_ratios), len(spin_ratios)))
+    for a, ld in enumerate(size_ratios):
         L, D = ld * 10e3, 10e3
         k_t = theory.inertia_ratio(200, 100, L, D)
-        for b, r in enumerate(ratios):
+        for b, r in enumerate(spin_ratios):
             try:
                 phi = theory.half_cone_angle(k_t, r)
             except ValueError:
-                code[a, b] = 0           # no equilibrium
-                continue
+                continue                 # no equilibrium
             stable = theory.is_linearly_stable(k_t, phi)
             taut = theory.minimum_tension(200, 100, L, D, r, n_phase=72) > 0
-            near = abs(90 - math.degrees(phi)) <= 2.0
+            near = abs(90 - math.degrees(phi)) <= 90 - criterion_deg   # axis near nadir
             code[a, b] = 1 if not stable else 2 if not taut else 3 if not near else 4
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    from matplotlib.colors import ListedColormap
-    cmap = ListedColormap(["#dddddd", "#f4a582", "#fddbc7", "#92c5de", "#2166ac"])
-    im = ax.pcolormesh(ratios, LD, code, cmap=cmap, vmin=-0.5, vmax=4.5, shading="nearest")
-    cb = fig.colorbar(im, ticks=[0, 1, 2, 3, 4])
-    cb.ax.set_yticklabels(["no equilibrium", "rigid unstable", "stable, slack tether",
-                           "stable, taut, Φ < 88°", "stable, taut, Φ ≥ 88°"], fontsize=7)
-    ax.set(xlabel="ν_s/ω_c (spin relative to the orbit frame)", ylabel="L/D (D = 10 km)",
-           title="m_s = 200 kg, m_e = 100 kg")
-    rep.figure(fig, "formation_stability_map", "Stability map over spin rate and L/D: rigid "
-               "linear stability (b1 > 0, b2 > 0, b1² > 4b2), tautness of all nine tethers "
-               "at the equilibrium (five-body statics), and the thesis's 88° criterion "
-               "(axis within 2° of nadir, §4.5).")
-    good = code == 4
-    if good.any():
-        spans = [(ld, ratios[row].min(), ratios[row].max()) for ld, row in zip(LD, good)
-                 if row.any()]
-        rep.add("Spin ratios meeting every criterion (stable, taut, Φ ≥ 88°), per L/D: "
-                + "; ".join(f"L/D = {ld:g}: {lo:.2f} … {hi:.2f}" for ld, lo, hi in spans)
-                + ". The thesis (§4.5, Fig. 4.21) concludes that stability increases with "
-                "larger L/D and lower spin rate, down to the minimum spin that keeps the "
-                "tethers taut; compare the spans. (The thesis plots against the spin "
-                "relative to its stroboscopic frame, ν̂ = ν_s/ω_c + 1, eq. 4.42.)\n")
-    if rep.full:
-        rows = []
+    return StabilityMap(np.asarray(spin_ratios), np.asarray(size_ratios), code, criterion_deg)
+
+
+@dataclass
+class FormationStudy:
+    """Section 7 of the reproduction report.
+
+    Attributes
+    ----------
+    half_cone : list of HalfConeAngle
+    reference : dict
+        The FMU's calculated parameters of the reference case.
+    mirrored_sum_deg : float
+        Φ(ν̂_s) + Φ(−ν̂_s) of the reference case.
+    approximate_minimum_spin, five_body_minimum_spin : float
+        The minimum spin for taut tethers (m_e/m_s = 0.5): √(1 + 2 m_e/m_s) and the
+        five-body statics (all nine tensions > 0 over a spin turn).
+    floquet : FormationFloquet
+    rigid_modes : list of RigidModeMatch
+    near_one : numpy.ndarray
+        The multipliers within 0.05 of +1.
+    near_one_alignment : float
+        |cos| of the angle between the eigenvectors of the two multipliers nearest +1
+        (1: a Jordan block).
+    largest_modulus_away : float
+        Largest |λ| of the multipliers farther than 0.05 from +1.
+    map : StabilityMap
+    cases : list of (str, float, float)
+        Full grid only: (case, largest rigid ↔ five-body distance, largest |λ| away from
+        +1) of the thesis's four cases.
+    """
+
+    half_cone: list[HalfConeAngle]
+    reference: dict
+    mirrored_sum_deg: float
+    approximate_minimum_spin: float
+    five_body_minimum_spin: float
+    floquet: FormationFloquet
+    rigid_modes: list[RigidModeMatch]
+    near_one: np.ndarray
+    near_one_alignment: float
+    largest_modulus_away: float
+    map: StabilityMap
+    cases: list[tuple[str, float, float]]
+
+
+def _away_from_one(lam: np.ndarray) -> np.ndarray:
+    return lam[np.abs(lam - 1) > 0.05]
+
+
+def formation_study(full: bool = False, progress: Progress | None = None
+                    ) -> FormationStudy:
+    """The thesis's half-cone angles, the five-body Floquet multipliers about the
+    Likins-Pringle motion against the rigid-body polynomial, and the stability map.
+
+    Parameters
+    ----------
+    full : bool
+        360 exponential steps, a 36 × 19 map and the Floquet analysis of all four thesis
+        cases (else 180 steps and a 15 × 10 map).
+    progress : callable, optional
+
+    Returns
+    -------
+    FormationStudy
+    """
+    from spintether_fmu import formation as theory
+
+    step = progress or quiet
+    cases = theory.THESIS_CASES
+    step("half-cone angles")
+    half_cone = []
+    for name, p in cases.items():
+        c = _calculated(p)
+        half_cone.append(HalfConeAngle(name, FORMATION_HALF_CONE_ANGLE_DEG[name].value,
+                                       math.degrees(c["half_cone_angle"]), c["k_t"]))
+    ref = _calculated(cases["reference"])
+    mirrored = _calculated({**cases["reference"], "spin_ratio": 2.0})
+    step("five-body Floquet multipliers")
+    fl = formation_floquet(cases["reference"], steps=360 if full else 180)
+    lam = fl.multipliers
+    spin = abs(fl.calculated["spin_ratio"])
+    rigid = []
+    for p in fl.predicted()[::2]:
+        j = int(np.argmin(np.abs(lam - p)))
+        rigid.append(RigidModeMatch(complex(p), complex(lam[j]),
+                                    abs(np.angle(p)) / (2 * np.pi) * spin,
+                                    abs(np.angle(lam[j])) / (2 * np.pi) * spin))
+    vals, vecs = np.linalg.eig(fl.monodromy)
+    near = np.argsort(np.abs(vals - 1))[:2]
+    v1, v2 = (vecs[:, k] / np.linalg.norm(vecs[:, k]) for k in near)
+    step("stability map")
+    grid = stability_map(np.linspace(-4.0, -0.5, 36 if full else 15),
+                         np.linspace(6, 15, 19 if full else 10))
+    per_case = []
+    if full:
         for name, p in cases.items():
+            step(f"five-body Floquet multipliers, {name}")
             f = formation_floquet(p, steps=360)
-            others = f.multipliers[np.abs(f.multipliers - 1) > 0.05]
-            rows.append([name, f"{np.max(f.match()):.1e}", f"{np.max(np.abs(others)):.6f}"])
-        rep.add("Five-body Floquet analysis of the thesis's four cases:\n")
-        rep.table(["case", "max distance rigid ↔ five-body", "max |λ| away from +1"], rows)
+            per_case.append((name, float(np.max(f.match())),
+                             float(np.max(np.abs(_away_from_one(f.multipliers))))))
+    return FormationStudy(
+        half_cone, ref, math.degrees(ref["half_cone_angle"] + mirrored["half_cone_angle"]),
+        theory.approximate_minimum_spin_ratio(200, 100),
+        abs(theory.minimum_spin_ratio(200, 100, 80e3, 10e3)), fl, rigid,
+        lam[np.abs(lam - 1) <= 0.05], float(abs(np.vdot(v1, v2))),
+        float(np.max(np.abs(_away_from_one(lam)))), grid, per_case)

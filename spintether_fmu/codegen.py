@@ -5,25 +5,49 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
+from .constants import Constant, format_number, substitute
 from .declaration import ModelDeclaration, Variable
 from .units import BASE_UNITS, parse_unit
 
-__all__ = ["config_header", "model_description_xml", "documentation_html",
-           "LOG_CATEGORIES", "GENERATOR"]
+__all__ = ["config_header", "constants_header", "model_description_xml",
+           "documentation_html", "LogCategory", "LOG_CATEGORIES", "GENERATOR"]
 
 GENERATOR = "spintether-fmu"
 
-# (name, description); the order is the bit order of the mask in the FMI layer.
+
+class LogCategory(NamedTuple):
+    name: str
+    description: str
+    #: reported whatever fmi2SetDebugLogging enabled (they say why a call failed)
+    always: bool = False
+
+    @property
+    def c_name(self) -> str:
+        """The C enumerator of the category: ``logStatusError`` -> ``LOG_STATUS_ERROR``."""
+        words = re.findall(r"[A-Z][a-z0-9]*", self.name[3:])
+        return "LOG_" + "_".join(w.upper() for w in words)
+
+    @property
+    def text(self) -> str:
+        """The description in ``modelDescription.xml``."""
+        return self.description + (" (always reported)" if self.always else "")
+
+
+#: The log categories of the FMI layer, declared once: config.h gets their C enumerators
+#: (LOG_STATUS_WARNING, ...: the bit order of the debug-logging mask), LOG_ALWAYS_MASK and
+#: their names; modelDescription.xml gets names and descriptions.
 LOG_CATEGORIES = [
-    ("logStatusWarning", "Warnings (always reported)"),
-    ("logStatusDiscard", "Calls that returned fmi2Discard and why (always reported)"),
-    ("logStatusError", "Calls that returned fmi2Error and why (always reported)"),
-    ("logEvents", "Initialization, events, mode changes, resets"),
-    ("logCalls", "Every FMI function call with its arguments"),
-    ("logIntegrator", "Co-Simulation integrator statistics per step"),
+    LogCategory("logStatusWarning", "Warnings", always=True),
+    LogCategory("logStatusDiscard", "Calls that returned fmi2Discard and why", always=True),
+    LogCategory("logStatusError", "Calls that returned fmi2Error and why", always=True),
+    LogCategory("logEvents", "Initialization, events, mode changes, resets"),
+    LogCategory("logCalls", "Every FMI function call with its arguments"),
+    LogCategory("logIntegrator", "Co-Simulation integrator statistics per step"),
 ]
 
 _CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS"}
@@ -59,7 +83,13 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         f"#define N_EVENT_INDICATORS {decl.n_event_indicators}",
         f"#define CS_METHOD {_CS_METHOD[decl.cs_integrator]}",
         f"#define CS_EXTRAPOLATION {int(decl.cs_integrator == 'gbs')}",
-        f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}",
+        "",
+        "/* log categories (spintether_fmu.codegen.LOG_CATEGORIES), in the bit order of the "
+        "mask */",
+        "enum { " + ", ".join(c.c_name for c in LOG_CATEGORIES) + ", N_LOG_CATEGORIES };",
+        "/* the categories reported whatever fmi2SetDebugLogging enabled */",
+        "#define LOG_ALWAYS_MASK "
+        + hex(sum(1 << k for k, c in enumerate(LOG_CATEGORIES) if c.always)) + "u",
         "",
         "enum {",
     ]
@@ -78,6 +108,7 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
         "    const char *unit;",
         "    int causality, kind, type, flags;",
         "    double start, min, max;",
+        "    double multiple;   /* > 0: the value must be an integer multiple of it */",
         "} VarInfo;",
         "",
         "static const VarInfo VAR_INFO[N_VARS] = {",
@@ -95,7 +126,8 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
             f"{_CAUSALITY_C[var.causality]}, {_KIND_C[var.kind]}, "
             f"{'TYPE_INTEGER' if var.type == 'Integer' else 'TYPE_REAL'}, "
             f"{' | '.join(flags) or '0'}, {_c_double(var.start, '0.0')}, "
-            f"{_c_double(var.min, '-HUGE_VAL')}, {_c_double(var.max, 'HUGE_VAL')}}},")
+            f"{_c_double(var.min, '-HUGE_VAL')}, {_c_double(var.max, 'HUGE_VAL')}, "
+            f"{_c_double(var.multiple_of, '0.0')}}},")
     lines += ["};", ""]
     states = decl.states
     pad = "" if states else "0"
@@ -106,8 +138,19 @@ def config_header(decl: ModelDeclaration, guid: str, source_files: Sequence[str]
     lines.append("static const double NOMINAL[N_STATES > 0 ? N_STATES : 1] = {"
                  + (", ".join(repr(float(s.nominal)) for s in states) or pad) + "};")
     lines.append("static const char *const LOG_CATEGORY[N_LOG_CATEGORIES] = {"
-                 + ", ".join(_c_string(n) for n, _ in LOG_CATEGORIES) + "};")
+                 + ", ".join(_c_string(c.name) for c in LOG_CATEGORIES) + "};")
     lines += ["#endif", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+def constants_header(constants: Mapping[str, Constant]) -> str:
+    """``constants.h``: every physical constant of ``common/constants.toml`` as a macro."""
+    lines = [f"/* Generated by {GENERATOR} from common/constants.toml: do not edit. */",
+             "#ifndef SPINTETHER_CONSTANTS_H", "#define SPINTETHER_CONSTANTS_H", ""]
+    for c in constants.values():
+        lines.append(f"#define {c.name} {format_number(c.value)}   /* {c.unit}: "
+                     f"{c.description.replace('*/', '* /')} */")
+    lines += ["", "#endif", ""]
     return "\n".join(lines)
 
 
@@ -139,7 +182,7 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
         The C files under ``sources/`` that an importer compiles.
     dependencies : mapping, optional
         For each output and derivative name, the names of the states and inputs it depends
-        on (from :func:`spintether_fmu.build.probe_dependencies`). Without it the
+        on (from :func:`spintether_fmu.build.trace_dependencies`). Without it the
         ``dependencies`` attributes are left out (meaning: depends on all knowns).
     """
     root = ET.Element("fmiModelDescription", {
@@ -162,8 +205,8 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
             ET.SubElement(files, "File", name=name)
     root.append(_unit_definitions({v.unit for v in decl.variables if v.type == "Real"}))
     cats = ET.SubElement(root, "LogCategories")
-    for name, text in LOG_CATEGORIES:
-        ET.SubElement(cats, "Category", name=name, description=text)
+    for category in LOG_CATEGORIES:
+        ET.SubElement(cats, "Category", name=category.name, description=category.text)
     keys = {"start": "startTime", "stop": "stopTime", "tolerance": "tolerance",
             "step": "stepSize"}
     exp = {keys.get(k, k): x for k, x in decl.default_experiment.items()}
@@ -230,6 +273,7 @@ def documentation_html(decl: ModelDeclaration, readme_markdown: str) -> str:
     """``documentation/index.html``: the model README and the variable table."""
     import markdown  # build-time dependency only
 
+    readme_markdown = substitute(readme_markdown, decl.constants, f"{decl.folder}/README.md")
     body = markdown.markdown(readme_markdown, extensions=["tables", "fenced_code"])
     rows = []
     for var in decl.variables:

@@ -25,7 +25,8 @@ from spintether_fmu.cosim.testing import (assert_commands_within, assert_settles
                                           assert_within, settling_time)
 from spintether_fmu.cosim.tether_stability import PROSEDS, TWO_BAR_SYMMETRY
 
-pytestmark = pytest.mark.long        # every test here runs closed loops over orbits
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
 
 DEG = math.pi / 180
 ORBIT = 2 * math.pi

@@ -14,6 +14,9 @@ from pathlib import Path
 
 import pytest
 
+#: closed loops, wheels and report sections over many orbits: out of the fast tier
+pytestmark = pytest.mark.long
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -177,7 +180,10 @@ SMOKE = ["tests/test_master.py::test_results_round_trip_through_csv_and_npz",
          "tests/test_controllers_lqr.py::test_periodic_lqr_with_constant_matrices_is_dlqr",
          "tests/test_controllers_lqr.py::test_discretize_is_exact_for_a_double_integrator",
          "tests/test_controllers_mpc.py::test_qp_equals_dense_scipy_solution_random_instance",
-         "tests/test_plots.py", "tests/test_plugin.py",
+         "tests/test_plots.py",
+         "tests/test_plugin.py::test_overshoot_is_the_textbook_value",
+         "tests/test_plugin.py::test_command_limits_and_slew_rate",
+         "tests/test_plugin.py::test_plugin_fixtures_and_failure_plot_in_a_user_suite[default]",
          "tests/test_controllers_scenarios.py::test_every_closed_loop_has_a_scenario",
          "tests/test_examples.py::test_simulate_with_fmpy",
          "tests/test_packaging.py::test_readme_snippets_run_in_a_project_with_its_own_"
@@ -225,7 +231,7 @@ def test_the_sdist_installs_at_the_dependency_floors_and_passes_its_smoke_tests(
     off = subprocess.run([str(python), "-c", check, *floors()], capture_output=True,
                          text=True, timeout=120)
     assert off.returncode == 0 and not off.stdout, f"not at the floor: {off.stdout}{off.stderr}"
-    run = run_tests(python, sdist, tmp_path, "-q", "-m", "not slow and not long", *SMOKE)
+    run = run_tests(python, sdist, tmp_path, "-q", "-m", "not slow", *SMOKE)
     assert run.returncode == 0, run.stdout[-6000:] + run.stderr[-3000:]
     assert re.search(r"\d+ passed", run.stdout) and "failed" not in run.stdout
 
