@@ -177,22 +177,8 @@ class Result:
         return float(np.max(np.abs(y) if absolute else y))
 
     def min(self, name: str, after: float | None = None, before: float | None = None) -> float:
-        """Smallest value of ``name`` in a time window.
-
-        Parameters
-        ----------
-        name : str
-            ``"fmu.variable"`` (or a unique bare ``"variable"``).
-        after, before : float, optional
-            The window ``after <= t <= before`` (FMU time units); default: the whole run.
-
-        Raises
-        ------
-        KeyError
-            ``name`` is not recorded (or ambiguous).
-        ValueError
-            No output point lies in the window.
-        """
+        """Smallest value of ``name`` in a time window (parameters and errors as for
+        :meth:`max`)."""
         return float(np.min(self._window(name, after, before)))
 
     def final(self, name: str) -> float:

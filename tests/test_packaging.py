@@ -96,18 +96,18 @@ def test_readme_snippets_run_in_a_project_with_its_own_cosim_and_controllers(
         assert out.returncode == 0, f"README snippet {k + 1}:\n{code}\n{out.stderr}"
 
 
-def test_the_wheel_carries_every_model_source_and_the_scenarios(wheel_site):
-    """Every file of fmu_src/ (C sources, declarations, READMEs, the derivation scripts the
-    physics tests run) and every scenario file is in the wheel; the installed package
-    finds its scenarios by name."""
+def test_the_wheel_carries_the_scenarios_and_the_derivation_scripts(wheel_site):
+    """Every scenario file and the derivation scripts that the physics tests run from the
+    installed sources (derive.py, reference_rhs.py; the other files of fmu_src/ are
+    tests/test_declared_once.py's) are in the wheel; the installed package finds its
+    scenarios by name."""
     wheel, site = wheel_site
     with zipfile.ZipFile(wheel) as zf:
         names = set(zf.namelist())
-    sources = {f"spintether_fmu/_fmu_src/{p.relative_to(ROOT / 'fmu_src').as_posix()}"
-               for p in (ROOT / "fmu_src").rglob("*") if p.is_file()
-               and "__pycache__" not in p.parts}
+    scripts = {f"spintether_fmu/_fmu_src/{p.relative_to(ROOT / 'fmu_src').as_posix()}"
+               for p in (ROOT / "fmu_src").rglob("*.py")}
     scenarios = {f"spintether_fmu/scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.toml")}
-    assert sources and not sources - names
+    assert scripts and not scripts - names
     assert scenarios and not scenarios - names
     env = dict(os.environ, PYTHONPATH=str(site))
     code = ("from spintether_fmu.cosim.scenario import shipped_scenarios as s; "

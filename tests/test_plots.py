@@ -15,6 +15,7 @@ from spintether_fmu.cosim.plots import DerivedSeries, average, delay, peak, time
 from spintether_fmu.cosim.results import Result
 from spintether_fmu.cosim.scenario import ScenarioError, load_scenario, run_scenario
 from fmu_cases import fmu_file
+from test_master import SCENARIO as MASTER_SCENARIO
 
 matplotlib.use("Agg")
 
@@ -118,24 +119,9 @@ def test_derived_expressions_hold_arithmetic_on_series_only(expression, message)
         DerivedSeries("d", expression)
 
 
-SCENARIO = """
-[simulation]
-stop_time = 4.0
-output_interval = 0.1
-outputs = ["osc.x", "osc.v", "osc.u"]
-
-[fmu.osc]
-path = "{fmu}"
-parameters = {{ omega = 2.0 }}
-
-[controller.damper]
-class = "spintether_fmu.controllers.baselines:LinearFeedback"
-period = 0.05
-measurements = {{ v = "osc.v" }}
-commands = {{ u = "osc.u" }}
-options = {{ gains = {{ v = -1.0 }} }}
-
-[plot]
+#: the damped oscillator of the master's scenario tests, with a [plot] that derives a series
+SCENARIO = MASTER_SCENARIO.replace("rtol = 1e-9\n", 'rtol = 1e-9\noutputs = ["osc.x", "osc.v", '
+                                   '"osc.u"]\n').split("[plot]")[0] + """[plot]
 variables = ["osc.energy_like", ["osc.x", "osc.v"], "osc.u"]
 log = ["energy_like"]
 
