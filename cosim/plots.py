@@ -25,17 +25,24 @@ __all__ = ["Curve", "Panel", "DerivedSeries", "panels_for", "time_axis", "displa
 
 #: most panels stacked in one column before a new column is started
 ROWS_PER_COLUMN = 6
-#: unit shown for a stored unit, and the factor from stored to shown
-DISPLAY_UNITS = {"rad": ("deg", 180 / math.pi), "rad/s": ("deg/s", 180 / math.pi),
-                 "1": ("", 1.0)}
 #: Greek letters for the symbols the model declarations spell out
 _GREEK = {"nu": "ν", "tau": "τ", "omega": "ω"}
 
 
 def display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
-    """``values`` in the unit people read (degrees for angles) and that unit."""
-    shown, factor = DISPLAY_UNITS.get(unit, (unit, 1.0))
-    return np.asarray(values, dtype=float) * factor, shown
+    """``values`` in the unit people read and that unit: degrees for angles (the display
+    unit our modelDescriptions declare, :func:`spintether_fmu.units.display_unit`), no
+    unit for a dimensionless ``"1"``."""
+    from spintether_fmu.units import UnitError, display_unit
+
+    if unit in ("", "1"):
+        return np.asarray(values, dtype=float), ""
+    try:
+        shown = display_unit(unit)
+    except UnitError:              # another tool's unit string: shown as it is
+        shown = None
+    name, factor = shown if shown is not None else (unit, 1.0)
+    return np.asarray(values, dtype=float) * factor, name
 
 
 @dataclass

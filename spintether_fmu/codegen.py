@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from .constants import Constant, format_number, substitute
 from .declaration import ModelDeclaration, Variable
-from .units import BASE_UNITS, parse_unit
+from .units import BASE_UNITS, display_unit, parse_unit
 
 __all__ = ["config_header", "constants_header", "model_description_xml",
            "documentation_html", "LogCategory", "LOG_CATEGORIES", "GENERATOR"]
@@ -163,6 +163,9 @@ def _unit_definitions(units: set[str]) -> ET.Element:
         if factor != 1.0:
             attrs["factor"] = repr(factor)
         ET.SubElement(u, "BaseUnit", attrs)
+        shown = display_unit(unit)
+        if shown is not None:      # angles are stored in rad and read in degrees
+            ET.SubElement(u, "DisplayUnit", name=shown[0], factor=repr(shown[1]))
     return element
 
 
@@ -226,6 +229,9 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
             ET.SubElement(sv, "Integer")
             continue
         real = {"unit": var.unit}
+        shown = display_unit(var.unit)
+        if shown is not None:
+            real["displayUnit"] = shown[0]
         if var.start is not None:
             real["start"] = _fmt(var.start)
         if var.nominal is not None:
@@ -269,26 +275,136 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
+#: passages of a model README for the repository's developers (derivation scripts, tests):
+#: left out of the FMU's documentation, which stands alone
+_REPOSITORY_ONLY = re.compile(r"\n?<!-- repository only -->.*?<!-- /repository only -->\n?",
+                              re.S)
+#: the README section whose notes go into the FMU's "Using this FMU from a tool"
+TOOL_HEADING = "## From a tool"
+_CS_METHOD_NAME = {"dopri5": "DOPRI5 (Dormand–Prince 5(4), adaptive step)",
+                   "gbs": "GBS extrapolation (Gragg–Bulirsch–Stoer, adaptive step and order)"}
+
+
+def _tool_notes(text: str) -> tuple[str, str]:
+    """(the README without its "From a tool" section, that section's body)."""
+    start = text.find("\n" + TOOL_HEADING + "\n")
+    if start < 0:
+        return text, ""
+    body = start + len(TOOL_HEADING) + 2
+    end = text.find("\n## ", body)
+    end = len(text) if end < 0 else end
+    return text[:start] + text[end:], text[body:end]
+
+
+def _shown(var: Variable, x: float | None) -> str:
+    """A start value as written in the table; angles also in degrees."""
+    if x is None:
+        return ""
+    shown = display_unit(var.unit)
+    return f"{x:g}" + (f" ({x * shown[1]:.6g} {shown[0]})" if shown and x else "")
+
+
+def _unit_text(var: Variable) -> str:
+    shown = display_unit(var.unit)
+    return var.unit + (f" (shown in {shown[0]})" if shown else "")
+
+
+def _table(variables: Sequence[Variable], columns: Sequence[tuple[str, object]]) -> str:
+    head = "".join(f"<th>{html.escape(name)}</th>" for name, _ in columns)
+    rows = ["<tr>" + "".join(f"<td>{html.escape(str(cell(v)))}</td>" for _, cell in columns)
+            + "</tr>" for v in variables]
+    return (f"<table><thead><tr>{head}</tr></thead><tbody>\n" + "\n".join(rows)
+            + "\n</tbody></table>")
+
+
+def _usage_html(decl: ModelDeclaration, notes_html: str) -> str:
+    """The "Using this FMU from a tool" section: what an importer sets and reads."""
+    esc = html.escape
+    parameters = [v for v in decl.variables
+                  if v.causality == "parameter" and not v.name.startswith("cs_")]
+    integrator = [v for v in decl.variables if v.name.startswith("cs_")]
+    inputs = [v for v in decl.variables if v.causality == "input"]
+    states = [v for v in decl.states if v.initial in ("exact", "approx")]
+    calculated = [v for v in decl.variables if v.causality == "calculatedParameter"]
+    rng = (lambda v: v.range_text() if (v.min is not None or v.max is not None) else "")
+    settable = [("name", lambda v: v.name), ("unit", _unit_text),
+                ("default", lambda v: _shown(v, v.start)), ("range", rng),
+                ("description", lambda v: v.description)]
+    time_unit = "dimensionless" if decl.time_unit == "1" else decl.time_unit
+    orbit = (" This time is an orbit angle: simulate <i>N</i> orbits with a stop time of "
+             "2π<i>N</i>." if decl.time_unit == "1" else "")
+    exp = decl.default_experiment
+    default = ", ".join(f"{k} {v:g}" for k, v in exp.items())
+    parts = [
+        '<h2 id="using-this-fmu-from-a-tool">Using this FMU from a tool</h2>',
+        f"<p>FMI 2.0 for Model Exchange and Co-Simulation, model identifier "
+        f"<code>{esc(decl.name)}</code>. The archive holds a binary for 64-bit Linux "
+        f"(<code>binaries/linux64</code>) and the C sources (<code>sources/</code>, the "
+        f"files listed in <code>modelDescription.xml</code>) to build it for any other "
+        f"platform. Angles are in rad; <code>modelDescription.xml</code> declares the "
+        f"display unit deg for them. Functions named <code>spintether_fmu.…</code> below "
+        f"are in the Python package that built this FMU (<code>pip install "
+        f"spintether-fmu</code>).</p>",
+        f"<h3>Time</h3>\n<p>FMU time: {esc(decl.time_description)}; unit: "
+        f"{esc(time_unit)}.{orbit}"
+        + (f" Default experiment: {esc(default)}." if default else "") + "</p>",
+        "<h3>Parameters to set</h3>\n<p>Set before initialization (in the "
+        "instantiated state or in initialization mode).</p>",
+        _table(parameters, settable)]
+    if states:
+        parts += ["<h3>Initial state</h3>\n<p>Start values of the states (set before "
+                  "initialization; the defaults are listed):</p>", _table(states, settable)]
+    else:
+        parts.append("<h3>Initial state</h3>\n<p>The FMU calculates the states' start "
+                     "values from the parameters during initialization.</p>")
+    if inputs:
+        parts += ["<h3>Inputs</h3>\n<p>Set at any time (held between communication "
+                  "points in Co-Simulation):</p>", _table(inputs, settable)]
+    if calculated:
+        parts += ["<h3>Calculated parameters</h3>\n<p>Read after initialization:</p>",
+                  _table(calculated, [("name", lambda v: v.name), ("unit", _unit_text),
+                                      ("description", lambda v: v.description)])]
+    parts += [
+        f"<h3>Co-Simulation integrator</h3>\n<p>In Co-Simulation the FMU integrates itself "
+        f"between communication points with {esc(_CS_METHOD_NAME[decl.cs_integrator])}; "
+        f"these parameters set it (<code>cs_tolerance</code> is the one to choose: the "
+        f"relative accuracy of each internal step). In Model Exchange the importer's "
+        f"solver integrates, with the FMU's directional derivatives as Jacobian.</p>",
+        _table(integrator, settable)]
+    if notes_html:
+        parts += [f"<h3>Notes for {esc(decl.name)}</h3>", notes_html]
+    categories = "".join(f"<li><code>{esc(c.name)}</code>: {esc(c.text)}</li>"
+                         for c in LOG_CATEGORIES)
+    parts += ["<h3>Errors and logging</h3>\n<p>Bad input returns <code>fmi2Error</code>, "
+              "and a trial state outside the model's domain <code>fmi2Discard</code>, both "
+              "with a message through the logger callback naming the variable and value. "
+              f"Log categories:</p>\n<ul>{categories}</ul>"]
+    return "\n".join(parts)
+
+
 def documentation_html(decl: ModelDeclaration, readme_markdown: str) -> str:
-    """``documentation/index.html``: the model README and the variable table."""
+    """``documentation/index.html``: the model README (without its passages for the
+    repository's developers), how to use the FMU from a tool, and the variable table.
+    It refers to nothing outside the FMU."""
     import markdown  # build-time dependency only
 
     readme_markdown = substitute(readme_markdown, decl.constants, f"{decl.folder}/README.md")
-    body = markdown.markdown(readme_markdown, extensions=["tables", "fenced_code"])
-    rows = []
-    for var in decl.variables:
-        rng = var.range_text() if (var.min is not None or var.max is not None) else ""
-        start = "" if var.start is None else f"{var.start:g}"
-        rows.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in (
-            var.value_reference, var.name, var.causality, var.variability, var.initial or "",
-            var.unit, start, rng, var.description)) + "</tr>")
-    table = ("<table><thead><tr><th>VR</th><th>name</th><th>causality</th><th>variability</th>"
-             "<th>initial</th><th>unit</th><th>start</th><th>range</th><th>description</th>"
-             "</tr></thead><tbody>\n" + "\n".join(rows) + "\n</tbody></table>")
+    readme_markdown = _REPOSITORY_ONLY.sub("\n", readme_markdown)
+    readme_markdown, notes = _tool_notes(readme_markdown)
+    extensions = ["tables", "fenced_code"]
+    body = markdown.markdown(readme_markdown, extensions=extensions)
+    usage = _usage_html(decl, markdown.markdown(notes, extensions=extensions) if notes else "")
+    table = _table(decl.variables, [
+        ("VR", lambda v: v.value_reference), ("name", lambda v: v.name),
+        ("causality", lambda v: v.causality), ("variability", lambda v: v.variability),
+        ("initial", lambda v: v.initial or ""), ("unit", _unit_text),
+        ("start", lambda v: _shown(v, v.start)),
+        ("range", lambda v: v.range_text() if (v.min is not None or v.max is not None)
+         else ""), ("description", lambda v: v.description)])
     style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}"
              "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;"
              "font-size:90%}pre{background:#f4f4f4;padding:.5em;overflow-x:auto}")
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{html.escape(decl.name)}</title><style>{style}</style></head><body>\n"
-            f"{body}\n<h2>Variables</h2>\n<p>FMU time: {html.escape(decl.time_description)}."
-            f"</p>\n{table}\n</body></html>\n")
+            f"{body}\n{usage}\n<h2>Variables</h2>\n<p>FMU time: "
+            f"{html.escape(decl.time_description)}.</p>\n{table}\n</body></html>\n")

@@ -3,9 +3,10 @@ units, for ``modelDescription.xml``'s ``UnitDefinitions``."""
 
 from __future__ import annotations
 
+import math
 import re
 
-__all__ = ["UnitError", "parse_unit", "per_time", "BASE_UNITS"]
+__all__ = ["UnitError", "parse_unit", "per_time", "display_unit", "BASE_UNITS"]
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -73,3 +74,25 @@ def per_time(unit: str, time_unit: str) -> str:
             tokens[k] = time_unit + str(int(match.group(2) or 1) + 1)
             return f"{num}/{'.'.join(tokens)}"
     return f"{num}/{den}.{time_unit}"
+
+
+def display_unit(unit: str) -> tuple[str, float] | None:
+    """The unit an angle is shown in and the factor to it: ``rad`` -> ``("deg", 180/π)``,
+    ``rad/s`` -> ``("deg/s", 180/π)``; None for a unit without ``rad``.
+
+    Raises
+    ------
+    UnitError
+        An unknown unit string.
+    """
+    _, exps = parse_unit(unit)
+    if not exps.get("rad"):
+        return None
+    parts = []
+    for part in unit.split("/"):
+        tokens = []
+        for token in part.split("."):
+            match = _TOKEN.match(token)
+            tokens.append("deg" + (match.group(2) or "") if match.group(1) == "rad" else token)
+        parts.append(".".join(tokens))
+    return "/".join(parts), (180.0 / math.pi) ** exps["rad"]
