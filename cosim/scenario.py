@@ -3,6 +3,14 @@
 A scenario is code, like a script: a controller's ``class`` names any importable callable,
 which is imported and called. Run only scenario files you trust.
 
+A ``[plot.derived]`` expression may use numbers, arithmetic, comparisons, ``time``, ``pi``,
+``deg``, numpy's elementary functions, ``delay(x, lag)``, ``peak(x, window)`` (largest
+``|x|`` over the last ``window``) and ``average(x, window)``, and recorded series written
+``<fmu>.<variable>`` (see :class:`spintether_fmu.cosim.plots.DerivedSeries`).
+
+A shipped scenario can be given by name (``spintether run spin_hold``):
+:func:`shipped_scenarios`.
+
 Example (``tests/test_controllers_scenarios.py`` runs it)::
 
     [simulation]
@@ -29,10 +37,15 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     commands = { eps = "tether.eps1" }
     options = { values = { eps = 0.2 } }   # keyword arguments of the class
 
-    [plot]
-    variables = ["tether.phi1"]
-    time_scale = 6.283185307179586
-    time_label = "orbits"
+    [plot]                           # what `spintether run --plot` draws
+    title = "two-bar tether at eps1 = 0.2"
+    variables = [["tether.phi1", "tether.theta1"], "tether.phi1_peak"]  # [a, b]: one panel
+    log = ["phi1_peak"]              # log y axis for these (names or bare variable names)
+    # time_scale = 6.283185307179586, time_label = "orbits": the default for our tether
+    # models; angles are drawn in degrees
+
+    [plot.derived]                   # curves computed from the recorded series
+    "tether.phi1_peak" = { expression = "peak(tether.phi1, 2 * pi)", unit = "rad" }
 """
 
 from __future__ import annotations

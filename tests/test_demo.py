@@ -4,6 +4,7 @@ README's numbers are the demo's."""
 
 from __future__ import annotations
 
+import inspect
 import re
 from pathlib import Path
 
@@ -54,3 +55,9 @@ def test_the_readme_states_the_demos_numbers(demo):
     assert number(r"closed-loop multiplier ([\d.]+) per orbit") == f"{mult['periodic LQR']:.3f}"
     floor = float(number(r"it shrinks to (\de-\d+) of its start"))
     assert floor / 10 < g["periodic LQR"] < floor * 10
+    # "within N orbits": from orbit N on the LQR's deviation stays within 3x its final value
+    lqr = demo["per_orbit"]["periodic LQR"]
+    within = int(number(r"accuracy of the integration, within (\d+) orbits"))
+    assert max(lqr[within - 1:]) < 3 * lqr[-1] and lqr[within - 11] > 100 * lqr[-1]
+    kick = float(number(r"each started ([\d.]+) rad off the periodic orbit"))
+    assert inspect.signature(run_demo).parameters["kick"].default == kick

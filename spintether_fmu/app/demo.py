@@ -52,8 +52,9 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     -------
     dict
         ``{"plot": path, "growth": {law: last/first orbit's peak deviation},
-        "mean_eps": {law: mean command}, "multipliers": {"open loop": largest |Floquet
-        multiplier| at constant current, "periodic LQR": the closed loop's}}``.
+        "per_orbit": {law: each orbit's peak deviation [rad]}, "mean_eps": {law: mean
+        command}, "multipliers": {"open loop": largest |Floquet multiplier| at constant
+        current, "periodic LQR": the closed loop's}}``.
     """
     import matplotlib
 
@@ -134,4 +135,5 @@ def run_demo(out: Path, orbits: int = 50, kick: float = 0.005) -> dict[str, obje
     fig.savefig(png, dpi=120)
     plt.close(fig)
     print(f"wrote {png}")
-    return {"plot": png, "growth": growth, "mean_eps": mean_eps, "multipliers": multipliers}
+    return {"plot": png, "growth": growth, "mean_eps": mean_eps, "multipliers": multipliers,
+            "per_orbit": {law: dev.tolist() for law, dev in per_orbit.items()}}
