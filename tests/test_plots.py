@@ -211,3 +211,27 @@ def test_npz_metadata_is_readable_json_text(tmp_path):
     np.savez(tmp_path / "v1.npz", **arrays)
     old = Result.load(tmp_path / "v1.npz")
     np.testing.assert_array_equal(old["a.angle"], r["a.angle"])
+
+
+def test_written_results_have_the_permissions_of_a_plain_open(tmp_path):
+    """CSV, .npz and PNG are written atomically, yet readable as any file the user writes:
+    mode 0o666 less the umask (0o644 under umask 022), not a temporary file's 0o600."""
+    import os
+    import stat
+
+    r = synthetic({"a.angle": "rad"})
+    old = os.umask(0o022)
+    try:
+        paths = [r.to_csv(tmp_path / "r.csv"), r.save(tmp_path / "r.npz")]
+        fig = r.plot(path=tmp_path / "r.png")
+        paths.append(tmp_path / "r.png")
+        (tmp_path / "plain.txt").write_text("x")
+    finally:
+        os.umask(old)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    plain = stat.S_IMODE((tmp_path / "plain.txt").stat().st_mode)
+    assert plain == 0o644
+    assert [stat.S_IMODE(p.stat().st_mode) for p in paths] == [plain] * 3
+    assert not list(tmp_path.glob(".*.part"))
