@@ -64,8 +64,9 @@ static int check_state(const real_t *v, ModelDiag *diag)
 {
     const real_t k[3] = {v[VR_k_x], v[VR_k_y], v[VR_k_z]};
     const double n2 = RE(dot3(k, k));
+    /* outside the domain (a trial step too long): discarded, the step is retried shorter */
     if (!(n2 > 0.25 && n2 < 4.0))
-        return model_fail(diag, MODEL_ERROR, "|k| = %g: the spin-plane normal k_x, k_y, k_z "
+        return model_fail(diag, MODEL_DISCARD, "|k| = %g: the spin-plane normal k_x, k_y, k_z "
                           "must be a unit vector", sqrt(n2));
     /* the averaged equations divide by Omega: they need a spinning tether (|Omega| >> 1) */
     if (!(RE(abs_s(v[VR_spin_rate])) > 1e-6))
@@ -137,21 +138,12 @@ int MODEL_FN(outputs)(double time, real_t *v, ModelDiag *diag)
 int model_initialize(double time, double *v, ModelDiag *diag)
 {
     (void)time;
-    SystemConstants c = {0.0, 0.0, 0.0, 0.0, 0.0};
-    const int status = system_constants(v[VR_mass_S], v[VR_mass_B], v[VR_mass_tether],
-                                        v[VR_length], v[VR_semi_major_axis],
-                                        v[VR_dipole_moment], v[VR_current_gradient],
-                                        v[VR_earth_rotation_rate], &c, diag);
+    const int status = set_system_constants(v, v[VR_semi_major_axis], diag);
     if (status != MODEL_OK) return status;
     if (!(fabs(v[VR_spin_rate0]) > 1e-6))
         return model_fail(diag, MODEL_ERROR, "spin_rate0 = %g: the averaged model needs a "
                           "spinning tether, |spin_rate0| >> 1 (use SpinningTether for a tether "
                           "at rest)", v[VR_spin_rate0]);
-    v[VR_eps_per_ampere] = c.eps_per_ampere;
-    v[VR_inertia_c] = c.inertia_c;
-    v[VR_mean_motion] = c.mean_motion;
-    v[VR_torque_scale] = c.torque_scale;
-    v[VR_earth_rotation_ratio] = c.earth_rotation_ratio;
     const double th = v[VR_theta0], be = v[VR_beta0];
     v[VR_k_x] = sin(th) * sin(be);
     v[VR_k_y] = -cos(th) * sin(be);

@@ -1,0 +1,166 @@
+"""Checks of user-supplied numbers, with messages that name the input and say what is wrong.
+
+One place decides what a number is: Python ints and floats, numpy integer and floating
+scalars and 0-d arrays of them are numbers; booleans, strings, ``None`` and arrays with more
+than one element are not. Every public entry (the master, scenarios, sweeps, controllers'
+constructors, the command line) checks its numbers here, so they all accept the same
+things and refuse them with the same kind of message.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import operator
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["number", "optional_number", "count", "numbers_by_name", "name_list", "text",
+           "vector", "describe_value"]
+
+
+def describe_value(value: Any) -> str:
+    """``value`` for a message: its repr, shortened, with its type when that helps."""
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    if isinstance(value, (str, bytes, bool)) or value is None or isinstance(value, numbers.Number):
+        return text
+    return f"{text} ({type(value).__name__})"
+
+
+def _scalar(name: str, value: Any, error: type[Exception]):
+    if isinstance(value, np.ndarray):
+        if value.ndim != 0:
+            raise error(f"{name} = {describe_value(value)} must be a single number, "
+                        f"not an array of shape {value.shape}")
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise error(f"{name} = {describe_value(value)} must be a number, "
+                    f"not {type(value).__name__}")
+    return value
+
+
+def number(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
+           finite: bool = True, low: float | None = None, high: float | None = None,
+           error: type[Exception] = ValueError) -> float:
+    """``value`` as a float, or ``error`` naming ``name`` and what is wrong.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input (e.g. ``"stop_time"``, ``"--timeout"``).
+    value
+        A real number (Python or numpy scalar, or a 0-d array).
+    positive, nonnegative : bool
+        Require ``value > 0`` / ``value >= 0``.
+    finite : bool
+        Refuse NaN and infinities (with ``finite=False`` only NaN is refused).
+    low, high : float, optional
+        Inclusive bounds.
+    error : exception class
+        What to raise (e.g. the caller's configuration error).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    error
+        Not a real number, too large for a float, NaN/infinite, or out of bounds.
+    """
+    value = _scalar(name, value, error)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise error(f"{name} = {describe_value(value)} is too large for a float "
+                    "(about 1.8e308 at most)") from None
+    if math.isnan(x) or (finite and math.isinf(x)):
+        raise error(f"{name} = {x!r} must be a finite number")
+    if positive and not x > 0:
+        raise error(f"{name} = {x!r} must be > 0")
+    if nonnegative and not x >= 0:
+        raise error(f"{name} = {x!r} must be >= 0")
+    if low is not None and x < low:
+        raise error(f"{name} = {x!r} must be >= {low!r}")
+    if high is not None and x > high:
+        raise error(f"{name} = {x!r} must be <= {high!r}")
+    return x
+
+
+def count(name: str, value: Any, *, minimum: int = 1, maximum: int | None = None,
+          error: type[Exception] = ValueError) -> int:
+    """``value`` as an int (a whole number: int, numpy integer, or an integral float), at
+    least ``minimum`` (and at most ``maximum``), or ``error`` naming ``name``."""
+    value = _scalar(name, value, error)
+    try:
+        n = operator.index(value)
+    except TypeError:
+        x = float(value)
+        if not (math.isfinite(x) and x == int(x)):
+            raise error(f"{name} = {describe_value(value)} must be a whole number") from None
+        n = int(x)
+    if n < minimum:
+        raise error(f"{name} = {n} must be >= {minimum}")
+    if maximum is not None and n > maximum:
+        raise error(f"{name} = {n} must be <= {maximum}")
+    return int(n)
+
+
+def optional_number(name: str, value: Any, **checks) -> float | None:
+    """``None``, or :func:`number` of ``value``."""
+    return None if value is None else number(name, value, **checks)
+
+
+def numbers_by_name(name: str, value: Any, *, empty: bool = True,
+                    error: type[Exception] = ValueError, **checks) -> dict[str, float]:
+    """A mapping ``{non-empty str: number}`` (each value checked by :func:`number`)."""
+    if not isinstance(value, Mapping):
+        raise error(f"{name} = {describe_value(value)} must be a mapping {{name: number}}")
+    if not empty and not value:
+        raise error(f"{name} is empty")
+    out = {}
+    for key, item in value.items():
+        if not isinstance(key, str) or not key:
+            raise error(f"{name}: key {describe_value(key)} must be a non-empty string")
+        out[key] = number(f"{name}[{key!r}]", item, error=error, **checks)
+    return out
+
+
+def name_list(name: str, value: Any, error: type[Exception] = ValueError) -> list[str]:
+    """A non-empty list of non-empty strings (a bare string is refused, not split)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not value:
+        raise error(f"{name} = {describe_value(value)} must be a non-empty list of names")
+    for item in value:
+        if not isinstance(item, str) or not item:
+            raise error(f"{name}: {describe_value(item)} must be a non-empty string")
+    return list(value)
+
+
+def text(name: str, value: Any, error: type[Exception] = ValueError) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise error(f"{name} = {describe_value(value)} must be a non-empty string")
+    return value
+
+
+def vector(name: str, value: Any, size: int | None = None, *, shape: tuple | None = None,
+           error: type[Exception] = ValueError) -> np.ndarray:
+    """A finite float array (1-d of ``size``, or of ``shape``), a copy."""
+    if isinstance(value, (str, bytes, Mapping)) or value is None:
+        raise error(f"{name} = {describe_value(value)} must be an array of numbers")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} = {describe_value(value)} must be an array of numbers") from None
+    want = shape if shape is not None else ((size,) if size is not None else None)
+    if want is not None and arr.shape != want:
+        raise error(f"{name} has shape {arr.shape}; it must be {want}")
+    if want is None and arr.ndim != 1:
+        raise error(f"{name} must be a 1-d array, not of shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} = {describe_value(value)} must be finite")
+    return arr
