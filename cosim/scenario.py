@@ -3,6 +3,14 @@
 A scenario is code, like a script: a controller's ``class`` names any importable callable,
 which is imported and called. Run only scenario files you trust.
 
+A ``[plot.derived]`` expression may use numbers, arithmetic, comparisons, ``time``, ``pi``,
+``deg``, numpy's elementary functions, ``delay(x, lag)``, ``peak(x, window)`` (largest
+``|x|`` over the last ``window``) and ``average(x, window)``, and recorded series written
+``<fmu>.<variable>`` (see :class:`spintether_fmu.cosim.plots.DerivedSeries`).
+
+A shipped scenario can be given by name (``spintether run spin_hold``):
+:func:`shipped_scenarios`.
+
 Example (``tests/test_controllers_scenarios.py`` runs it)::
 
     [simulation]
@@ -29,10 +37,15 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     commands = { eps = "tether.eps1" }
     options = { values = { eps = 0.2 } }   # keyword arguments of the class ("50 deg": in rad)
 
-    [plot]
-    variables = ["tether.phi1"]
-    time_scale = 6.283185307179586
-    time_label = "orbits"
+    [plot]                           # what `spintether run --plot` draws
+    title = "two-bar tether at eps1 = 0.2"
+    variables = [["tether.phi1", "tether.theta1"], "tether.phi1_peak"]  # [a, b]: one panel
+    log = ["phi1_peak"]              # log y axis for these (names or bare variable names)
+    # time_scale = 6.283185307179586, time_label = "orbits": the default for our tether
+    # models; angles are drawn in degrees
+
+    [plot.derived]                   # curves computed from the recorded series
+    "tether.phi1_peak" = { expression = "peak(tether.phi1, 2 * pi)", unit = "rad" }
 """
 
 from __future__ import annotations
@@ -51,9 +64,11 @@ from spintether_fmu.checks import describe_value, number
 from spintether_fmu.units import UnitError, parse_quantity
 
 from .master import ConfigurationError, Master, SimulationError
+from .plots import DerivedSeries
 from .results import Result
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "prepare_output"]
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "run_scenario", "prepare_output",
+           "plot_scenario", "shipped_scenarios"]
 
 _TOP = {"simulation", "fmu", "connection", "controller", "plot"}
 _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communication_step",
@@ -61,7 +76,8 @@ _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communicat
 _FMU = {"model", "path", "kind", "parameters", "solver", "jacobian", "max_step"}
 _CONNECTION = {"from", "to"}
 _CONTROLLER = {"class", "period", "delay", "measurements", "commands", "options"}
-_PLOT = {"variables", "time_scale", "time_label", "title"}
+_PLOT = {"variables", "time_scale", "time_label", "title", "log", "derived"}
+_DERIVED = {"expression", "unit"}
 
 
 class ScenarioError(ValueError):
@@ -241,7 +257,9 @@ class Scenario:
                 self.master._ref(ref)
             except ConfigurationError as exc:
                 raise ScenarioError(f"{where}: [simulation] outputs: {exc}") from None
-        self.plot_options = self._plot(f"{where}: [plot]", data.get("plot", {}))
+        self.plot_options = data.get("plot", {})
+        self.derived = _check_plot(f"{where}: [plot]", self.plot_options, self.master,
+                                   self.run_options.get("outputs"))
 
     def _add_controller(self, here: str, name: str, spec: Any, progress: bool) -> None:
         _check_keys(here, spec, _CONTROLLER, {"class", "measurements", "commands"})
@@ -272,34 +290,6 @@ class Scenario:
         except ConfigurationError as exc:
             raise ScenarioError(f"{here}: {exc}") from None
 
-    def _plot(self, here: str, plot: Any) -> dict[str, Any]:
-        _check_keys(here, plot, _PLOT)
-        out = dict(plot)
-        if "variables" in plot:
-            names = plot["variables"]
-            if not isinstance(names, list) or not names or \
-                    not all(isinstance(n, str) for n in names):
-                raise ScenarioError(f"{here} variables must be a non-empty list of "
-                                    "'fmu.variable' names")
-            recorded = self.run_options.get("outputs")
-            for ref in names:
-                try:
-                    self.master._ref(ref)
-                except ConfigurationError as exc:
-                    raise ScenarioError(f"{here} variables: {exc}") from None
-                if recorded is not None and ref not in recorded and \
-                        not any(o.split(".", 1)[-1] == ref for o in recorded):
-                    raise ScenarioError(f"{here} variables: {ref!r} is not recorded "
-                                        "([simulation] outputs)")
-        if "time_scale" in plot:
-            out["time_scale"] = _number(f"{here} time_scale", plot["time_scale"], True)
-        for key in ("time_label", "title"):
-            if key in plot:
-                if not isinstance(plot[key], str):
-                    raise ScenarioError(f"{here} {key} = {describe_value(plot[key])} must be "
-                                        "a string")
-        return out
-
     def run(self, progress: bool = False, on_failure: str = "raise",
             controller_timeout: float | None = None) -> Result:
         """Run the scenario (see :meth:`Master.run`); ``controller_timeout`` overrides the
@@ -320,9 +310,35 @@ class Scenario:
         self.master.close()
 
 
+def shipped_scenarios() -> dict[str, Path]:
+    """The scenario files that come with the package, by name (``spin_hold``, ...): the
+    closed loops of the controllers. In a source checkout they are ``scenarios/``."""
+    package = Path(__file__).resolve().parent.parent      # spintether_fmu/ when installed
+    for folder in (package / "scenarios", package.parent / "scenarios"):
+        if folder.is_dir():
+            return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    return {}
+
+
 def load_scenario(path: str | Path, progress: bool = False) -> Scenario:
-    """Read and check a scenario file (all errors name the file and the entry)."""
+    """Read and check a scenario file (all errors name the file and the entry).
+
+    Parameters
+    ----------
+    path : str or path
+        A scenario file, or the name of a shipped one (:func:`shipped_scenarios`, e.g.
+        ``"spin_hold"``).
+    """
     path = Path(path)
+    shipped = shipped_scenarios()
+    if not path.exists() and path.parent == Path(".") and path.stem in shipped \
+            and path.suffix in ("", ".toml"):
+        path = shipped[path.stem]
+    elif not path.exists() and path.parent == Path(".") and path.suffix == "":
+        hint = difflib.get_close_matches(path.name, list(shipped), n=1)
+        raise ScenarioError(f"no scenario file {path} and no shipped scenario of that name"
+                            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                            + f"; shipped: {', '.join(shipped)}")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -386,16 +402,102 @@ def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool
         scenario.close()
 
 
+def _check_plot(where: str, table: Any, master: Master,
+                outputs: list[str] | None) -> list[DerivedSeries]:
+    """Check the ``[plot]`` table before the run (a typo must not cost a long run); return
+    its derived series."""
+    _check_keys(where, table, _PLOT)
+    for key in ("title", "time_label"):
+        if key in table and not isinstance(table[key], str):
+            raise ScenarioError(f"{where} {key} = {table[key]!r} must be a string")
+    if "time_scale" in table:
+        _number(f"{where} time_scale", table["time_scale"], positive=True)
+    log = table.get("log", [])
+    if not isinstance(log, list) or not all(isinstance(n, str) for n in log):
+        raise ScenarioError(f"{where} log must be a list of variable names")
+    derived = _derived_series(f"{where[:-1]}.derived]", table.get("derived", {}), master,
+                              outputs)
+    variables = table.get("variables", [])
+    if not isinstance(variables, list):
+        raise ScenarioError(f"{where} variables must be a list (of names, or of lists of "
+                            "names: one panel each)")
+    known = {d.name for d in derived}
+    for entry in variables:
+        for name in [entry] if isinstance(entry, str) else entry if isinstance(entry, list) \
+                else [entry]:
+            if not isinstance(name, str):
+                raise ScenarioError(f"{where} variables: {name!r} is not a name")
+            if name in known:
+                continue
+            if outputs is not None and name not in outputs:
+                hint = difflib.get_close_matches(name, sorted(outputs) + sorted(known), n=1)
+                raise ScenarioError(f"{where} variables: {name!r} is neither recorded "
+                                    "([simulation] outputs) nor derived ([plot.derived])"
+                                    + (f"; did you mean {hint[0]!r}?" if hint else ""))
+            try:
+                master._ref(name)
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{where} variables: {exc}") from None
+    return derived
+
+
+def _derived_series(where: str, table: Any, master: Master,
+                    outputs: list[str] | None) -> list[DerivedSeries]:
+    """The ``[plot.derived]`` series, checked against the FMUs and the recorded outputs."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table of name = {{ expression = ..., "
+                            "unit = ... }} entries")
+    found = []
+    for name, spec in table.items():
+        here = f"{where} {name!r}"
+        _check_keys(here, spec, _DERIVED, {"expression"})
+        if not all(isinstance(spec.get(k, ""), str) for k in _DERIVED):
+            raise ScenarioError(f"{here}: expression and unit must be strings")
+        try:
+            series = DerivedSeries(name, spec["expression"], spec.get("unit", ""))
+        except ValueError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        for ref in series.series:
+            instance = ref.split(".")[0]
+            if instance not in master.nodes:
+                hint = difflib.get_close_matches(instance, list(master.nodes), n=1)
+                raise ScenarioError(f"{here}: no FMU named {instance!r} (in {ref})"
+                                    + (f"; did you mean {hint[0]!r}?" if hint else ""))
+            try:
+                master.nodes[instance].variable(ref.split(".", 1)[1])
+            except ConfigurationError as exc:
+                raise ScenarioError(f"{here}: {exc}") from None
+            if outputs is not None and ref not in outputs:
+                raise ScenarioError(f"{here}: {ref} is not recorded; add it to "
+                                    "[simulation] outputs")
+        found.append(series)
+    return found
+
+
+def plot_scenario(scenario: Scenario, result: Result, path: str | Path | None = None):
+    """The figure of a scenario's ``[plot]`` table for ``result`` (saved if ``path``)."""
+    opts = scenario.plot_options
+    derived = {}
+    for series in scenario.derived:
+        try:
+            derived[series.name] = (series.evaluate(result), series.unit)
+        except KeyError as exc:
+            raise ScenarioError(f"{scenario.path or 'scenario'}: [plot.derived] "
+                                f"{series.name!r}: {exc.args[0]}") from None
+    scale = opts.get("time_scale")
+    return result.plot(opts.get("variables"), path=path,
+                       time_scale=None if scale is None else float(scale),
+                       time_label=opts.get("time_label"),
+                       title=opts.get("title", scenario.name), derived=derived,
+                       log=opts.get("log", ()))
+
+
 def _write(scenario: Scenario, result: Result, out: Path, plot: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / f"{scenario.name}.csv")
     result.save(out / f"{scenario.name}.npz")
     if plot and len(result.time):
-        opts = scenario.plot_options
-        fig = result.plot(opts.get("variables"), path=out / f"{scenario.name}.png",
-                          time_scale=float(opts.get("time_scale", 1.0)),
-                          time_label=opts.get("time_label", "time"),
-                          title=opts.get("title", scenario.name))
+        fig = plot_scenario(scenario, result, out / f"{scenario.name}.png")
         import matplotlib.pyplot as plt
 
         plt.close(fig)

@@ -8,7 +8,7 @@ import math
 import re
 
 __all__ = ["UnitError", "parse_unit", "parse_quantity", "units_like", "per_time",
-           "BASE_UNITS"]
+           "display_unit", "BASE_UNITS"]
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -136,3 +136,25 @@ def parse_quantity(text: str, unit: str | None = None, name: str = "value") -> f
     if exps != target_exps:
         raise UnitError(f"{name} = {text!r}: {suffix!r} does not convert to {unit!r}; {hint}")
     return value * factor / target_factor
+
+
+def display_unit(unit: str) -> tuple[str, float] | None:
+    """The unit an angle is shown in and the factor to it: ``rad`` -> ``("deg", 180/π)``,
+    ``rad/s`` -> ``("deg/s", 180/π)``; None for a unit without ``rad``.
+
+    Raises
+    ------
+    UnitError
+        An unknown unit string.
+    """
+    _, exps = parse_unit(unit)
+    if not exps.get("rad"):
+        return None
+    parts = []
+    for part in unit.split("/"):
+        tokens = []
+        for token in part.split("."):
+            match = _TOKEN.match(token)
+            tokens.append("deg" + (match.group(2) or "") if match.group(1) == "rad" else token)
+        parts.append(".".join(tokens))
+    return "/".join(parts), (180.0 / math.pi) ** exps["rad"]
