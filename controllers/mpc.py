@@ -1,6 +1,6 @@
 """Model-predictive control of the tether current: a sparse QP solved by OSQP every update.
 
-:class:`LTVQP` is the QP of a linear time-varying prediction model
+:class:`LTVQP` is the QP of a linear time-varying prediction model::
 
     x_{j+1} = Φ_j x_j + Γ_j u_j + d_j,   j = 0 … N−1,   x_0 = measured state
     min Σ_{j<N} (x_j − r)'Q(x_j − r) + (u_j − u_ref)'R(u_j − u_ref)
@@ -10,8 +10,8 @@
 
 in the variables ``z = (x_0 … x_N, u_0 … u_{N−1})``. It is set up once with a fixed sparsity
 pattern (every entry of the Φ_j, Γ_j and P_N blocks is stored, even when zero); each solve
-only ``update()``s the values of the matrices and vectors and warm-starts OSQP from the
-previous solution shifted by one stage.
+only updates the values of the matrices and vectors (OSQP's ``update()``) and warm-starts
+OSQP from the previous solution shifted by one stage.
 
 :class:`CurrentMPC` uses it for the spinning tether's spin plane: the prediction model is
 ``SpinPlaneAveraged`` linearized (directional derivatives) along the predicted trajectory —
@@ -327,7 +327,10 @@ class LTVQP:
 class CurrentMPC(SpinController):
     """Spin-plane MPC of the spinning tether's current (see the module docstring).
 
-    Parameters (besides those of :class:`spintether_fmu.controllers.spin.SpinController`)
+    Takes the keyword parameters of :class:`spintether_fmu.controllers.spin.SpinController`
+    too.
+
+    Parameters
     ----------
     horizon : int
         Prediction horizon, in updates (``h = 2π/updates_per_orbit`` each).

@@ -109,6 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_commands(sub)
 
+    from .docs import add_docs_command   # docs
+
+    add_docs_command(sub)
+
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo")
     p.add_argument("--out", default="out/demo", help="folder for plots and results")
     p.set_defaults(func=_cmd_demo)
