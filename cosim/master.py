@@ -114,11 +114,15 @@ class Master:
 
     Examples
     --------
-    >>> m = Master()                                            # doctest: +SKIP
-    >>> m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
-    >>> m.add_controller(ctrl, measurements={"phi": "tether.phi1"},
-    ...                  commands={"eps": "tether.eps1"}, period=0.05)
-    >>> result = m.run(stop_time=62.8, output_interval=0.1)
+    >>> def modulation(t, y):
+    ...     return {"eps": 0.2 * (1 - 2.0 * y["phi"])}
+    >>> with Master() as m:
+    ...     m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
+    ...     m.add_controller(modulation, measurements={"phi": "tether.phi1"},
+    ...                      commands={"eps": "tether.eps1"}, period=0.05)
+    ...     result = m.run(stop_time=6.28, output_interval=0.1)
+    >>> result.status
+    'completed'
     """
 
     def __init__(self) -> None:

@@ -1,0 +1,131 @@
+"""The documentation site builds, warning-free and with every cross-reference resolved,
+and has the pages it promises (issue: documentation, "the docs build runs in the README's
+test command (warnings are errors; broken cross-references fail)").
+
+The build runs the tutorials (sphinx-gallery), so their code and figures are checked too.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+
+import pytest
+
+import spintether_fmu
+from spintether_fmu.app import docs
+from spintether_fmu.app.api_inventory import public_modules
+from spintether_fmu.app.cli import build_parser
+from spintether_fmu.app.model_reference import KIND_TITLES, model_reference
+
+TUTORIALS = sorted(p.stem for p in (docs.docs_source() / "tutorials").glob("tutorial_*.py"))
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("docs")
+    index = docs.build_docs(out, strict=True, quiet=True)
+    return index.parent
+
+
+@pytest.mark.long
+def test_site_builds_strict_with_the_key_pages(site):
+    """``sphinx-build -W -n`` succeeds (no warning, no broken reference) and writes the
+    front page, Getting started, the tutorials index, the model index and the API index."""
+    for page in ("index.html", "getting_started.html", "auto_tutorials/index.html",
+                 "models/index.html", "api/index.html", "genindex.html", "search.html"):
+        assert (site / page).is_file(), page
+
+
+@pytest.mark.long
+def test_every_tutorial_ran_and_made_its_figures(site):
+    """Each tutorial's page exists, holds the output of its run, and shows at least one
+    figure that the run drew."""
+    assert len(TUTORIALS) >= 6
+    for name in TUTORIALS:
+        html = (site / "auto_tutorials" / f"{name}.html").read_text(encoding="utf-8")
+        assert "sphx-glr-script-out" in html, f"{name}: no output of the run"
+        figures = re.findall(rf'src="\.\./(_images/sphx_glr_{name}_\d+\.png)"', html)
+        assert figures, f"{name}: no figure"
+        assert all((site / f).stat().st_size > 5000 for f in figures)
+
+
+@pytest.mark.long
+def test_one_model_page_per_fmu_of_the_registry(site):
+    """Every model of :func:`spintether_fmu.models` has its page, with every declared
+    variable on it."""
+    for name in spintether_fmu.models():
+        html = (site / "models" / "generated" / f"{name}.html").read_text(encoding="utf-8")
+        for var in spintether_fmu.describe(name).variables:
+            assert f">{var.name}<" in html, f"{name}: {var.name} missing"
+
+
+@pytest.mark.long
+def test_one_api_page_per_public_module(site):
+    """Every public module has its API page, with each of its own public names on it."""
+    from spintether_fmu.app.api_inventory import module_names
+
+    for module in public_modules():
+        html = (site / "api" / "generated" / f"{module}.html").read_text(encoding="utf-8")
+        for entry in module_names(module):
+            if not entry.is_reexport:
+                assert f'id="{entry.name}"' in html, entry.name
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("name", ["TwoBarTether", "TetheredFormation"])
+def test_model_reference_is_generated_from_the_declaration(name):
+    """The page holds each variable with its unit and value reference, one section per
+    kind of variable, the README's sections and the Co-Simulation settings."""
+    decl = spintether_fmu.describe(name)
+    page = model_reference(name)
+    for var in decl.variables:
+        assert re.search(rf"\| {var.value_reference} \| `{re.escape(var.name)}` \| "
+                         rf"`{re.escape(var.unit)}` \|", page), var.name
+    for kind, title in KIND_TITLES.items():
+        assert (f"### {title}" in page) == bool(
+            [v for v in decl.by_kind(kind) if not v.name.startswith("cs_")])
+    readme = (decl.folder / "README.md").read_text(encoding="utf-8")
+    for heading in re.findall(r"^## .*$", readme, flags=re.MULTILINE):
+        assert heading in page
+    assert "## Co-Simulation settings" in page and "`cs_tolerance`" in page
+
+
+def test_docs_command_is_registered():
+    """``spintether docs --out DIR`` parses to the docs command."""
+    args = build_parser().parse_args(["docs", "--out", "somewhere"])
+    assert args.out == "somewhere" and not args.lenient
+
+
+def test_docs_outside_a_checkout_says_it_needs_one(tmp_path, monkeypatch, capsys):
+    """Installed from a wheel (no docs/ beside the package) the command explains that it
+    needs a source checkout and exits with status 2."""
+    monkeypatch.setattr(docs, "__file__", str(tmp_path / "site" / "spintether_fmu" / "app"
+                                              / "docs.py"))
+    with pytest.raises(docs.DocsError, match="source checkout"):
+        docs.docs_source()
+    assert build_parser().parse_args(["docs"]).func(build_parser().parse_args(["docs"])) == 2
+    assert "source checkout" in capsys.readouterr().err
+
+
+def test_sync_copies_changes_only_and_keeps_generated_pages(tmp_path):
+    """The build's source copy: changed files are copied, unchanged ones keep their
+    modification time (incremental builds), stale ones go, generated pages stay."""
+    src, dst = tmp_path / "docs", tmp_path / "copy"
+    (src / "tutorials").mkdir(parents=True)
+    (src / "index.rst").write_text("a")
+    (src / "tutorials" / "t.py").write_text("b")
+    docs._sync(src, dst)
+    stamp = (dst / "index.rst").stat().st_mtime_ns
+    (dst / "stale.rst").write_text("old")
+    (dst / "api" / "generated").mkdir(parents=True)
+    (dst / "api" / "generated" / "page.rst").write_text("generated")
+    time.sleep(0.01)
+    (src / "tutorials" / "t.py").write_text("changed")
+    docs._sync(src, dst)
+    assert (dst / "index.rst").stat().st_mtime_ns == stamp
+    assert (dst / "tutorials" / "t.py").read_text() == "changed"
+    assert not (dst / "stale.rst").exists()
+    assert (dst / "api" / "generated" / "page.rst").is_file()
+    assert os.listdir(dst / "api" / "generated") == ["page.rst"]
