@@ -93,6 +93,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
+html_sidebars = {"index": [], "getting_started": []}     # pages without subpages
 html_static_path = ["_static"]
 html_css_files = ["spintether.css"]
 html_show_sourcelink = False

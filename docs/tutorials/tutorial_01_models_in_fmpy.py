@@ -32,42 +32,48 @@ for name in spintether_fmu.models():
 # %%
 # One run of each
 # ---------------
-# One orbit of each tether model, started a little off its equilibrium, and one spin
-# period of the formation (its ``spin_ratio`` is −2: the formation turns twice per orbit
-# relative to the orbit frame). ``pretension_fraction = 1`` starts the formation's
-# tethers stretched as the rigid motion needs, so the axial oscillations are not excited.
-# A model this table does not know runs its default experiment.
+# One orbit of each tether model, started a little off its equilibrium, twenty orbits of
+# the spin plane's slow averaged motion (its normal ``k_B`` in orbit-frame components,
+# started about 37° from the orbit normal), and one spin period of the formation (its
+# ``spin_ratio`` is −2: it turns twice per orbit relative to the orbit frame) started 3°
+# off its Likins–Pringle axis, with its tethers pre-stretched as the rigid motion needs
+# (``pretension_fraction = 1``). A model this table does not know runs its default
+# experiment and shows its first three states.
 orbit = 2 * math.pi
 radius = spintether_fmu.describe("TetheredFormation").variable("orbit_radius").start
 omega_c = math.sqrt(MU_EARTH / radius**3)           # the formation's orbit rate [rad/s]
-runs = {
-    "OneBarTether": (orbit, {"theta": 0.1, "phi": 0.05}),
-    "TwoBarTether": (orbit, {"theta1": 0.1, "phi2": 0.05}),
-    "SpinningTether": (orbit, {}),
-    "SpinPlaneAveraged": (orbit, {}),
-    "TetheredFormation": (math.pi / omega_c, {"pretension_fraction": 1.0, "tilt0": 0.01}),
+runs = {   # model: (stop time, start values, variables to plot)
+    "OneBarTether": (orbit, {"theta": 0.1, "phi": 0.05}, ["theta", "phi"]),
+    "TwoBarTether": (orbit, {"theta1": 0.1, "phi2": 0.05},
+                     ["theta1", "phi1", "theta2", "phi2"]),
+    "SpinningTether": (orbit, {}, ["iB_x", "iB_y", "iB_z"]),
+    "SpinPlaneAveraged": (20 * orbit, {"theta0": 0.6, "beta0": 1.2},
+                          ["kB_O_x", "kB_O_y", "kB_O_z"]),
+    "TetheredFormation": (math.pi / omega_c,
+                          {"pretension_fraction": 1.0, "tilt0": math.radians(3.0)},
+                          ["lp_axis_error", "off_nadir_angle"]),
 }
 
-results = {}
+results, plotted = {}, {}
 for name in spintether_fmu.models():
     decl = spintether_fmu.describe(name)
-    stop, start_values = runs.get(name, (decl.default_experiment.get("stop", 1.0), {}))
+    stop, start_values, names = runs.get(
+        name, (decl.default_experiment.get("stop", 1.0), {}, [v.name for v in decl.states[:3]]))
+    plotted[name] = [decl.variable(n) for n in names]
     results[name] = fmpy.simulate_fmu(
         str(spintether_fmu.fmu_path(name)), fmi_type="CoSimulation", stop_time=stop,
-        output_interval=stop / 200, start_values=start_values,
-        output=[v.name for v in decl.states[:3]])
+        output_interval=stop / 400, start_values=start_values, output=names)
     print(f"{name}: {len(results[name])} output points to t = {stop:.4g} "
           f"[{decl.time_unit}]")
 
 # %%
-# The first three states of each model, against FMU time in its own unit:
+# Against FMU time, in each model's own unit:
 fig, axes = plt.subplots(len(results), 1, figsize=(8, 2.2 * len(results)))
 for ax, (name, r) in zip(np.atleast_1d(axes), results.items()):
-    decl = spintether_fmu.describe(name)
-    for v in decl.states[:3]:
+    for v in plotted[name]:
         ax.plot(r["time"], r[v.name], label=f"{v.name} [{v.unit}]")
     ax.set_title(name, fontsize=10)
-    ax.set_xlabel(f"FMU time [{decl.time_unit}]")
+    ax.set_xlabel(f"FMU time [{spintether_fmu.describe(name).time_unit}]")
     ax.legend(fontsize=7, loc="upper right")
 fig.tight_layout()
 

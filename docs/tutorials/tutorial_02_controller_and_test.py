@@ -76,7 +76,7 @@ for label, r in (("constant current", open_loop), ("damper", closed_loop)):
 ax1.set_ylabel("θ1 [deg]")
 ax2.set_ylabel("commanded ε1")
 ax2.set_xlabel("orbits")
-ax1.legend()
+ax2.legend(loc="lower right")
 fig.tight_layout()
 
 # %%
