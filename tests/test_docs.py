@@ -22,24 +22,7 @@ from spintether_fmu.app.model_reference import KIND_TITLES, model_reference
 TUTORIALS = sorted(p.stem for p in (docs.docs_source() / "tutorials").glob("tutorial_*.py"))
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    out = tmp_path_factory.mktemp("docs")
-    index = docs.build_docs(out, strict=True, quiet=True)
-    return index.parent
-
-
-@pytest.mark.long
-def test_site_builds_strict_with_the_key_pages(site):
-    """``sphinx-build -W -n`` succeeds (no warning, no broken reference) and writes the
-    front page, Getting started, the tutorials index, the model index and the API index."""
-    for page in ("index.html", "getting_started.html", "auto_tutorials/index.html",
-                 "models/index.html", "api/index.html", "genindex.html", "search.html"):
-        assert (site / page).is_file(), page
-
-
-@pytest.mark.long
-def test_every_tutorial_ran_and_made_its_figures(site):
+def _check_tutorials(site):
     """Each tutorial's page exists, holds the output of its run, and shows at least one
     figure that the run drew."""
     assert len(TUTORIALS) >= 6
@@ -51,8 +34,7 @@ def test_every_tutorial_ran_and_made_its_figures(site):
         assert all((site / f).stat().st_size > 5000 for f in figures)
 
 
-@pytest.mark.long
-def test_one_model_page_per_fmu_of_the_registry(site):
+def _check_model_pages(site):
     """Every model of :func:`spintether_fmu.models` has its page, with every declared
     variable on it."""
     for name in spintether_fmu.models():
@@ -61,8 +43,7 @@ def test_one_model_page_per_fmu_of_the_registry(site):
             assert f">{var.name}<" in html, f"{name}: {var.name} missing"
 
 
-@pytest.mark.long
-def test_one_api_page_per_public_module(site):
+def _check_api_pages(site):
     """Every public module has its API page, with each of its own public names on it."""
     from spintether_fmu.app.api_inventory import module_names
 
@@ -71,6 +52,22 @@ def test_one_api_page_per_public_module(site):
         for entry in module_names(module):
             if not entry.is_reexport:
                 assert f'id="{entry.name}"' in html, entry.name
+
+
+@pytest.mark.long
+def test_site_builds_strict_with_every_promised_page(tmp_path):
+    """``sphinx-build -W -n`` succeeds (no warning, no broken reference; the tutorials run)
+    and writes the front page, Getting started, the indexes, every tutorial with its
+    output and figures, one page per model with all its variables, one page per public
+    module with all its names. (One test: the build is the expensive part, and xdist
+    would build once per worker for a module fixture.)"""
+    site = docs.build_docs(tmp_path, strict=True, quiet=True).parent
+    for page in ("index.html", "getting_started.html", "auto_tutorials/index.html",
+                 "models/index.html", "api/index.html", "genindex.html", "search.html"):
+        assert (site / page).is_file(), page
+    _check_tutorials(site)
+    _check_model_pages(site)
+    _check_api_pages(site)
 
 
 @pytest.mark.long

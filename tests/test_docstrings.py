@@ -95,7 +95,7 @@ def test_the_checker_finds_what_it_should():
 
         Examples
         --------
-        >>> complete(2.0)   # doctest: +SKIP (needs nothing, shown as a skip)
+        >>> complete(2.0)   # needs nothing; a skip for the test  # doctest: +SKIP
         4.0
         """
         return 2 * x
@@ -106,6 +106,6 @@ def test_the_checker_finds_what_it_should():
 
     assert check(bare) == ["no docstring"]
     assert check(partial) == ["Parameters: y not documented", "no Returns section"]
-    assert check(skipped) == ["an example is skipped (+SKIP) without a reason after the "
-                              "directive"]
+    assert check(skipped) == ["an example is skipped (+SKIP) without a reason (a comment "
+                              "before the directive)"]
     assert check(complete) == []

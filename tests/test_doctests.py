@@ -6,8 +6,8 @@ docstrings' examples run in the test suite").
 * the Getting started page's Python blocks likewise, and its shell commands are the
   README's (so the two cannot drift apart).
 
-Examples run in a temporary folder (some write files). A ``+SKIP`` needs a reason written
-after the directive (``tests/test_docstrings.py`` checks that).
+Examples run in a temporary folder (some write files). A ``+SKIP`` needs a reason, a
+comment before the directive (``tests/test_docstrings.py`` checks that).
 """
 
 from __future__ import annotations

@@ -15,8 +15,9 @@ and what is checked are the same set:
 A docstring is deficient (:func:`docstring_problems`) when it is missing, when the numpy
 sections its signature calls for are missing (``Parameters`` naming every parameter when
 there are parameters, ``Returns`` or ``Yields`` when the code returns a value), or when an
-example is skipped (``+SKIP``) without a reason written after the directive. The
-docstrings are parsed by numpydoc, the reference parser of the numpy docstring format.
+example is skipped (``+SKIP``) without a reason (a comment before the directive:
+``>>> run_all()   # takes minutes  # doctest: +SKIP``). The docstrings are parsed by
+numpydoc, the reference parser of the numpy docstring format.
 """
 
 from __future__ import annotations
@@ -38,9 +39,12 @@ __all__ = ["API_PACKAGES", "PublicName", "public_modules", "module_names", "clas
 API_PACKAGES = ("spintether_fmu", "spintether_fmu.cosim", "spintether_fmu.controllers",
                 "spintether_fmu.app")
 
-#: a ``+SKIP`` directive with no reason after it (``# doctest: +SKIP`` at the line end)
+#: a doctest directive line that skips, and one that says why first: doctest takes only
+#: options after ``# doctest:``, so the reason is a comment before the directive
+#: (``>>> run_all()   # takes minutes  # doctest: +SKIP``)
+_SKIP = re.compile(r"#\s*doctest:[^\n]*\+SKIP")
+_EXPLAINED_SKIP = re.compile(r"#\s*(?!doctest:)\S[^\n]*#\s*doctest:[^\n]*\+SKIP")
 _GENERATED_DOC = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\(.*\)", re.DOTALL)
-_BARE_SKIP = re.compile(r"#\s*doctest:\s*[^\n]*\+SKIP[\s,]*$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -281,8 +285,10 @@ def docstring_problems(entry: PublicName) -> list[str]:
     if not raw or not raw.strip():
         return ["no docstring"]
     problems = []
-    if _BARE_SKIP.search(raw):
-        problems.append("an example is skipped (+SKIP) without a reason after the directive")
+    if any(_SKIP.search(line) and not _EXPLAINED_SKIP.search(line)
+           for line in raw.splitlines()):
+        problems.append("an example is skipped (+SKIP) without a reason (a comment before "
+                        "the directive)")
     if entry.kind in ("module", "property"):
         return problems
     from numpydoc.validate import Validator, get_doc_object
