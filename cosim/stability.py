@@ -356,7 +356,7 @@ class ModelView:
         t : float
         x : array (n,)
         u : array (m,)
-            Values of :attr:`inputs`, in that order.
+            Values of the view's ``inputs``, in that order.
 
         Returns
         -------

@@ -21,11 +21,15 @@ to a real but non-public name of ours, which is shown as code without a link.
 from __future__ import annotations
 
 import importlib
+import inspect
 import re
 from functools import cache
 from pathlib import Path
 
 from docutils import nodes
+from sphinx.util import logging
+
+_LOG = logging.getLogger(__name__)
 
 from spintether_fmu import models, source_root
 from spintether_fmu.app.api_inventory import (API_PACKAGES, class_members, module_names,
@@ -160,24 +164,34 @@ def _aliases() -> dict[str, str]:
             if e.is_reexport}
 
 
+@cache
+def _modules() -> frozenset[str]:
+    return frozenset(public_modules())
+
+
 def _ours(target: str) -> bool:
     return any(target == p or target.startswith(p + ".") for p in API_PACKAGES)
 
 
 def _exists(target: str) -> bool:
-    """Whether ``target`` is a real name of our packages (public or not)."""
+    """Whether ``target`` is a real name defined in our packages (public or not; not a
+    module of another project that one of ours imports)."""
     parts = target.split(".")
     for k in range(len(parts), 0, -1):
         try:
             obj = importlib.import_module(".".join(parts[:k]))
         except ImportError:
             continue
+        home = obj.__name__
         try:
             for name in parts[k:]:
                 obj = getattr(obj, name)
+                home = getattr(obj, "__module__", None) or home
+                if inspect.ismodule(obj):
+                    home = obj.__name__
         except AttributeError:
             return False
-        return True
+        return _ours(home)
     return False
 
 
@@ -202,13 +216,19 @@ def _resolve(app, env, node, contnode):
         if name in domain.objects:
             return domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"],
                                        name, node, contnode)
+    # a short name: the one module-level object of ours with that name (an attribute of
+    # some class is too loose a match)
     short = target.rpartition(".")[2]
     found = [n for n in domain.objects if n.endswith("." + short) and _ours(n)
-             and (n.endswith("." + target) or "." not in target)]
+             and (n.endswith("." + target) or "." not in target)
+             and n.rpartition(".")[0] in _modules()]
     if len(found) == 1:
+        _LOG.verbose("%s: %r resolved to %s (unique short name)", node["refdoc"], target,
+                     found[0])
         return domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"],
                                    found[0], node, contnode)
     if any(_exists(name) for name in candidates if _ours(name)):
+        _LOG.verbose("%s: %r is not public: shown without a link", node["refdoc"], target)
         return nodes.literal(target, contnode.astext())
     return None
 
