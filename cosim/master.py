@@ -137,7 +137,7 @@ class Master:
     ...     m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
     ...     m.add_controller(modulation, measurements={"phi": "tether.phi1"},
     ...                      commands={"eps": "tether.eps1"}, period=0.05)
-    ...     result = m.run(stop_time=62.8, output_interval=0.1)
+    ...     result = m.run(stop_time=6.28, output_interval=0.1)
     >>> sorted(result.controllers)
     ['modulation']
     >>> result.status

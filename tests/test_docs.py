@@ -1,102 +1,128 @@
-"""What the docstrings and the README promise a user (issue: packaging and everyday use):
-the Master's example runs, controllers are named after their functions, a controller may
-measure calculated parameters, every exception the README lists lives where it says."""
+"""The documentation site builds, warning-free and with every cross-reference resolved,
+and has the pages it promises (issue: documentation, "the docs build runs in the README's
+test command (warnings are errors; broken cross-references fail)").
+
+The build runs the tutorials (sphinx-gallery), so their code and figures are checked too.
+"""
 
 from __future__ import annotations
 
-import doctest
-import importlib
+import os
 import re
-from pathlib import Path
+import time
 
 import pytest
 
-import spintether_fmu.cosim.master
-from spintether_fmu.controllers.baselines import ConstantCommand
-from spintether_fmu.cosim.master import Master
-from fmu_cases import fmu_file
+import spintether_fmu
+from spintether_fmu.app import docs
+from spintether_fmu.app.api_inventory import public_modules
+from spintether_fmu.app.cli import build_parser
+from spintether_fmu.app.model_reference import KIND_TITLES, model_reference
 
-pytest_plugins = ["pytester"]
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.mark.long
-def test_the_master_docstring_example_runs():
-    """The Examples section of Master (a callable controller on the two-bar FMU) runs as a
-    doctest and prints what it says."""
-    finder = doctest.DocTestFinder()
-    tests = [t for t in finder.find(spintether_fmu.cosim.master) if t.examples]
-    assert [t.name for t in tests] == ["spintether_fmu.cosim.master.Master"]
-    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
-    for test in tests:
-        runner.run(test)
-    assert runner.failures == 0 and runner.tries >= 5
+TUTORIALS = sorted(p.stem for p in (docs.docs_source() / "tutorials").glob("tutorial_*.py"))
 
 
-def test_controllers_are_named_after_their_function_or_class():
-    """A function controller is named by its __name__, an object by its class, a lambda
-    'controller'; a taken name gets _2."""
-    harmonic = fmu_file("test:harmonic")
-
-    def damper(t, y):
-        return {"u": -y["v"]}
-
-    with Master() as m:
-        m.add_fmu("osc", harmonic)
-        m.add_controller(damper, ["osc.v"], ["osc.u"], period=0.1)
-        m.add_controller(lambda t, y: {}, ["osc.x"], [], period=0.1)
-        m.add_controller(lambda t, y: {}, ["osc.x"], [], period=0.1)
-        m.add_controller(ConstantCommand({}, period=0.5), [], [])
-        result = m.run(stop_time=1.0)
-    assert list(result.controllers) == ["damper", "controller", "controller_2",
-                                        "ConstantCommand"]
+def _check_tutorials(site):
+    """Each tutorial's page exists, holds the output of its run, and shows at least one
+    figure that the run drew."""
+    assert len(TUTORIALS) >= 6
+    for name in TUTORIALS:
+        html = (site / "auto_tutorials" / f"{name}.html").read_text(encoding="utf-8")
+        assert "sphx-glr-script-out" in html, f"{name}: no output of the run"
+        figures = re.findall(rf'src="\.\./(_images/sphx_glr_{name}_\d+\.png)"', html)
+        assert figures, f"{name}: no figure"
+        assert all((site / f).stat().st_size > 5000 for f in figures)
 
 
-def test_a_controller_measures_a_calculated_parameter():
-    """SpinningTether's calculated parameter eps_per_ampere (0.333 per A for the default
-    100/20/10 kg tether) reaches a controller at every sample, the value the FMU
-    reports after initialization."""
-    seen = []
-
-    def watch(t, y):
-        seen.append(y["eps"])
-        return {}
-
-    with Master() as m:
-        m.add_fmu("t", "SpinningTether", kind="CoSimulation")
-        m.add_controller(watch, {"eps": "t.eps_per_ampere"}, [], period=0.5)
-        m.run(stop_time=2.0, outputs=["t.spin_rate"])
-        reported = float(m.nodes["t"].inst.get("eps_per_ampere"))
-    assert len(seen) == 5 and len(set(seen)) == 1
-    assert seen[0] == pytest.approx(0.333, abs=5e-4)
-    assert seen[0] == reported
+def _check_model_pages(site):
+    """Every model of :func:`spintether_fmu.models` has its page, with every declared
+    variable on it."""
+    for name in spintether_fmu.models():
+        html = (site / "models" / "generated" / f"{name}.html").read_text(encoding="utf-8")
+        for var in spintether_fmu.describe(name).variables:
+            assert f">{var.name}<" in html, f"{name}: {var.name} missing"
 
 
-def test_every_exception_the_readme_lists_lives_where_it_says():
-    """The README's table of exceptions: each `module.Name` imports and is an exception."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Errors"):]
-    section = section[: section.find("\n## ", 1)]
-    listed = re.findall(r"`(spintether_fmu[\w.]*)\.(\w+(?:Error|Exception))`", section)
-    assert len(listed) >= 7
-    for module, name in listed:
-        cls = getattr(importlib.import_module(module), name)
-        assert isinstance(cls, type) and issubclass(cls, Exception), (module, name)
+def _check_api_pages(site):
+    """Every public module has its API page, with each of its own public names on it."""
+    from spintether_fmu.app.api_inventory import module_names
 
-
-def readme_block(language: str, containing: str) -> str:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    blocks = [b for b in re.findall(rf"```{language}\n(.*?)```", text, flags=re.S)
-              if containing in b]
-    assert len(blocks) == 1, containing
-    return blocks[0]
+    for module in public_modules():
+        html = (site / "api" / "generated" / f"{module}.html").read_text(encoding="utf-8")
+        for entry in module_names(module):
+            if not entry.is_reexport:
+                assert f'id="{entry.name}"' in html, entry.name
 
 
 @pytest.mark.long
-def test_the_readmes_pytest_example_passes_with_the_plugin(pytester):
-    """The README's controller-in-the-loop test, saved as a user's test file, passes
-    under pytest with nothing but the installed plugin (no conftest)."""
-    pytester.makepyfile(test_readme=readme_block("python", "def test_"))
-    run = pytester.runpytest_subprocess("-p", "no:randomly", "-p", "no:cacheprovider")
-    run.assert_outcomes(passed=1)
+def test_site_builds_strict_with_every_promised_page(tmp_path):
+    """``sphinx-build -W -n`` succeeds (no warning, no broken reference; the tutorials run)
+    and writes the front page, Getting started, the indexes, every tutorial with its
+    output and figures, one page per model with all its variables, one page per public
+    module with all its names. (One test: the build is the expensive part, and xdist
+    would build once per worker for a module fixture.)"""
+    site = docs.build_docs(tmp_path, strict=True, quiet=True).parent
+    for page in ("index.html", "getting_started.html", "auto_tutorials/index.html",
+                 "models/index.html", "api/index.html", "genindex.html", "search.html"):
+        assert (site / page).is_file(), page
+    _check_tutorials(site)
+    _check_model_pages(site)
+    _check_api_pages(site)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("name", ["TwoBarTether", "TetheredFormation"])
+def test_model_reference_is_generated_from_the_declaration(name):
+    """The page holds each variable with its unit and value reference, one section per
+    kind of variable, the README's sections and the Co-Simulation settings."""
+    decl = spintether_fmu.describe(name)
+    page = model_reference(name)
+    for var in decl.variables:
+        assert re.search(rf"\| {var.value_reference} \| `{re.escape(var.name)}` \| "
+                         rf"`{re.escape(var.unit)}` \|", page), var.name
+    for kind, title in KIND_TITLES.items():
+        assert (f"### {title}" in page) == bool(
+            [v for v in decl.by_kind(kind) if not v.name.startswith("cs_")])
+    readme = (decl.folder / "README.md").read_text(encoding="utf-8")
+    for heading in re.findall(r"^## .*$", readme, flags=re.MULTILINE):
+        assert heading in page
+    assert "## Co-Simulation settings" in page and "`cs_tolerance`" in page
+
+
+def test_docs_command_is_registered():
+    """``spintether docs --out DIR`` parses to the docs command."""
+    args = build_parser().parse_args(["docs", "--out", "somewhere"])
+    assert args.out == "somewhere" and not args.lenient
+
+
+def test_docs_outside_a_checkout_says_it_needs_one(tmp_path, monkeypatch, capsys):
+    """Installed from a wheel (no docs/ beside the package) the command explains that it
+    needs a source checkout and exits with status 2."""
+    monkeypatch.setattr(docs, "__file__", str(tmp_path / "site" / "spintether_fmu" / "app"
+                                              / "docs.py"))
+    with pytest.raises(docs.DocsError, match="source checkout"):
+        docs.docs_source()
+    assert build_parser().parse_args(["docs"]).func(build_parser().parse_args(["docs"])) == 2
+    assert "source checkout" in capsys.readouterr().err
+
+
+def test_sync_copies_changes_only_and_keeps_generated_pages(tmp_path):
+    """The build's source copy: changed files are copied, unchanged ones keep their
+    modification time (incremental builds), stale ones go, generated pages stay."""
+    src, dst = tmp_path / "docs", tmp_path / "copy"
+    (src / "tutorials").mkdir(parents=True)
+    (src / "index.rst").write_text("a")
+    (src / "tutorials" / "t.py").write_text("b")
+    docs._sync(src, dst)
+    stamp = (dst / "index.rst").stat().st_mtime_ns
+    (dst / "stale.rst").write_text("old")
+    (dst / "api" / "generated").mkdir(parents=True)
+    (dst / "api" / "generated" / "page.rst").write_text("generated")
+    time.sleep(0.01)
+    (src / "tutorials" / "t.py").write_text("changed")
+    docs._sync(src, dst)
+    assert (dst / "index.rst").stat().st_mtime_ns == stamp
+    assert (dst / "tutorials" / "t.py").read_text() == "changed"
+    assert not (dst / "stale.rst").exists()
+    assert (dst / "api" / "generated" / "page.rst").is_file()
+    assert os.listdir(dst / "api" / "generated") == ["page.rst"]

@@ -372,6 +372,7 @@ _OPTIONS = {
     "maneuver table": [["--inclinations", "V"], ["--elements", "V"], ["--plot", "V"],
                        ["--altitude", "V"], ["--length", "V"], ["--current", "V"]],
     "maneuver closed-loop": [["--orbits", "V"], ["--scenarios", "V"]],
+    "docs": [["--out", "V"], ["--lenient"]],
 }
 
 
@@ -450,7 +451,8 @@ def fake_work(monkeypatch, tmp_path):
     monkeypatch.setattr(report, "reproduce", record("reproduce", tmp_path / "report.md"))
     monkeypatch.setattr(demo, "run_demo", record("demo"))
     monkeypatch.setattr(runpy, "run_path", record("bench"))
-    from spintether_fmu.app import maneuver
+    from spintether_fmu.app import docs, maneuver
+    monkeypatch.setattr(docs, "build_docs", record("docs", tmp_path / "index.html"))
     from spintether_fmu.cosim import maneuvering
     monkeypatch.setattr(maneuvering, "sample_orbit", record("sample_orbit", fails))
     monkeypatch.setattr(maneuvering, "performance_table", record("table", fails))

@@ -159,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .maneuver import add_command as add_maneuver   # maneuver
 
     add_maneuver(sub, formatter=_Formatter)
+    from .docs import add_docs_command   # docs
+
+    add_docs_command(sub, formatter=_Formatter)
 
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo",
                        formatter_class=_Formatter, epilog="example:\n  spintether demo")
