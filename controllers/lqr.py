@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import count, number, numbers_by_name, optional_number
+from ..checks import choice, count, number, numbers_by_name, optional_number
 from ..cosim.stability import (ConvergenceError, Flow, FlowError, ModelView, periodic_orbit,
                                state_names)
 from ..fmi import FMIError, FMUArchiveError, open_fmu
@@ -94,8 +94,7 @@ class SpinAxisLQR(SpinController):
                  charge_scale: float | None = None, design: str = "periodic",
                  substeps: int = 2, slew_rate_limit: float | None = None, **options):
         super().__init__(**options)
-        if design not in ("periodic", "frozen"):
-            raise ValueError(f"design = {design!r}: use 'periodic' or 'frozen'")
+        choice("design", design, ("periodic", "frozen"))
         pointing_scale = number("pointing_scale [rad]", pointing_scale, positive=True)
         spin_rate_scale = number("spin_rate_scale", spin_rate_scale, nonnegative=True)
         current_scale = optional_number("current_scale [A]", current_scale, positive=True)

@@ -31,6 +31,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ..checks import (choice, count, describe_value, number, numbers_by_name, optional_number,
+                      vector)
 from ..cosim.maneuvering import OrbitSamples, optimal_spin_plane, sample_orbit
 from .lqr import SpinAxisLQR
 from .mpc import LTVQP, CurrentMPC
@@ -143,9 +145,9 @@ class _DesignOrbit:
 class ManeuverMPC(CurrentMPC):
     """:class:`~spintether_fmu.controllers.mpc.CurrentMPC` that also plans the thrust
     amplitude ``s`` and allocates the peak bound between it and the attitude harmonics
-    (module docstring).
+    (module docstring). The parameters below come in addition to those of ``CurrentMPC``.
 
-    Parameters (besides those of ``CurrentMPC``)
+    Parameters
     ----------
     thrust_orbit : callable
         ``ν ↦ w = B × g_q`` on the design orbit (inertial, design frame).
@@ -159,11 +161,19 @@ class ManeuverMPC(CurrentMPC):
 
     def __init__(self, *, thrust_orbit, thrust_sign: float = -1.0,
                  thrust_scale: float | None = None, phases: int = 12, **options):
+        if not callable(thrust_orbit):
+            raise TypeError(f"thrust_orbit = {describe_value(thrust_orbit)} must be a callable "
+                            "nu -> B x g_q")
+        thrust_sign = number("thrust_sign", thrust_sign)
+        if thrust_sign == 0:
+            raise ValueError("thrust_sign = 0: use +1 (raise the element) or -1 (lower it)")
+        phases = count("phases", phases, minimum=3, maximum=720)
+        thrust_scale = optional_number("thrust_scale [A]", thrust_scale, positive=True)
         super().__init__(**options)
         self.thrust_orbit = thrust_orbit
-        self.thrust_sign = 1.0 if thrust_sign >= 0 else -1.0
-        self.phases = TWO_PI * np.arange(int(phases)) / int(phases)
-        ts = self.current_limit if thrust_scale is None else float(thrust_scale)
+        self.thrust_sign = 1.0 if thrust_sign > 0 else -1.0
+        self.phases = TWO_PI * np.arange(phases) / phases
+        ts = self.current_limit if thrust_scale is None else thrust_scale
         m = len(self.inputs) + 1
         R = np.zeros((m, m))
         R[:-1, :-1] = self.R
@@ -290,13 +300,31 @@ class SpinningManeuver:
                  orbit: Mapping[str, float] | None = None, spin_rate: float = 20.0,
                  period: float = TWO_PI / 128, attitude_share: float = 0.3,
                  attitude: Mapping | None = None, samples: int = 360):
-        if hold not in (None, "none", "lqr", "mpc"):
-            raise ValueError(f"hold = {hold!r}: use None (free spin plane), 'lqr' or 'mpc'")
-        if not current_limit > 0:
-            raise ValueError(f"current_limit = {current_limit!r} A must be > 0")
-        self.element, self.sign = element, (1.0 if sign >= 0 else -1.0)
-        self.current_limit = float(current_limit)
-        self.period = float(period)
+        if hold is not None:
+            choice("hold (None: free spin plane)", hold, ("none", "lqr", "mpc"))
+        element = choice("element", element, ("a", "i", "raan"))
+        sign = number("sign", sign)
+        if sign == 0:
+            raise ValueError("sign = 0: use +1 (raise the element) or -1 (lower it)")
+        self.current_limit = number("current_limit [A]", current_limit, positive=True)
+        self.period = number("period [tau]", period, positive=True)
+        spin_rate = number("spin_rate", spin_rate)
+        if spin_rate == 0:
+            raise ValueError("spin_rate = 0: the attitude controller needs a spinning tether")
+        attitude_share = number("attitude_share", attitude_share, positive=True, high=1.0)
+        samples = count("samples", samples, minimum=8, maximum=100_000)
+        if orbit is not None:
+            numbers_by_name("orbit", orbit)
+        if attitude is not None and not isinstance(attitude, Mapping):
+            raise TypeError(f"attitude = {describe_value(attitude)} must be a mapping of "
+                            "options of the attitude controller")
+        if not isinstance(normal, str):
+            normal = vector("normal", normal, 3)
+            if not np.linalg.norm(normal) > 0:
+                raise ValueError("normal = [0, 0, 0]: the spin-plane normal must be nonzero")
+        else:
+            choice("normal (or a 3-vector)", normal, ("optimal", "neutral"))
+        self.element, self.sign = element, (1.0 if sign > 0 else -1.0)
         self.orbit_parameters = dict(orbit or {})
         design = dict(self.orbit_parameters, raan0=0.0)
         samples_ = sample_orbit(design, samples)
@@ -304,8 +332,6 @@ class SpinningManeuver:
         self._force_per_ampere = samples_.length / samples_.mass     # L/m [m/kg]
         self._seconds_per_tau = samples_.period / TWO_PI
         if isinstance(normal, str):
-            if normal not in ("optimal", "neutral"):
-                raise ValueError(f"normal = {normal!r}: 'optimal', 'neutral' or a 3-vector")
             self.normal = (self.optimum.normal if normal == "optimal"
                            else self.optimum.neutral_normal).copy()
         else:
@@ -321,8 +347,6 @@ class SpinningManeuver:
                                                            "dipole_moment") if k in design})
             opts.update(attitude or {})
             if self.hold == "lqr":
-                if not 0.0 < attitude_share <= 1.0:
-                    raise ValueError(f"attitude_share = {attitude_share!r}: must be in (0, 1]")
                 opts["current_limit"] = attitude_share * self.current_limit
                 self.attitude = SpinAxisLQR(**opts)
             else:
@@ -392,7 +416,7 @@ class SpinningManeuver:
 
     def predicted_changes(self) -> dict[str, float]:
         """The element's change over the run predicted on the actual trajectory (the rates of
-        :attr:`log` integrated over the samples): ``"law"`` (the law with the measured spin
+        ``log`` integrated over the samples): ``"law"`` (the law with the measured spin
         plane), ``"optimal"`` (the plane held at ``k*``), ``"hanging"`` (the hanging tether
         at the same peak current) [m or rad]."""
         dt = self.period * self._seconds_per_tau

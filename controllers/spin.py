@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..checks import count, name_list, number, numbers_by_name
+from ..checks import choice, count, name_list, number, numbers_by_name
 
 from ..cosim.stability import ModelView
 
@@ -100,9 +100,8 @@ class SpinController(abc.ABC):
                  inputs: Sequence[str] = SPIN_INPUTS, updates_per_orbit: int = 32,
                  samples_per_spin: int = 32, plant: str = "full",
                  parameters: Mapping[str, float] | None = None, period: float | None = None):
-        if plant not in ("full", "averaged"):
-            raise ValueError(f"plant = {plant!r}: use 'full' (SpinningTether) or 'averaged' "
-                             "(SpinPlaneAveraged)")
+        choice("plant (full: SpinningTether, averaged: SpinPlaneAveraged)", plant,
+               ("full", "averaged"))
         inclination = number("inclination [rad]", inclination, low=0.0, high=math.pi)
         eccentricity = number("eccentricity", eccentricity, nonnegative=True)
         if not eccentricity < 1:

@@ -21,6 +21,7 @@ from fmpy.sundials.cvode import CV_ADAMS, CV_BDF, CVodeFree
 from fmpy.sundials.sundials_nvector import N_Vector
 from fmpy.sundials.libraries import sundials_cvode, sundials_sunmatrixdense
 
+from spintether_fmu.checks import choice
 from spintether_fmu.fmi import FMIError, FMUInstance
 
 __all__ = ["CVodeIntegrator", "IntegratorError"]
@@ -71,8 +72,7 @@ class CVodeIntegrator:
     def __init__(self, inst: FMUInstance, t0: float, rtol: float = 1e-8,
                  method: str = "bdf", max_step: float = np.inf, jacobian: bool = True,
                  max_num_steps: int = 100_000):
-        if method not in ("bdf", "adams"):
-            raise ValueError(f"method = {method!r}: use 'bdf' or 'adams'")
+        choice("method", method, ("bdf", "adams"))
         self.inst = inst
         self.nx = max(inst.n_states, 1)        # CVode needs a state: a dummy one if none
         self.real_nx = inst.n_states

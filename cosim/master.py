@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from spintether_fmu.checks import describe_value, number
+from spintether_fmu.checks import choice, describe_value, number
 from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance, open_fmu
 from spintether_fmu.units import UnitError, parse_quantity
 
@@ -178,11 +178,8 @@ class Master:
                                      "'.'")
         if name in self.nodes:
             raise ConfigurationError(f"an FMU named {name!r} was already added")
-        if kind not in ("ModelExchange", "CoSimulation"):
-            raise ConfigurationError(f"kind = {describe_value(kind)}: use 'ModelExchange' or "
-                                     "'CoSimulation'")
-        if solver not in ("bdf", "adams"):
-            raise ConfigurationError(f"solver = {describe_value(solver)}: use 'bdf' or 'adams'")
+        choice("kind", kind, ("ModelExchange", "CoSimulation"), ConfigurationError)
+        choice("solver", solver, ("bdf", "adams"), ConfigurationError)
         if not isinstance(jacobian, (bool, np.bool_)):
             raise ConfigurationError(f"jacobian = {describe_value(jacobian)} must be True or "
                                      "False")
@@ -471,9 +468,7 @@ class Master:
         if communication_step is not None:
             communication_step = number("communication_step", communication_step,
                                         positive=True, error=ConfigurationError)
-        if on_failure not in ("raise", "return"):
-            raise ConfigurationError(f"on_failure = {describe_value(on_failure)}: use 'raise' "
-                                     "or 'return'")
+        choice("on_failure", on_failure, ("raise", "return"), ConfigurationError)
         rtol = number("rtol", rtol, error=ConfigurationError)
         if not (0 < rtol < 1):
             raise ConfigurationError(f"rtol = {rtol!r} must be in (0, 1)")

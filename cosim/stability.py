@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spintether_fmu.checks import (count, describe_value, number, numbers_by_name,
+from spintether_fmu.checks import (choice, count, describe_value, number, numbers_by_name,
                                    optional_number, vector)
 from spintether_fmu.fmi import FMIError, FMUInstance, open_fmu
 
@@ -293,6 +293,9 @@ class Flow:
 
 
 def _as_flow(fmu, parameters, inputs, **flow_options) -> Flow:
+    for name, values in (("parameters", parameters), ("inputs", inputs)):
+        if values is not None:
+            numbers_by_name(name, values)
     if isinstance(fmu, Flow):
         if parameters or inputs:
             fmu.set(parameters, inputs)
@@ -606,8 +609,7 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
     t0 = number("t0", t0)
     tol = number("tol", tol, positive=True)
     max_iter = count("max_iter", max_iter)
-    if scheme not in ("central", "forward"):
-        raise ValueError(f"scheme = {describe_value(scheme)}: use 'central' or 'forward'")
+    choice("scheme", scheme, ("central", "forward"))
     flow = _as_flow(fmu, parameters, inputs, **flow_options)
     n = flow.n
     guess = vector("guess", guess, n)

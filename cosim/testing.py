@@ -96,7 +96,7 @@ def command(result: Result, name: str) -> Signal:
 
 class ControlAssertionError(AssertionError):
     """A control assertion failed: ``signal`` left ``bounds`` (``(low, high)`` over the
-    window ``after``..``before``) at ``when``; the pytest plugin saves :meth:`plot`."""
+    window ``after``..``before``) at ``when``; the pytest plugin saves its ``plot()``."""
 
     def __init__(self, message: str, sig: Signal, result: Result | None,
                  bounds: tuple[float | None, float | None], when: float,

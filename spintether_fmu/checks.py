@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["number", "optional_number", "count", "numbers_by_name", "name_list", "text",
-           "vector", "describe_value"]
+           "choice", "vector", "describe_value"]
 
 
 def describe_value(value: Any) -> str:
@@ -144,6 +144,39 @@ def text(name: str, value: Any, error: type[Exception] = ValueError) -> str:
     """A non-empty string."""
     if not isinstance(value, str) or not value:
         raise error(f"{name} = {describe_value(value)} must be a non-empty string")
+    return value
+
+
+def choice(name: str, value: Any, options: Sequence[str],
+           error: type[Exception] = ValueError) -> str:
+    """One of the strings ``options`` (compared as a string only: an array or another
+    type is refused with its type, never compared element by element).
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input.
+    value
+        The value given.
+    options : sequence of str
+        The accepted values.
+    error : exception type
+        What to raise.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    error
+        ``value`` is not one of ``options``; the message lists them.
+    """
+    if not isinstance(value, str) or value not in options:
+        raise error(f"{name} = {describe_value(value)}: use "
+                    + ", ".join(repr(o) for o in options[:-1])
+                    + (" or " if len(options) > 1 else "") + repr(options[-1]))
     return value
 
 

@@ -27,6 +27,8 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
 
+from .checks import choice
+
 __all__ = ["FMIError", "LogMessage", "ExtractedFMU", "FMUInstance", "FMUArchiveError",
            "FMUCache", "check_archive", "open_fmu", "resolve_fmu"]
 
@@ -380,8 +382,7 @@ class FMUInstance:
     def __init__(self, fmu: ExtractedFMU, kind: str = "ModelExchange",
                  name: str | None = None, logging_on: bool = False):
         md = fmu.model_description
-        if kind not in ("ModelExchange", "CoSimulation"):
-            raise ValueError(f"kind = {kind!r}: use 'ModelExchange' or 'CoSimulation'")
+        choice("kind", kind, ("ModelExchange", "CoSimulation"))
         impl = md.modelExchange if kind == "ModelExchange" else md.coSimulation
         if impl is None:
             raise ValueError(f"{md.modelName} does not support {kind}")

@@ -199,6 +199,7 @@ def _controllers():
     from spintether_fmu.controllers.baselines import (ConstantCommand, EnergyCurrentModulation,
                                                       LinearFeedback)
     from spintether_fmu.controllers.lqr import PeriodicOrbitLQR, SpinAxisLQR
+    from spintether_fmu.controllers.maneuver import ManeuverMPC, SpinningManeuver
     from spintether_fmu.controllers.mpc import LTVQP, CurrentMPC
 
     # the spin-hold scenario's design point, on the averaged plant with a coarse grid
@@ -227,11 +228,41 @@ def _controllers():
             "orbit_step": None}),
         "LTVQP": (LTVQP, {"n": 2, "m": 1, "N": 3, "Q": np.eye(2), "R": np.eye(1),
                           "G": np.ones((1, 1)), "g": np.ones(1)}),
+        "SpinningManeuver": (SpinningManeuver, {
+            "element": "a", "sign": -1.0, "current_limit": 1.0, "hold": None,
+            "normal": "optimal", "orbit": {"inclination0": 1.0}, "spin_rate": 20.0,
+            "period": 0.05, "attitude_share": 0.3, "attitude": None, "samples": 36}),
+        "ManeuverMPC": (ManeuverMPC, {
+            **{k: v for k, v in spin.items() if k != "inputs"}, "horizon": 4,
+            "thrust_orbit": lambda nu: np.array([0.0, 1.0, 0.0]), "thrust_sign": -1.0,
+            "thrust_scale": None, "phases": 12}),
     }
 
 
 _CHEAP = ["ConstantCommand", "LinearFeedback", "EnergyCurrentModulation", "LTVQP"]
-_DESIGNS = ["SpinAxisLQR", "CurrentMPC", "PeriodicOrbitLQR"]
+_DESIGNS = ["SpinAxisLQR", "CurrentMPC", "PeriodicOrbitLQR", "SpinningManeuver",
+            "ManeuverMPC"]
+
+
+def test_the_constructor_fuzz_knows_every_controller():
+    """Every public class of spintether_fmu.controllers with a constructor of its own (the
+    controllers, the QP) is fuzzed below, so a new controller is covered (or this fails)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import spintether_fmu.controllers as package
+
+    public = set()
+    for info in pkgutil.iter_modules(package.__path__):
+        module = importlib.import_module(f"{package.__name__}.{info.name}")
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name)
+            if inspect.isclass(obj) and not inspect.isabstract(obj) and \
+                    obj.__module__ == module.__name__ and \
+                    (hasattr(obj, "step") or hasattr(obj, "solve")):   # not result records
+                public.add(name)
+    assert public <= set(_controllers()), sorted(public - set(_controllers()))
 
 
 def _fuzz_constructor(name, key, value):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import difflib
 import math
 import sys
@@ -20,8 +21,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"{name:22s} {decl.description}")
         if args.verbose:
             for var in decl.variables:
+                unit = f"{var.unit}, shown in deg" if var.unit == "rad" else var.unit
                 print(f"    {var.value_reference:3d} {var.name:22s} {var.causality:20s} "
-                      f"[{var.unit}] {var.description}")
+                      f"[{unit}] {var.description}")
     return 0
 
 
@@ -193,6 +195,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"spintether {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # the reader went away (e.g. `| head`): nothing to say
+        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (KeyError, ValueError, RuntimeError, OSError) as exc:
         text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"spintether {args.command}: {text}", file=sys.stderr)
