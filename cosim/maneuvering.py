@@ -426,6 +426,7 @@ def plot_rate_map(opt: SpinPlaneOptimum, ax=None):
     """``R_q`` over the hemisphere of spin-plane normals (orbital frame: azimuth from the
     node, elevation toward ĥ), per orbit, with ``k*`` and the orbit normal marked."""
     import matplotlib.pyplot as plt
+    from matplotlib import patheffects
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.5, 3.6))
@@ -437,9 +438,14 @@ def plot_rate_map(opt: SpinPlaneOptimum, ax=None):
     ax.figure.colorbar(mesh, ax=ax, label=f"best |Δ{opt.element}| per orbit [{unit}]")
     az, el = opt.orbital_angles
     ax.plot(math.degrees(az), math.degrees(el), "r*", ms=12, label="optimal k*")
-    ax.axhline(90.0, color="w", lw=2, label="spin plane = orbit plane")
+    # white with a black edge: seen on the map and in the legend; not clipped by the top
+    ax.axhline(90.0, color="w", lw=2, clip_on=False, label="spin plane = orbit plane (k_B = ĥ)",
+               path_effects=[patheffects.withStroke(linewidth=3.5, foreground="k")])
     ax.set_xlabel("azimuth of k_B from the node [deg]")
     ax.set_ylabel("elevation of k_B toward ĥ [deg]")
+    inclination = math.degrees(math.acos(max(-1.0, min(1.0, float(opt.frame[2][2])))))
+    ax.set_title(f"best |Δ{opt.element}| per orbit over the spin-plane normals k_B, "
+                 f"i = {inclination:.0f}°, I1 = {opt.current:g} A", fontsize=10, pad=10)
     ax.legend(loc="lower right", fontsize=8)
     return ax
 
@@ -456,9 +462,15 @@ def plot_performance(rows: Sequence[dict], path=None):
         sel = [r for r in rows if r["element"] == element]
         inc = [r["inclination_deg"] for r in sel]
         scale = 1e-3 if element == "a" else 180 / math.pi
-        for key, label in (("hanging", "hanging EDT"), ("orbit_plane", "spin plane = orbit "
-                                                        "plane"), ("optimal", "optimal spin plane")):
-            ax.plot(inc, [abs(r[key]) * scale for r in sel], "o-", label=label)
+        # distinct markers, the optimum hollow: where it is the orbit plane both show
+        for key, label, style in (
+                ("hanging", "hanging EDT", dict(marker="o")),
+                ("orbit_plane", "spin plane = orbit plane", dict(marker="s")),
+                ("optimal", "optimal spin plane k*", dict(marker="D", ls="--", mfc="none",
+                                                          ms=8))):
+            ax.plot(inc, [abs(r[key]) * scale for r in sel], label=label, **style)
+        ax.set_title({"a": "semi-major axis", "i": "inclination",
+                      "raan": "right ascension of the node"}.get(element, element))
         ax.set_xlabel("inclination [deg]")
         ax.set_ylabel(f"best |Δ{element}| per orbit [{'km' if element == 'a' else 'deg'}]")
         ax.grid(alpha=0.3)

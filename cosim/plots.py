@@ -7,6 +7,7 @@
 * The time axis says what time is: our tether models run on a dimensionless orbit angle
   (2π per orbit), so they are plotted in orbits; other FMUs in their time unit.
 * Many panels are laid out in columns, so that no figure grows taller than a screen.
+* A bound (e.g. a peak-current limit) is a dashed black line in the panels of its variable.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import ast
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -62,28 +63,68 @@ class Curve:
         return self.name.split(".", 1)[-1]
 
 
+def _shared_words(variables: Sequence[str]) -> str:
+    """The words (``_``-separated) that the names share at their start or, failing that,
+    at their end: ``current`` of ``current`` and ``orbit_mean_current``; "" if none."""
+    words = [v.split("_") for v in variables]
+    for order in (1, -1):
+        shared = []
+        for group in zip(*(w[::order] for w in words)):
+            if len(set(group)) > 1:
+                break
+            shared.append(group[0])
+        if shared:
+            return "_".join(shared[::order])
+    return ""
+
+
 @dataclass
 class Panel:
-    """Curves drawn in one axes; ``log``: a logarithmic y axis (of the absolute value)."""
+    """Curves drawn in one axes.
+
+    Parameters
+    ----------
+    curves : list of Curve
+    log : bool
+        A logarithmic y axis (of the absolute values).
+    bounds : list of float
+        Values in the curves' stored unit, drawn as dashed lines (e.g. a current limit).
+    """
 
     curves: list[Curve]
     log: bool = False
+    bounds: list[float] = field(default_factory=list)
 
     def ylabel(self) -> str:
+        """The y label: what is drawn and its display unit (``lqr.bend_angle [deg]``; the
+        shared variable of several instances; the words several variables share).
+
+        Returns
+        -------
+        str
+        """
         units = {display(np.zeros(0), c.unit)[1] for c in self.curves}
         unit = units.pop() if len(units) == 1 else ""
-        variables = {c.variable for c in self.curves}
+        variables = list(dict.fromkeys(c.variable for c in self.curves))
         if len(self.curves) == 1:
             text = self.curves[0].name
         elif len(variables) == 1:     # one variable of several instances: the legend names them
-            text = variables.pop()
-        else:
-            text = ""
+            text = variables[0]
+        else:                         # the legend names each curve; the label what they share
+            text = _shared_words(variables)
         negative = any(np.nanmin(c.values, initial=0.0) < 0 for c in self.curves)
         text = ("|" + text + "|") if self.log and text and negative else text
-        return f"{text} [{unit}]" if unit else text
+        return f"{text} [{unit}]".strip() if unit else text
 
     def legend_labels(self) -> list[str] | None:
+        """One label per curve, or None for a single curve (its y label names it).
+
+        Returns
+        -------
+        list of str or None
+            The instance names where the curves are instances of one variable, else the
+            full names.
+        """
         if len(self.curves) == 1:
             return None
         if len({c.variable for c in self.curves}) == 1 and all(c.instance for c in self.curves):
@@ -91,8 +132,8 @@ class Panel:
         return [c.name for c in self.curves]
 
 
-def panels_for(spec: Sequence[str | Sequence[str]], lookup, log: Sequence[str] = ()) \
-        -> list[Panel]:
+def panels_for(spec: Sequence[str | Sequence[str]], lookup, log: Sequence[str] = (),
+               bounds: Mapping[str, float | Sequence[float]] | None = None) -> list[Panel]:
     """Panels from a list of names: a nested list is one panel as given; in a flat list the
     instances of one variable (same unit) share a panel, in the order first named.
 
@@ -103,6 +144,13 @@ def panels_for(spec: Sequence[str | Sequence[str]], lookup, log: Sequence[str] =
         ``name -> Curve``.
     log : list of str
         Names or bare variable names whose panels get a log y axis.
+    bounds : mapping, optional
+        ``{name or bare variable name: value or list of values}`` (in the variable's stored
+        unit), drawn as dashed lines in the panels of that variable, e.g. a current limit.
+
+    Returns
+    -------
+    list of Panel
     """
     panels: list[Panel] = []
     by_variable: dict[tuple[str, str], Panel] = {}
@@ -118,8 +166,12 @@ def panels_for(spec: Sequence[str | Sequence[str]], lookup, log: Sequence[str] =
             panel = Panel([lookup(name) for name in entry])
         panels.append(panel)
     wanted = set(log)
+    limits = {key: [float(v) for v in (value if isinstance(value, Sequence) else [value])]
+              for key, value in (bounds or {}).items()}
     for panel in panels:
         panel.log = any(c.name in wanted or c.variable in wanted for c in panel.curves)
+        panel.bounds = sorted({v for c in panel.curves for key in (c.name, c.variable)
+                               for v in limits.get(key, [])})
     return panels
 
 
@@ -186,6 +238,23 @@ def plot_panels(time: np.ndarray, panels: Sequence[Panel], *, time_scale: float,
             shown = shown[np.isfinite(shown) & (shown > 0)]
             if len(shown):
                 ax.set_ylim(bottom=shown.min() / 2)
+        shown, unit = display(np.array(panel.bounds), panel.curves[0].unit)
+        for j, bound in enumerate(np.abs(shown) if panel.log else shown):
+            # dashed on top: a curve that runs on its bound shows in the gaps
+            ax.axhline(bound, color="k", ls=(0, (4, 3)), lw=1.0, gid="bound", zorder=3,
+                       label=None if j else
+                       "bound " + ", ".join(f"{b:g}" for b in shown) + (f" {unit}" if unit
+                                                                         else ""))
+        if panel.bounds and not panel.log:      # the use of a bound reads from zero
+            every = np.concatenate([display(c.values, c.unit)[0] for c in panel.curves]
+                                   + [shown])
+            every = every[np.isfinite(every)]
+            low, high = min(every.min(), 0.0), max(every.max(), 0.0)
+            pad = 0.08 * (high - low) or 1.0
+            ax.set_ylim(low - (pad if low < 0 else 0.0), high + (pad if high > 0 else 0.0))
+        if panel.bounds and labels is None:     # a single curve and its bound: say which
+            labels = [panel.curves[0].name]
+            ax.lines[0].set_label(labels[0])
         ax.set_ylabel(panel.ylabel())
         ax.grid(True, which="both" if panel.log else "major", alpha=0.3)
         for tf in failures:
@@ -222,8 +291,8 @@ FUNCTIONS = {name: getattr(np, name) for name in (
     "sqrt", "exp", "log", "log10", "abs", "hypot", "degrees", "radians", "clip",
     "minimum", "maximum", "where", "sign")}
 CONSTANTS = {"pi": math.pi, "deg": math.pi / 180}
-#: functions of a series and a time span, evaluated on the run's output grid
-WINDOW_FUNCTIONS = ("delay", "peak", "average")
+#: functions of a series (and a time span), evaluated on the run's output grid
+WINDOW_FUNCTIONS = ("delay", "peak", "average", "initial")
 
 
 def delay(time: np.ndarray, x: np.ndarray, lag: float) -> np.ndarray:
@@ -253,6 +322,15 @@ def average(time: np.ndarray, x: np.ndarray, window: float) -> np.ndarray:
     area = np.concatenate([[0.0], np.cumsum(np.diff(time) * (x[1:] + x[:-1]) / 2)])
     before = np.interp(time - window, time, area, left=np.nan)
     return (area - before) / window
+
+
+def initial(time: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``x`` at the first output time, at every output time: ``x - initial(x)`` is the
+    change since the start (e.g. of a semi-major axis)."""
+    x = np.broadcast_to(np.asarray(x, dtype=float), time.shape)
+    return np.full(time.shape, x[0] if len(x) else np.nan)
+
+
 _ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Call, ast.Name, ast.Attribute,
             ast.Constant, ast.Load, ast.Compare, ast.operator, ast.unaryop, ast.cmpop)
 
@@ -264,8 +342,8 @@ class DerivedSeries:
 
     An expression holds numbers, ``+ - * / **``, comparisons, ``time``, ``pi``, ``deg``
     (π/180), the numpy functions of :data:`FUNCTIONS`, ``delay(x, lag)`` (:func:`delay`),
-    ``peak(x, window)`` (:func:`peak`), ``average(x, window)`` (:func:`average`) and
-    recorded series written ``<fmu>.<variable>``; nothing else (no other names,
+    ``peak(x, window)`` (:func:`peak`), ``average(x, window)`` (:func:`average`),
+    ``initial(x)`` (:func:`initial`) and recorded series written ``<fmu>.<variable>``; nothing else (no other names,
     attributes, subscripts).
 
     Raises
@@ -315,7 +393,7 @@ class DerivedSeries:
 
         time = result.time
         scope: dict[str, Any] = {"__builtins__": {}, "time": time, **FUNCTIONS, **CONSTANTS,
-                                 **{f.__name__: partial(f, time) for f in (delay, peak, average)}}
+                                 **{f.__name__: partial(f, time) for f in (delay, peak, average, initial)}}
         for instance in self.instances:
             scope[instance] = SimpleNamespace(**{
                 s.split(".", 1)[1]: result[s] for s in self.series

@@ -321,7 +321,8 @@ class Result:
              path: str | Path | None = None, time_scale: float | None = None,
              time_label: str | None = None, title: str | None = None,
              derived: Mapping[str, tuple[np.ndarray, str]] | None = None,
-             log: Sequence[str] = (), figsize: tuple[float, float] | None = None):
+             log: Sequence[str] = (), figsize: tuple[float, float] | None = None,
+             bounds: Mapping[str, float | Sequence[float]] | None = None):
         """Plot recorded (and derived) series against time.
 
         The instances of one variable (``constant.bend_angle``, ``lqr.bend_angle``) are
@@ -346,6 +347,9 @@ class Result:
             Names (or bare variable names) whose panels get a log y axis of ``|value|``.
         figsize : (width, height) in inches, optional
             Default: 2.1 in per panel, at most six panels stacked per column.
+        bounds : mapping, optional
+            ``{name or bare variable name: value or list of values}`` in the variable's
+            unit, drawn as dashed lines in its panels (e.g. ``{"current_peak": 1.0}``).
 
         Returns
         -------
@@ -371,7 +375,7 @@ class Result:
             return Curve(full, self[full], self.units.get(full, ""))
 
         spec = names if names is not None else self.names + list(derived)
-        panels = panels_for(spec, lookup, log)
+        panels = panels_for(spec, lookup, log, bounds)
         auto_scale, auto_label = time_axis(self.metadata)
         fig = plot_panels(
             self.time, panels,

@@ -5,7 +5,8 @@ which is imported and called. Run only scenario files you trust.
 
 A ``[plot.derived]`` expression may use numbers, arithmetic, comparisons, ``time``, ``pi``,
 ``deg``, numpy's elementary functions, ``delay(x, lag)``, ``peak(x, window)`` (largest
-``|x|`` over the last ``window``) and ``average(x, window)``, and recorded series written
+``|x|`` over the last ``window``), ``average(x, window)`` and ``initial(x)`` (``x`` at the
+start: ``x - initial(x)`` is the change), and recorded series written
 ``<fmu>.<variable>`` (see :class:`spintether_fmu.cosim.plots.DerivedSeries`).
 
 A shipped scenario can be given by name (``spintether run spin_hold``):
@@ -41,6 +42,7 @@ Example (``tests/test_controllers_scenarios.py`` runs it)::
     title = "two-bar tether at eps1 = 0.2"
     variables = [["tether.phi1", "tether.theta1"], "tether.phi1_peak"]  # [a, b]: one panel
     log = ["phi1_peak"]              # log y axis for these (names or bare variable names)
+    # bounds = { eps1 = 0.4 }: dashed lines at these values in the variable's panels
     # time_scale = 6.283185307179586, time_label = "orbits": the default for our tether
     # models; angles are drawn in degrees
 
@@ -76,7 +78,7 @@ _SIMULATION = {"stop_time", "start_time", "output_interval", "rtol", "communicat
 _FMU = {"model", "path", "kind", "parameters", "solver", "jacobian", "max_step"}
 _CONNECTION = {"from", "to"}
 _CONTROLLER = {"class", "period", "delay", "measurements", "commands", "options"}
-_PLOT = {"variables", "time_scale", "time_label", "title", "log", "derived"}
+_PLOT = {"variables", "time_scale", "time_label", "title", "log", "bounds", "derived"}
 _DERIVED = {"expression", "unit"}
 
 
@@ -415,6 +417,12 @@ def _check_plot(where: str, table: Any, master: Master,
     log = table.get("log", [])
     if not isinstance(log, list) or not all(isinstance(n, str) for n in log):
         raise ScenarioError(f"{where} log must be a list of variable names")
+    bounds = table.get("bounds", {})
+    if not isinstance(bounds, dict):
+        raise ScenarioError(f"{where} bounds must be a table of name = value (or [values])")
+    for name, value in bounds.items():
+        for v in value if isinstance(value, list) else [value]:
+            _number(f"{where} bounds {name!r}", v)
     derived = _derived_series(f"{where[:-1]}.derived]", table.get("derived", {}), master,
                               outputs)
     variables = table.get("variables", [])
@@ -489,7 +497,7 @@ def plot_scenario(scenario: Scenario, result: Result, path: str | Path | None = 
                        time_scale=None if scale is None else float(scale),
                        time_label=opts.get("time_label"),
                        title=opts.get("title", scenario.name), derived=derived,
-                       log=opts.get("log", ()))
+                       log=opts.get("log", ()), bounds=opts.get("bounds"))
 
 
 def _write(scenario: Scenario, result: Result, out: Path, plot: bool) -> None:

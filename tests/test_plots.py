@@ -119,6 +119,58 @@ def test_derived_expressions_hold_arithmetic_on_series_only(expression, message)
         DerivedSeries("d", expression)
 
 
+def test_a_bound_is_a_dashed_line_in_the_panels_of_its_variable_read_from_zero():
+    """bounds = {current_peak: 1.0}: one dashed black line at 1 A (legend "bound 1 A") in
+    the panel of the two instances' current_peak, whose y axis then starts at zero (the use
+    of the bound is read against it); the other panel has none."""
+    r = Result(["a.current_peak", "b.current_peak", "a.angle"],
+               {"a.current_peak": "A", "b.current_peak": "A", "a.angle": "rad"})
+    for t in np.linspace(0.0, 4 * math.pi, 101):     # peaks between 0.5 and 0.9 A
+        r.record(float(t), np.array([0.7 + 0.2 * math.sin(t), 0.7, math.sin(t)]))
+    fig = r.plot(bounds={"current_peak": 1.0})
+    peak, angle = fig.axes[:2]
+    bound = [ln for ln in peak.lines if ln.get_gid() == "bound"]
+    assert len(bound) == 1 and list(bound[0].get_ydata()) == [1.0, 1.0]
+    assert bound[0].get_linestyle() == "--" and bound[0].get_color() == "k"
+    assert [t.get_text() for t in peak.get_legend().get_texts()] == ["a", "b", "bound 1 A"]
+    assert peak.get_ylim() == pytest.approx((0.0, 1.08))
+    assert not [ln for ln in angle.lines if ln.get_gid() == "bound"]
+
+
+def test_a_single_curve_with_a_bound_is_named_in_a_legend():
+    """A bound beside one curve: the legend says which line is the curve, which the bound;
+    a bound in rad is drawn in degrees like its curve."""
+    r = synthetic({"a.angle": "rad"})
+    ax = r.plot(bounds={"a.angle": 0.5}).axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+        "a.angle", f"bound {math.degrees(0.5):g} deg"]
+
+
+def test_initial_makes_the_change_since_the_start():
+    """x - initial(x) is 0 at the first output and x - x[0] after: a semi-major axis
+    change in km instead of 7.078e6 m drawn with an offset."""
+    r = synthetic({"c.semi_major_axis": "m"})
+    change = DerivedSeries("c.change", "(c.semi_major_axis - initial(c.semi_major_axis)) "
+                           "/ 1000", "km").evaluate(r)
+    np.testing.assert_allclose(change, (r["c.semi_major_axis"] - r["c.semi_major_axis"][0])
+                               / 1000)
+    assert change[0] == 0.0
+
+
+@pytest.mark.parametrize("variables, label", [
+    (["current", "orbit_mean_current"], "current [A]"),
+    (["kB_x", "kB_y"], "kB [A]"),
+    (["power", "current"], "[A]")])
+def test_a_panel_of_several_variables_is_labelled_by_the_words_they_share(variables, label):
+    """The legend names each curve; the y label says what they share (leading or trailing
+    words) and the unit."""
+    from spintether_fmu.cosim.plots import Curve, Panel
+
+    panel = Panel([Curve(f"r.{v}", np.zeros(3), "A") for v in variables])
+    assert panel.ylabel() == label
+    assert panel.legend_labels() == [f"r.{v}" for v in variables]
+
+
 #: the damped oscillator of the master's scenario tests, with a [plot] that derives a series
 SCENARIO = MASTER_SCENARIO.replace("rtol = 1e-9\n", 'rtol = 1e-9\noutputs = ["osc.x", "osc.v", '
                                    '"osc.u"]\n').split("[plot]")[0] + """[plot]
@@ -167,6 +219,8 @@ def test_a_scenario_plots_its_derived_series(harmonic, tmp_path):
      "osc.v is not recorded; add it to [simulation] outputs"),
     (('log = ["energy_like"]', 'log = "energy_like"'), "log must be a list"),
     (("unit = \"m2/s2\"", "units = \"m2/s2\""), "unknown key 'units' (did you mean 'unit'?)"),
+    (('log = ["energy_like"]', 'bounds = { u = "high" }'), "bounds 'u'"),
+    (('log = ["energy_like"]', 'bounds = ["u"]'), "bounds must be a table"),
 ])
 def test_plot_table_mistakes_are_named_before_the_run(harmonic, tmp_path, change, message):
     text = SCENARIO.format(fmu=harmonic)

@@ -39,14 +39,42 @@ def test_cheap_sections_write_their_tables_and_figure(tmp_path):
     assert "## 2." not in text                          # the other sections did not run
 
 
+def _axes_texts(fig) -> list[dict]:
+    """What a reader of each axes of a figure sees in words: labels, legend, colour bar."""
+    seen = []
+    for ax in fig.axes:
+        if ax.get_label() == "<colorbar>":
+            seen[-1]["colorbar"] = [t.get_text() for t in ax.get_yticklabels()]
+            continue
+        legend = ax.get_legend()
+        seen.append({"xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(),
+                     "legend": [t.get_text() for t in legend.get_texts()] if legend else []})
+    return seen
+
+
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    """The whole report on the reduced (CI) grid: `spintether reproduce` as CI runs it."""
+def report_run(tmp_path_factory):
+    """The whole report on the reduced (CI) grid: `spintether reproduce` as CI runs it;
+    with the words of each figure, read as it is saved."""
     from spintether_fmu.app.report import reproduce
 
     out = tmp_path_factory.mktemp("reproduce")
-    path = reproduce(out, full=False, log=lambda *_: None, progress=False)
-    return out, path.read_text(encoding="utf-8")
+    figures = {}
+    save = MarkdownDocument.figure
+
+    def figure(self, fig, name, caption):
+        figures[name] = (_axes_texts(fig), caption)
+        save(self, fig, name, caption)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(MarkdownDocument, "figure", figure)
+        path = reproduce(out, full=False, log=lambda *_: None, progress=False)
+    return out, path.read_text(encoding="utf-8"), figures
+
+
+@pytest.fixture(scope="module")
+def report(report_run):
+    return report_run[:2]
 
 
 def test_report_has_every_section_and_figure(report):
@@ -58,6 +86,34 @@ def test_report_has_every_section_and_figure(report):
                    "ext_damping_modulation", "formation_stability_map"):
         assert (out / f"{figure}.png").stat().st_size > 10_000, figure
         assert f"({figure}.png)" in text
+
+
+def test_every_report_figure_labels_its_axes_and_explains_its_line_styles(report_run):
+    """Read as a user would: every axes has an x and a y label; where solid, dotted or
+    dashed lines mean different things (Figs. 4-8, the extensions) the legend says which
+    is which; the formation map's colour bar lists only categories the map shows (3 on
+    the reduced grid, not the 5 possible); the figures whose curves join few computed
+    points say so and how to get the full grid."""
+    _, _, figures = report_run
+    assert len(figures) >= 12
+    for name, (axes, _) in figures.items():
+        for ax in axes:
+            assert ax["xlabel"] and ax["ylabel"], (name, ax)
+    styled = {"fig4_proseds_orbits": ["tip B", "articulation T"],
+              "fig7_uniform_orbits": ["tip B", "articulation T"],
+              "fig5_proseds_moduli": ["lateral pairs", "rigid pairs"],
+              "fig6_proseds_sigma": ["out-of-plane", "in-plane"],
+              "fig8_uniform_bifurcations": ["larger modulus of the pair", "smaller modulus"],
+              "ext_damping_modulation": ["lateral out-of-plane", "rigid out-of-plane"]}
+    for name, entries in styled.items():
+        for ax in figures[name][0]:
+            assert ax["legend"][-2:] == entries, (name, ax["legend"])
+    (formation,), _ = figures["formation_stability_map"]
+    assert formation["colorbar"] == ["stable, slack tether", "stable, taut, Φ < 88°",
+                                     "stable, taut, Φ ≥ 88°"]
+    for name in ("fig5_proseds_moduli", "fig6_proseds_sigma", "fig8_uniform_bifurcations",
+                 "fig9_uniform_delta", "fig10_uniform_inclination", "ext_damping_modulation"):
+        assert "reduced grid" in figures[name][1] and "--full" in figures[name][1], name
 
 
 def test_report_printed_coefficients_match_except_the_two_misprints(report):

@@ -3,6 +3,7 @@ equilibrium (thesis), from :func:`spintether_fmu.cosim.formation_stability.forma
 
 from __future__ import annotations
 
+import numpy as np
 
 from ..cosim.progress import Progress
 from ..cosim.published import (FORMATION_HALF_CONE_ANGLE_DEG, FORMATION_INERTIA_RATIO,
@@ -17,14 +18,18 @@ def _map_figure(doc: MarkdownDocument, grid) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    cmap = ListedColormap(["#dddddd", "#f4a582", "#fddbc7", "#92c5de", "#2166ac"])
-    im = ax.pcolormesh(grid.spin_ratios, grid.size_ratios, grid.code, cmap=cmap, vmin=-0.5,
-                       vmax=4.5, shading="nearest")
-    cb = fig.colorbar(im, ticks=[0, 1, 2, 3, 4])
     c = grid.criterion_deg
-    cb.ax.set_yticklabels(["no equilibrium", "rigid unstable", "stable, slack tether",
-                           f"stable, taut, Φ < {c:g}°", f"stable, taut, Φ ≥ {c:g}°"], fontsize=7)
+    colors = ["#dddddd", "#f4a582", "#fddbc7", "#92c5de", "#2166ac"]
+    names = ["no equilibrium", "rigid unstable", "stable, slack tether",
+             f"stable, taut, Φ < {c:g}°", f"stable, taut, Φ ≥ {c:g}°"]
+    present = sorted({int(v) for v in np.unique(grid.code)})   # only what the map shows
+    index = np.searchsorted(present, grid.code)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    im = ax.pcolormesh(grid.spin_ratios, grid.size_ratios, index,
+                       cmap=ListedColormap([colors[k] for k in present]), vmin=-0.5,
+                       vmax=len(present) - 0.5, shading="nearest")
+    cb = fig.colorbar(im, ticks=range(len(present)))
+    cb.ax.set_yticklabels([names[k] for k in present], fontsize=7)
     ax.set(xlabel="ν_s/ω_c (spin relative to the orbit frame)", ylabel="L/D (D = 10 km)",
            title="m_s = 200 kg, m_e = 100 kg")
     doc.figure(fig, "formation_stability_map", "Stability map over spin rate and L/D: rigid "

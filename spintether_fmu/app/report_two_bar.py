@@ -21,6 +21,7 @@ from ..cosim.published import (APPENDIX_SOURCE, FIG2A_CRITICAL, FIG2A_MASS_RATIO
                                RIGID_LIBRATION_FREQUENCIES, UNIFORM_FREQUENCY_SOURCE)
 from . import findings
 from .markdown import MarkdownDocument, format_number
+from .report_figures import coarse_grid_note, grid_style, plain_log_ticks, style_legend
 
 __all__ = ["write_free_oscillations", "write_periodic_solutions", "write_proseds_multipliers",
            "write_uniform_multipliers", "write_one_bar", "write_extensions"]
@@ -68,7 +69,9 @@ def write_free_oscillations(doc: MarkdownDocument, full: bool, progress: Progres
     ax[0].legend()
     ax[1].loglog(r.uniform_mass_ratios, r.uniform_lateral[:, 0], label="ω2")
     ax[1].loglog(r.uniform_mass_ratios, r.uniform_lateral[:, 1], "--", label="ω4")
-    ax[1].set(xlabel="δ = m_T/m_B", title="b) uniform tether")
+    ax[1].set(xlabel="δ = m_T/m_B", ylabel="ω / ω_orbit", title="b) uniform tether")
+    plain_log_ticks(ax[1], "x")
+    plain_log_ticks(ax[1], "y")
     ax[1].legend()
     doc.figure(fig, "fig2_frequencies", "Fig. 2 reproduced: lateral frequencies vs Λ and δ.")
     return {}
@@ -87,6 +90,7 @@ def _shape_table(doc: MarkdownDocument, shapes) -> None:
 def _shape_figure(doc: MarkdownDocument, shapes, n_inc: int, name: str, title: str,
                   figure: str) -> None:
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, group, key in ((axes[0], shapes[:n_inc], "i"), (axes[1], shapes[n_inc:], "ε")):
@@ -98,8 +102,10 @@ def _shape_figure(doc: MarkdownDocument, shapes, n_inc: int, name: str, title: s
         fixed = (f"ε = {group[0].eps}" if key == "i" else f"i = {group[0].inclination_deg:g}°")
         ax.set(xlabel="flight direction z / L", ylabel="orbit normal (−y) / L",
                title=f"{title}: {fixed}")
-        ax.legend(fontsize=8)
+        style_legend(ax, [("-", "tip B"), (":", "articulation T")], fontsize=8)
         ax.set_aspect("equal", adjustable="datalim")
+        ax.xaxis.set_major_locator(MaxNLocator(5))     # the equal aspect widens the x range
+    fig.tight_layout()
     doc.figure(fig, name, f"{figure} reproduced ({title}): tip B (solid) and articulation T "
                "(dotted) over one orbit, projected on the local horizontal plane.")
 
@@ -177,33 +183,36 @@ def write_proseds_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
         "eigenvector continues.")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     fig6, axes6 = plt.subplots(1, 2, figsize=(11, 4.2))
+    style = grid_style(full)
     for k, (deg, (eps, mods)) in enumerate(r.curves.items()):
         ax = axes[0] if deg >= 30 else axes[1]
         color = f"C{k % 10}"
         for lab in RIGID + LATERAL:
             ax.plot(eps * math.sin(math.radians(deg)), mods[lab][:, 0],
                     "-" if lab in LATERAL else ":", color=color,
-                    label=f"i = {deg}°" if lab == LATERAL[1] else None)
+                    label=f"i = {deg}°" if lab == LATERAL[1] else None, **style)
         if deg <= 30:
             sel = eps > 0
             for ax6, group in ((axes6[0], RIGID), (axes6[1], LATERAL)):
                 for lab in group:
                     s = (mods[lab][sel, 0] - 1) / eps[sel] ** 3
                     ax6.plot(eps[sel], s, "-" if "out" in lab else "--", color=color,
-                             label=f"i = {deg}°" if "out" in lab else None)
+                             label=f"i = {deg}°" if "out" in lab else None, **style)
     for ax, title in ((axes[0], "a) high inclination"), (axes[1], "b) low inclination")):
         ax.axvline(range_end, color="k", lw=0.6)
         ax.set(xlabel="ε1 sin i", ylabel="|λ|", title=f"Fig. 5{title}", yscale="log")
-        ax.legend(fontsize=7)
+        style_legend(ax, [("-", "lateral pairs"), (":", "rigid pairs")], fontsize=7)
+    points = len(next(iter(r.curves.values()))[0])
     doc.figure(fig, "fig5_proseds_moduli", "Fig. 5 reproduced (ProSEDS): moduli of the "
                "multipliers, lateral pairs solid, rigid pairs dotted (each pair's larger "
-               f"modulus); the paper's range ends at ε1 sin i = {range_end:g} (vertical line).")
+               f"modulus); the paper's range ends at ε1 sin i = {range_end:g} (vertical line)."
+               + coarse_grid_note(full, points))
     axes6[0].set(xlabel="ε1", ylabel="σ = (|λ| − 1)/ε1³", title="Fig. 6a: rigid-body pairs")
     axes6[1].set(xlabel="ε1", ylabel="σ", title="Fig. 6b: lateral pairs")
     for a in axes6:
-        a.legend(fontsize=7)
+        style_legend(a, [("-", "out-of-plane"), ("--", "in-plane")], fontsize=7)
     doc.figure(fig6, "fig6_proseds_sigma", "Fig. 6 reproduced (ProSEDS): σ of each pair "
-               "(out-of-plane solid, in-plane dashed).")
+               "(out-of-plane solid, in-plane dashed)." + coarse_grid_note(full, points))
     rows = []
     for s in r.summaries:
         si = math.sin(math.radians(s.inclination_deg))
@@ -243,18 +252,22 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
     doc.heading(3, "Uniform conductive tether (Figs. 8-10)")
     fig8 = [r.chains[c] for c in r.fig8]
     fig, axes = plt.subplots(1, len(fig8), figsize=(5.5 * len(fig8), 4), squeeze=False)
+    style = grid_style(full)
     for ax, c in zip(axes[0], fig8):
         mods, split = c.moduli, c.real
         for lab in RIGID + LATERAL:
-            ax.plot(c.eps, mods[lab][:, 0], label=lab)
-            ax.plot(c.eps, mods[lab][:, 1], ":", color=ax.lines[-1].get_color())
+            ax.plot(c.eps, mods[lab][:, 0], label=lab, **style)
+            ax.plot(c.eps, mods[lab][:, 1], ":", color=ax.lines[-1].get_color(), **style)
         if split.any():
             ax.plot(c.eps[split], np.ones(split.sum()), "k|", ms=12, label="real pair")
         ax.set(xlabel="ε", ylabel="|λ|", title=f"δ = {c.delta}, i = {c.inclination_deg:g}°",
                yscale="log")
-        ax.legend(fontsize=7)
+        plain_log_ticks(ax)
+        style_legend(ax, [("-", "larger modulus of the pair"), (":", "smaller modulus")],
+                     fontsize=7)
     doc.figure(fig, "fig8_uniform_bifurcations", "Fig. 8 reproduced: moduli for heavy "
-               "uniform tethers (both moduli of each pair: a real pair shows two curves).")
+               "uniform tethers (both moduli of each pair, solid and dotted: a complex pair's "
+               "coincide, a real pair shows two curves)." + coarse_grid_note(full, r.points))
     doc.table(["δ", "i [°]", "real pairs found", "first at ε"],
               [[f"{c.delta}", f"{c.inclination_deg:g}", "yes" if c.real.any() else "no",
                 format_number(c.eps[c.real][0] if c.real.any() else None)] for c in fig8])
@@ -270,8 +283,8 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
         for c in chains:
             e, s_lat, s_rig = c.sigma_curves()
             lab = f"δ = {c.delta}" if "delta" in name else f"i = {c.inclination_deg:g}°"
-            axes[0].plot(e, s_lat, label=lab)
-            axes[1].plot(e, s_rig, label=lab)
+            axes[0].plot(e, s_lat, label=lab, **grid_style(full))
+            axes[1].plot(e, s_rig, label=lab, **grid_style(full))
             s = c.summary
             if s is None:
                 rows.append([lab, "—", "—", "—", "0"])
@@ -283,7 +296,7 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
         for a in axes:
             a.legend(fontsize=7)
         doc.figure(fig, name, f"{figure} reproduced: σ = (|λ|−1)/ε³ of the unstable lateral "
-                   f"and rigid pairs, {title}.")
+                   f"and rigid pairs, {title}." + coarse_grid_note(full, r.points))
         doc.table(["case", "ε at the lateral σ peak", "peak σ", "rigid σ (low ε)",
                    "largest ε with an orbit"], rows)
     if r.fig9[0][1] != FIG9_INCLINATION_DEG.value:
@@ -337,16 +350,20 @@ def write_extensions(doc: MarkdownDocument, full: bool, progress: Progress
                               "modulation k of ε(1 + k cos 2(ν − π/2))")):
         for c in cases:
             line, = ax.plot(c.eps, c.lateral_out,
-                            label=f"{c.parameter.split('_')[-1]} = {c.value}")
-            ax.plot(c.eps, c.rigid_out, ":", color=line.get_color())
+                            label=f"{c.parameter.split('_')[-1]} = {c.value}",
+                            **grid_style(full))
+            ax.plot(c.eps, c.rigid_out, ":", color=line.get_color(), **grid_style(full))
             rows.append([title, f"{c.value}", f"{c.max_modulus:.6f}", f"{c.max_rigid_out:.8f}",
                          "stable" if c.stable else "unstable"])
         ax.set(xlabel="ε1", ylabel="|λ|", title=title, yscale="log")
-        ax.legend(fontsize=7)
+        style_legend(ax, [("-", "lateral out-of-plane"), (":", "rigid out-of-plane")],
+                     fontsize=7)
+    plain_log_ticks(axes[1])           # under a decade: 1, 2, 3, not 2 × 10⁰ over the label
+    fig.tight_layout()
     doc.figure(fig, "ext_damping_modulation", "Largest modulus of the lateral out-of-plane "
                "pair (solid) and the rigid out-of-plane pair (dotted) with hinge damping "
                "(left) and a 2ν current modulation (right), ProSEDS, "
-               f"i = {r.inclination_deg:g}°.")
+               f"i = {r.inclination_deg:g}°." + coarse_grid_note(full, len(r.damping[0].eps)))
     doc.table(["case", "value", "max |λ| over ε", "max rigid out-of-plane |λ|",
                "periodic orbit"], rows)
     doc.paragraph(findings.damping_finding(r.damping, r.damped_modes))
