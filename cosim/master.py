@@ -264,7 +264,9 @@ class Master:
         node.next_time_event = math.inf
         node.stats = {"steps": 0, "events": 0}
         inst = node.inst
-        inst.setupExperiment(startTime=t0, stopTime=stop, tolerance=rtol)
+        # rtol is CVode's (Model Exchange); a Co-Simulation FMU keeps its own cs_tolerance
+        inst.setupExperiment(startTime=t0, stopTime=stop,
+                             tolerance=rtol if node.kind == "ModelExchange" else None)
         inst.enterInitializationMode()
         try:
             inst.set({k: float(v) for k, v in node.parameters.items()})

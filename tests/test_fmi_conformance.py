@@ -585,7 +585,7 @@ def test_every_entry_point_passes_the_guard_of_the_table(case):
         code = [line.split("/*")[0].strip() for line in body.splitlines()[1:]]
         first = [line for line in code                               # not: unused arguments
                  if line and not re.fullmatch(r"(\(void\)\w+; ?)+", line)]
-        expected = (f"(void)enter_call(inst, FN_{name});" if name == "FreeInstance"
+        expected = (f"(void)instance_enter(inst, FN_{name});" if name == "FreeInstance"
                     else f"GUARD(c, {name});")
         assert expected in first[:3], (name, first[:3])
     assert "s.type != fmi2" not in layer and "only for" not in layer
