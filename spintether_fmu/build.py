@@ -20,11 +20,12 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from .codegen import config_header, constants_header, documentation_html, model_description_xml
+from .codegen_fmi3 import build_description_xml, model_description_xml_fmi3
 from .declaration import ModelDeclaration, read_declaration
 
 __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "compiler",
            "cxx_compiler", "trace_dependencies", "COMPILE_FLAGS", "fmi_headers_dir",
-           "common_dir"]
+           "common_dir", "FMI_VERSIONS", "check_fmi_version"]
 
 #: Flags every FMU is compiled with (warnings are errors: the sources must stay clean).
 #: -fno-math-errno: the models never read errno (a domain error is caught as a non-finite
@@ -40,8 +41,24 @@ TRACE_FILES = ("dependency_trace.cpp", "dependency_scalar.hpp")
 TRACE_FLAGS = ["-std=c++17", "-O1", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
+#: The FMI versions an FMU can be built for, with the layer each compiles (common/), the
+#: folder of its binary and the attribute of modelDescription.xml that carries the digest.
+FMI_VERSIONS = {
+    2: dict(layer="fmi2_layer.c", platform="linux64", token="guid"),
+    3: dict(layer="fmi3_layer.c", platform="x86_64-linux", token="instantiationToken"),
+}
+
+
 class BuildError(RuntimeError):
     """The model could not be built; the message includes the compiler's output."""
+
+
+def check_fmi_version(fmi_version: int) -> int:
+    """``fmi_version`` if it is one of :data:`FMI_VERSIONS`, else a ValueError naming it."""
+    if fmi_version not in FMI_VERSIONS or isinstance(fmi_version, bool):
+        raise ValueError(f"fmi_version = {fmi_version!r}: the FMUs are built for FMI "
+                         f"{' or '.join(map(str, FMI_VERSIONS))}")
+    return fmi_version
 
 
 def common_dir(src_root: Path) -> Path:
@@ -49,12 +66,14 @@ def common_dir(src_root: Path) -> Path:
 
 
 def fmi_headers_dir() -> Path:
-    """The FMI 2.0 headers, as shipped by FMPy (the standard's own files, not copied here)."""
+    """The FMI 2.0 and 3.0 headers, as shipped by FMPy (the standard's own files, not
+    copied here)."""
     import fmpy
 
     path = Path(fmpy.__file__).parent / "c-code"
-    if not (path / "fmi2Functions.h").is_file():
-        raise BuildError(f"FMPy's FMI 2.0 headers are missing from {path}")
+    for name in ("fmi2Functions.h", "fmi3Functions.h"):
+        if not (path / name).is_file():
+            raise BuildError(f"FMPy's FMI headers are missing from {path} ({name})")
     return path
 
 
@@ -69,13 +88,16 @@ def compiler() -> str:
     raise BuildError("no C compiler found: install gcc (or set CC)")
 
 
-def _source_files(decl: ModelDeclaration, src_root: Path) -> list[Path]:
-    """The C files copied into the FMU's ``sources/``: the common layer, the shared modules
-    the model includes, the model's own folder."""
+def _source_files(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) -> list[Path]:
+    """The C files copied into the FMU's ``sources/``: the common layer (with the FMI
+    layer of ``fmi_version`` only), the shared modules the model includes, the model's own
+    folder."""
+    other_layers = {v["layer"] for k, v in FMI_VERSIONS.items() if k != fmi_version}
     files = []
     for folder in (common_dir(src_root), *decl.shared, decl.folder):
         for p in sorted(folder.iterdir()):
-            if p.suffix not in (".c", ".h"):
+            if p.suffix not in (".c", ".h") or (folder == common_dir(src_root)
+                                                and p.name in other_layers):
                 continue
             if p.is_symlink():
                 raise BuildError(f"{p} is a link: share C files through a module of "
@@ -85,17 +107,20 @@ def _source_files(decl: ModelDeclaration, src_root: Path) -> list[Path]:
     return files
 
 
-def source_digest(decl: ModelDeclaration, src_root: Path) -> str:
-    """SHA-256 over the declaration (with its included fragments and the constants), the C
-    sources (with the shared modules' headers), the build's own code and format."""
+def source_digest(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) -> str:
+    """SHA-256 over the FMI version, the declaration (with its included fragments and the
+    constants), the C sources (with the shared modules' headers), the build's own code and
+    format."""
     h = hashlib.sha256()
     h.update(_BUILD_FORMAT.encode())
+    h.update(f"fmi{check_fmi_version(fmi_version)}".encode())
     h.update(" ".join(COMPILE_FLAGS + TRACE_FLAGS).encode())
-    from . import codegen, constants, declaration, units
+    from . import codegen, codegen_fmi3, constants, declaration, units
 
-    for path in [*decl.files, *_source_files(decl, src_root),
+    for path in [*decl.files, *_source_files(decl, src_root, fmi_version),
                  *(common_dir(src_root) / name for name in TRACE_FILES),
-                 *(Path(m.__file__) for m in (codegen, constants, declaration, units)),
+                 *(Path(m.__file__) for m in (codegen, codegen_fmi3, constants, declaration,
+                                              units)),
                  Path(__file__)]:
         h.update(f"{path.parent.name}/{path.name}".encode())
         h.update(path.read_bytes())
@@ -109,8 +134,9 @@ def fmu_guid(digest: str) -> str:
     return "{" + str(uuid.UUID(hex=digest[:32])) + "}"
 
 
-def is_stale(fmu: Path, decl: ModelDeclaration, src_root: Path) -> bool:
-    """True when ``fmu`` is missing or was built from other sources."""
+def is_stale(fmu: Path, decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) -> bool:
+    """True when ``fmu`` is missing or was built from other sources (or for another FMI
+    version)."""
     if not fmu.is_file():
         return True
     try:
@@ -118,7 +144,8 @@ def is_stale(fmu: Path, decl: ModelDeclaration, src_root: Path) -> bool:
             xml = zf.read("modelDescription.xml").decode("utf-8")
     except (zipfile.BadZipFile, KeyError, OSError):
         return True
-    return f'guid="{fmu_guid(source_digest(decl, src_root))}"' not in xml
+    token = fmu_guid(source_digest(decl, src_root, fmi_version))
+    return f'{FMI_VERSIONS[fmi_version]["token"]}="{token}"' not in xml
 
 
 def _compile(cc: str, sources: Sequence[Path], include_dirs: Iterable[Path], output: Path,
@@ -216,7 +243,7 @@ def trace_dependencies(decl: ModelDeclaration, root: Path, guid: str, tracer: Pa
 
 
 def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | None = None,
-              extra_flags: Sequence[str] = ()) -> Path:
+              extra_flags: Sequence[str] = (), fmi_version: int = 2) -> Path:
     """Build one model's FMU.
 
     Parameters
@@ -230,30 +257,40 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
         The folder holding ``common/`` (default: the parent of ``folder``).
     extra_flags : list of str
         Additional compiler flags (e.g. sanitizers for tests).
+    fmi_version : {2, 3}
+        FMI 2.0 (``common/fmi2_layer.c``) or FMI 3.0 (``common/fmi3_layer.c``): the same
+        declaration, model and instance code either way.
 
     Returns
     -------
     pathlib.Path
         The built ``.fmu``.
+
+    Raises
+    ------
+    BuildError
+        The sources do not compile or the model cannot be initialized for the dependency
+        trace; ValueError for an unknown ``fmi_version``.
     """
+    version = FMI_VERSIONS[check_fmi_version(fmi_version)]
     folder = Path(folder).resolve()
     src_root = Path(src_root).resolve() if src_root else folder.parent
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     decl = read_declaration(folder, src_root)
-    digest = source_digest(decl, src_root)
+    digest = source_digest(decl, src_root, fmi_version)
     guid = fmu_guid(digest)
     cc = compiler()
     with tempfile.TemporaryDirectory(prefix=f"build-{decl.name}-") as tmp:
         root = Path(tmp) / decl.name
         sources = root / "sources"
-        binaries = root / "binaries" / "linux64"
+        binaries = root / "binaries" / version["platform"]
         docs = root / "documentation"
         for d in (sources, binaries, docs):
             d.mkdir(parents=True)
-        generated = {"config.h", "constants.h"}
+        generated = {"config.h", "constants.h", "buildDescription.xml"}
         copied: dict[str, Path] = {}
-        for path in _source_files(decl, src_root):
+        for path in _source_files(decl, src_root, fmi_version):
             if path.name in copied or path.name in generated:
                 other = copied.get(path.name, "the generated files")
                 raise BuildError(f"{path.name}: {path} and {other} would both be "
@@ -267,15 +304,20 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
         library = binaries / f"{decl.name}.so"
         _compile(cc, [sources / f for f in c_files], [sources, fmi_headers_dir()], library,
                  extra_flags)
-        tracer = Path(tmp) / f"{decl.name}_trace.so"
-        _compile(cxx_compiler(), [common_dir(src_root) / TRACE_FILES[0]],
-                 [sources, common_dir(src_root), fmi_headers_dir()], tracer,
-                 flags=TRACE_FLAGS, libraries=())
-        # the FMU as it is so far (without dependencies) gives the points of the trace
-        (root / "modelDescription.xml").write_bytes(model_description_xml(decl, guid, c_files))
-        deps = trace_dependencies(decl, root, guid, tracer)
-        (root / "modelDescription.xml").write_bytes(
-            model_description_xml(decl, guid, c_files, deps))
+        if fmi_version == 2:
+            tracer = Path(tmp) / f"{decl.name}_trace.so"
+            _compile(cxx_compiler(), [common_dir(src_root) / TRACE_FILES[0]],
+                     [sources, common_dir(src_root), fmi_headers_dir()], tracer,
+                     flags=TRACE_FLAGS, libraries=())
+            # the FMU as it is so far (without dependencies) gives the points of the trace
+            (root / "modelDescription.xml").write_bytes(
+                model_description_xml(decl, guid, c_files))
+            deps = trace_dependencies(decl, root, guid, tracer)
+            (root / "modelDescription.xml").write_bytes(
+                model_description_xml(decl, guid, c_files, deps))
+        else:
+            (root / "modelDescription.xml").write_bytes(model_description_xml_fmi3(decl, guid))
+            (sources / "buildDescription.xml").write_bytes(build_description_xml(decl, c_files))
         readme = folder / "README.md"
         text = readme.read_text(encoding="utf-8") if readme.is_file() else f"# {decl.name}\n"
         (docs / "index.html").write_text(documentation_html(decl, text), encoding="utf-8")
@@ -300,8 +342,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Build one model folder into an FMU")
     parser.add_argument("folder")
     parser.add_argument("--out", default=".")
+    parser.add_argument("--fmi-version", type=int, choices=sorted(FMI_VERSIONS), default=2)
     args = parser.parse_args(argv)
-    print(build_fmu(args.folder, args.out))
+    print(build_fmu(args.folder, args.out, fmi_version=args.fmi_version))
     return 0
 
 

@@ -14,7 +14,7 @@ from .constants import Constant, format_number, substitute
 from .declaration import ModelDeclaration, Variable
 from .units import BASE_UNITS, parse_unit
 
-__all__ = ["config_header", "constants_header", "model_description_xml",
+__all__ = ["config_header", "constants_header", "model_description_xml", "initial_unknowns",
            "documentation_html", "LogCategory", "LOG_CATEGORIES", "GENERATOR"]
 
 GENERATOR = "spintether-fmu"
@@ -47,7 +47,8 @@ LOG_CATEGORIES = [
     LogCategory("logStatusError", "Calls that returned fmi2Error and why", always=True),
     LogCategory("logEvents", "Initialization, events, mode changes, resets"),
     LogCategory("logCalls", "Every FMI function call with its arguments"),
-    LogCategory("logIntegrator", "Co-Simulation integrator statistics per step"),
+    LogCategory("logIntegrator", "Co-Simulation integrator: method and tolerance at "
+                "initialization, statistics per step"),
 ]
 
 _CS_METHOD = {"dopri5": "ODE_DOPRI5", "gbs": "ODE_GBS"}
@@ -170,6 +171,16 @@ def _fmt(x: float) -> str:
     return repr(float(x))
 
 
+def initial_unknowns(decl: ModelDeclaration) -> list[Variable]:
+    """The unknowns of initialization mode, in declaration order (FMI 2.0 and 3.0): outputs,
+    calculated parameters, states with a calculated start, derivatives."""
+    return [v for v in decl.variables
+            if (v.causality == "output" and v.initial in ("approx", "calculated"))
+            or v.causality == "calculatedParameter"
+            or (v.kind == "state" and v.initial in ("approx", "calculated"))
+            or v.kind == "derivative"]
+
+
 def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Sequence[str],
                           dependencies: Mapping[str, Sequence[str]] | None = None) -> bytes:
     """``modelDescription.xml`` for Model Exchange and Co-Simulation.
@@ -256,14 +267,10 @@ def model_description_xml(decl: ModelDeclaration, guid: str, source_files: Seque
         parent = ET.SubElement(structure, "Derivatives")
         for var in decl.derivatives:
             unknown(parent, var, True)
-    initial = [v for v in decl.variables
-               if (v.causality == "output" and v.initial in ("approx", "calculated"))
-               or v.causality == "calculatedParameter"
-               or (v.kind == "state" and v.initial in ("approx", "calculated"))
-               or v.kind == "derivative"]
+    initial = initial_unknowns(decl)
     if initial:
         parent = ET.SubElement(structure, "InitialUnknowns")
-        for var in sorted(initial, key=lambda v: index[v.name]):
+        for var in initial:
             unknown(parent, var, False)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"

@@ -89,7 +89,8 @@ def _lock(path: Path):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False) -> Path:
+def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False,
+             fmi_version: int = 2) -> Path:
     """The built FMU of model ``name``, building it first when missing or stale.
 
     Parameters
@@ -97,22 +98,31 @@ def fmu_path(name: str, out_dir: str | Path | None = None, rebuild: bool = False
     name : str
         A model identifier from :func:`models`.
     out_dir : path, optional
-        Folder for the FMU (default :func:`fmu_dir`).
+        Folder for the FMU (default :func:`fmu_dir`; FMI 3.0 FMUs: its ``fmi3/``).
     rebuild : bool
         Build even if an up-to-date FMU exists.
+    fmi_version : {2, 3}
+        FMI 2.0 or FMI 3.0 (from the same declaration and model).
 
     Returns
     -------
     pathlib.Path
         Path of ``<name>.fmu``.
-    """
-    from .build import build_fmu, is_stale
 
+    Raises
+    ------
+    KeyError
+        No model is named ``name``; ValueError for an unknown ``fmi_version``.
+    """
+    from .build import build_fmu, check_fmi_version, is_stale
+
+    check_fmi_version(fmi_version)
     folder = model_folder(name)
-    out = Path(out_dir) if out_dir is not None else fmu_dir()
+    out = Path(out_dir) if out_dir is not None else (
+        fmu_dir() if fmi_version == 2 else fmu_dir() / f"fmi{fmi_version}")
     target = out / f"{name}.fmu"
     decl = read_declaration(folder)
     with _lock(out / f".{name}.lock"):     # concurrent workers build once
-        if rebuild or is_stale(target, decl, source_root()):
-            build_fmu(folder, out, source_root())
+        if rebuild or is_stale(target, decl, source_root(), fmi_version):
+            build_fmu(folder, out, source_root(), fmi_version=fmi_version)
     return target

@@ -120,7 +120,7 @@ static const InstanceLayer FMI2_LAYER = {
     &FMI2_MACHINE, emit,
     {S_INSTANTIATED | S_INIT | S_EVENT | S_CONTINUOUS | S_TERMINATED,
      S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED},
-    0,
+    0, "Real", "Integer",
     "before fmi2ExitInitializationMode (or after fmi2Reset)",
     "fmi2SetContinuousStates (Model Exchange) or fmi2SetFMUstate"};
 

@@ -424,8 +424,8 @@ Status instance_get_real(Instance *inst, const char *fn, const unsigned vr[], si
     if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_REAL)
-            return instance_fail(inst, "%s: %u is not the value reference of a Real variable",
-                                 fn, vr[k]);
+            return instance_fail(inst, "%s: %u is not the value reference of a %s variable",
+                                 fn, vr[k], inst->layer->real_type);
     }
     const Status status = nvr > 0 ? refresh_for_get(inst, fn) : ST_OK;
     if (status == ST_ERROR) return status;
@@ -446,8 +446,8 @@ Status instance_get_integer(Instance *inst, const char *fn, const unsigned vr[],
     if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
-            return instance_fail(inst, "%s: %u is not the value reference of an Integer "
-                                 "variable", fn, vr[k]);
+            return instance_fail(inst, "%s: %u is not the value reference of an %s variable",
+                                 fn, vr[k], inst->layer->integer_type);
     }
     const Status status = nvr > 0 ? refresh_for_get(inst, fn) : ST_OK;
     if (status == ST_ERROR) return status;
@@ -501,8 +501,8 @@ Status instance_set_real(Instance *inst, const char *fn, const unsigned vr[], si
     /* check everything first: a rejected call changes nothing */
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_REAL)
-            return instance_fail(inst, "%s: %u is not the value reference of a Real variable",
-                                 fn, vr[k]);
+            return instance_fail(inst, "%s: %u is not the value reference of a %s variable",
+                                 fn, vr[k], inst->layer->real_type);
         char text[160];
         const char *why = why_not_settable(inst, (int)vr[k], text, sizeof text);
         if (why) return instance_fail(inst, "%s: %s %s", fn, vr_name(vr[k]), why);
@@ -523,8 +523,8 @@ Status instance_set_integer(Instance *inst, const char *fn, const unsigned vr[],
     if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
     for (size_t k = 0; k < nvr; k++) {
         if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
-            return instance_fail(inst, "%s: %u is not the value reference of an Integer "
-                                 "variable", fn, vr[k]);
+            return instance_fail(inst, "%s: %u is not the value reference of an %s variable",
+                                 fn, vr[k], inst->layer->integer_type);
         return instance_fail(inst, "%s: %s is an output", fn, vr_name(vr[k]));
     }
     return ST_OK;
@@ -724,7 +724,8 @@ Status instance_directional_derivative(Instance *inst, const char *fn, const uns
     for (size_t k = 0; k < n_unknowns; k++) {
         const unsigned vr = unknowns[k];
         if (vr >= N_VARS || VAR_INFO[vr].type != TYPE_REAL)
-            return instance_fail(inst, "%s: unknown %u is not a Real variable", fn, vr);
+            return instance_fail(inst, "%s: unknown %u is not a %s variable", fn, vr,
+                                 inst->layer->real_type);
         const int kind = VAR_INFO[vr].kind;
         if (kind == KIND_OUTPUT || kind == KIND_LOCAL) need_outputs = 1;
         else if (kind != KIND_DERIVATIVE && kind != KIND_STATE)

@@ -63,7 +63,9 @@ typedef struct InstanceLayer {
      * the FMU stays in Step Mode) instead of keeping the last accepted time and entering
      * S_STEP_FAILED (FMI 2.0) */
     int discard_restores;
-    /* for messages: when parameters are set, how states are set after initialization */
+    /* for messages: the standard's names of the variable types (Real or Float64, Integer
+     * or Int32), when parameters are set, how states are set after initialization */
+    const char *real_type, *integer_type;
     const char *when_to_set_parameters;
     const char *how_to_set_states;
 } InstanceLayer;

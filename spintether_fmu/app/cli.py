@@ -31,7 +31,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     for name in names:
-        print(fmu_path(name, out_dir=args.out, rebuild=args.force))
+        print(fmu_path(name, out_dir=args.out, rebuild=args.force,
+                       fmi_version=args.fmi_version))
     return 0
 
 
@@ -91,6 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("models", nargs="*", help="model identifiers (default: all)")
     p.add_argument("--out", default=None, help="output folder (default: the FMU cache)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI 2.0 or FMI 3.0 FMUs (default: 2; FMI 3.0 FMUs go to fmi3/ of "
+                        "the cache)")
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="run a scenario file (TOML)")
