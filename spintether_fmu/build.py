@@ -22,6 +22,7 @@ from pathlib import Path
 from .codegen import config_header, constants_header, documentation_html, model_description_xml
 from .codegen_fmi3 import build_description_xml, model_description_xml_fmi3
 from .declaration import ModelDeclaration, read_declaration
+from .tool_notes import tool_notes_markdown
 
 __all__ = ["BuildError", "build_fmu", "source_digest", "fmu_guid", "is_stale", "compiler",
            "cxx_compiler", "trace_dependencies", "COMPILE_FLAGS", "fmi_headers_dir",
@@ -115,12 +116,12 @@ def source_digest(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) 
     h.update(_BUILD_FORMAT.encode())
     h.update(f"fmi{check_fmi_version(fmi_version)}".encode())
     h.update(" ".join(COMPILE_FLAGS + TRACE_FLAGS).encode())
-    from . import codegen, codegen_fmi3, constants, declaration, units
+    from . import codegen, codegen_fmi3, constants, declaration, tool_notes, units
 
     for path in [*decl.files, *_source_files(decl, src_root, fmi_version),
                  *(common_dir(src_root) / name for name in TRACE_FILES),
                  *(Path(m.__file__) for m in (codegen, codegen_fmi3, constants, declaration,
-                                              units)),
+                                              tool_notes, units)),
                  Path(__file__)]:
         h.update(f"{path.parent.name}/{path.name}".encode())
         h.update(path.read_bytes())
@@ -320,6 +321,7 @@ def build_fmu(folder: str | Path, out_dir: str | Path, src_root: str | Path | No
             (sources / "buildDescription.xml").write_bytes(build_description_xml(decl, c_files))
         readme = folder / "README.md"
         text = readme.read_text(encoding="utf-8") if readme.is_file() else f"# {decl.name}\n"
+        text += "\n\n" + tool_notes_markdown(decl, fmi_version)
         (docs / "index.html").write_text(documentation_html(decl, text), encoding="utf-8")
         target = out_dir / f"{decl.name}.fmu"
         fd, partial = tempfile.mkstemp(prefix=f".{decl.name}.", suffix=".fmu.part", dir=out_dir)

@@ -288,8 +288,14 @@ def test_initial_state_is_rigid_rotation_at_equilibrium():
     assert r1["n_slack"][0] == 0
 
 
-def test_event_indicators_are_tether_stretches():
-    """Model Exchange: the nine event indicators are l - l0, i.e. tension / E when taut."""
+def test_tension_is_continuous_at_the_slack_taut_switch():
+    """Why the FMU has no event indicators (README, Model Exchange): with the default
+    undamped tethers the tension is continuous where a tether goes slack or taut. The
+    unstretched start (every tether at its rest length) scaled about the centre of mass by
+    1 + e stretches every tether by e l0 (e > 0: T = E e l0 on each, from the FMU's
+    tension outputs, to 1e-6 and the 1e-5 N of the start's rounding) or slackens it
+    (e < 0: T = 0), so T(e) -> 0 from both sides as e -> 0: a kink, nothing discrete. The
+    FMU declares numberOfEventIndicators = 0."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Model
 
@@ -297,26 +303,40 @@ def test_event_indicators_are_tether_stretches():
 
     path = str(fmu_path("TetheredFormation"))
     md = read_model_description(path)
+    assert md.numberOfEventIndicators == 0
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    assert md.numberOfEventIndicators == 9
+    positions = [f"r_{b}_{k}" for b in fm.BODIES for k in (1, 2, 3)]
     m = FMU2Model(guid=md.guid, unzipDirectory=extract(path),
-                  modelIdentifier="TetheredFormation", instanceName="me")
+                  modelIdentifier="TetheredFormation", instanceName="kink")
     m.instantiate()
     try:
         m.setupExperiment(startTime=0.0)
         m.enterInitializationMode()
-        m.setReal([vr["pretension_fraction"]], [1.0])
         m.exitInitializationMode()
+        m.newDiscreteStates()
+        m.enterContinuousTimeMode()
+        x = np.array(m.getReal([vr[n] for n in positions])).reshape(5, 3)
+        masses = np.array([REF["mass_end"]] * 2 + [REF["mass_sat"]] * 3)
+        centre = masses @ x / masses.sum()
+        stiffness = m.getReal([vr["stiffness"]])[0]
+        n = md.numberOfContinuousStates
         import ctypes
 
-        buffer = (ctypes.c_double * 9)()
-        m.getEventIndicators(buffer, 9)
-        z = np.array(buffer)
-        tension = np.array(m.getReal([vr[t] for t in TENSIONS]))
+        buffer = (ctypes.c_double * n)()
+        m.getContinuousStates(buffer, n)
+        base = np.array(buffer)
+        rest = {k: (REF["side_D"] if k < 3 else
+                    math.sqrt(REF["length_L"] ** 2 / 4 + REF["side_D"] ** 2 / 3))
+                for k in range(9)}
+        for e in (1e-8, 1e-6, -1e-8, -1e-6):
+            moved = base.copy()
+            moved[:15] = (centre + (1 + e) * (x - centre)).ravel()
+            m.setContinuousStates((ctypes.c_double * n)(*moved), n)
+            tension = np.array(m.getReal([vr[t] for t in TENSIONS]))
+            expected = np.array([stiffness * max(e, 0.0) * rest[k] for k in range(9)])
+            np.testing.assert_allclose(tension, expected, rtol=1e-6, atol=1e-5)  # N
     finally:
         m.freeInstance()
-    assert z == pytest.approx(tension / 1e5, rel=1e-6)
-    assert np.all(z > 0)
 
 
 def test_damping_dissipates_and_never_pushes():

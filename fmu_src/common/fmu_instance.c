@@ -875,7 +875,9 @@ Status instance_do_step(Instance *inst, const char *fn, double t, double h, doub
         return instance_fail(inst, "%s: communicationStepSize = %g must be finite and > 0",
                              fn, h);
     const double t1 = t0 + h;
-    if (inst->stop_time_defined && t1 > inst->stop_time * (1 + 1e-12) + 1e-12)
+    /* importers compute the last communication point with rounding (FMPy accepts 1e-9
+     * relative): only a step clearly past stopTime is an error */
+    if (inst->stop_time_defined && t1 > inst->stop_time + 1e-9 * fmax(1.0, fabs(inst->stop_time)))
         return instance_fail(inst, "%s: step to t = %.17g passes stopTime = %.17g", fn, t1,
                              inst->stop_time);
 

@@ -289,20 +289,12 @@ int model_initialize(double time, double *v, ModelDiag *diag)
     return formation_initial_state(v, diag);
 }
 
-/* l_ij - l0_ij: negative while the tether is slack (the kink of the force law) */
+/* No event indicators (README.md, "Model Exchange"): the tension is continuous where a
+ * tether goes slack or taut and nothing changes there, so an integrator with error control
+ * steps through the kink; stopping there costs restarts and gains no accuracy. */
 int model_event_indicators(double time, const double *v, double *z, ModelDiag *diag)
 {
-    (void)time;
-    (void)diag;
-    for (int k = 0; k < N_TETHERS; k++) {
-        const int i = TETHER[k][0], j = TETHER[k][1];
-        double s = 0.0;
-        for (int a = 0; a < 3; a++) {
-            const double dx = v[VR_r_e1_1 + 3 * j + a] - v[VR_r_e1_1 + 3 * i + a];
-            s += dx * dx;
-        }
-        z[k] = sqrt(s) - rest_length(v, k);
-    }
+    (void)time; (void)v; (void)z; (void)diag;
     return MODEL_OK;
 }
 
