@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# valgrind (memcheck, --leak-check=full) on every FMU's shipped binary: instantiate /
-# simulate / serialize-deserialize-restore / reset / free cycles (ME and CS), then a fuzzing
-# run (tests/fuzz/fmi_fuzz.c). Prints memcheck's error and leak summary per FMU; exits
-# non-zero on any error or lost byte.
+# valgrind (memcheck, --leak-check=full) on every FMU's shipped binary, FMI 2.0 and FMI 3.0:
+# instantiate / simulate / serialize-deserialize-restore / reset / free cycles (ME and CS),
+# then a fuzzing run (tests/fuzz/fmi_fuzz.c, tests/fuzz/fmi3_fuzz.c). Prints memcheck's
+# error and leak summary per FMU; exits non-zero on any error or lost byte.
 #
 #   scripts/valgrind_check.sh [CYCLES [FUZZ_CALLS]]      (defaults: 10 cycles, 50000 calls)
 set -euo pipefail
@@ -18,17 +18,20 @@ trap 'rm -rf "$work"' EXIT
 import sys
 from pathlib import Path
 sys.path.insert(0, "tests")
-from fmu_cases import ALL_FMUS, fmu_file
 from fuzz.harness import prepare
-for case in ALL_FMUS:
-    t = prepare(fmu_file(case), Path(sys.argv[1]) / case.replace(":", "_"), sanitize=False)
-    print(case, t.fuzzer, t.library, repr(1e-3 * t.step), repr(0.1 * t.step))
+from interop_cases import ALL_FMUS, fmu_of
+for version in (2, 3):
+    for case in ALL_FMUS:
+        label = f"{case}@fmi{version}"
+        t = prepare(fmu_of(case, version), Path(sys.argv[1]) / label.replace(":", "_"),
+                    sanitize=False)
+        print(label, t.fuzzer, t.library, repr(1e-3 * t.step), repr(0.1 * t.step))
 PY
 
 memcheck=(valgrind --tool=memcheck --leak-check=full --show-leak-kinds=definite,indirect,possible
           --errors-for-leak-kinds=definite,indirect,possible --track-origins=yes --error-exitcode=99)
 failed=0
-printf '%-20s %-7s %8s %10s %12s %12s %12s\n' FMU run calls errors definitely indirectly possibly
+printf '%-26s %-7s %8s %10s %12s %12s %12s\n' FMU run calls errors definitely indirectly possibly
 while read -r case fuzzer lib cycle_step fuzz_step; do
     for run in cycles fuzz; do
         log="$work/${case/:/_}.$run.log"
@@ -42,7 +45,7 @@ while read -r case fuzzer lib cycle_step fuzz_step; do
         errors=$(sed -n 's/.*ERROR SUMMARY: \([0-9]*\) errors.*/\1/p' "$log" | tail -1)
         lost() { sed -n "s/.*$1 lost: \([0-9,]*\) bytes.*/\1/p" "$log" | tail -1; }
         def=$(lost definitely); ind=$(lost indirectly); pos=$(lost possibly)
-        printf '%-20s %-7s %8s %10s %12s %12s %12s\n' "$case" "$run" "$calls" "${errors:-?}" \
+        printf '%-26s %-7s %8s %10s %12s %12s %12s\n' "$case" "$run" "$calls" "${errors:-?}" \
             "${def:-0}" "${ind:-0}" "${pos:-0}"
         if [ "$rc" -ne 0 ] || [ "${errors:-1}" != 0 ]; then
             failed=1

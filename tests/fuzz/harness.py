@@ -30,6 +30,9 @@ from spintether_fmu.declaration import ModelDeclaration, Variable, read_declarat
 
 HERE = Path(__file__).resolve().parent
 FUZZER_SOURCE = HERE / "fmi_fuzz.c"
+#: the fuzzer of each FMI version, and where its FMUs keep the binary
+FUZZER_SOURCES = {2: FUZZER_SOURCE, 3: HERE / "fmi3_fuzz.c"}
+PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}
 TEST_MODELS = HERE.parent / "models"
 
 #: Sanitizers: memory errors, leaks (LeakSanitizer is part of ASan) and undefined
@@ -88,9 +91,15 @@ def _run(cmd: list[str], **kwargs) -> subprocess.CompletedProcess:
     return result
 
 
+def fmi_version_of(md) -> int:
+    """2 or 3, from a model description."""
+    return 3 if md.fmiVersion.startswith("3") else 2
+
+
 def declaration_of(fmu: str | Path) -> ModelDeclaration:
-    """The declaration an FMU was built from (a registered model or one of tests/models),
-    checked against the FMU's GUID (the digest of the sources it was built from)."""
+    """The declaration an FMU (FMI 2.0 or 3.0) was built from (a registered model or one of
+    tests/models), checked against the FMU's GUID or instantiationToken (the digest of the
+    sources it was built from)."""
     md = fmpy.read_model_description(str(fmu))
     if md.modelName in spintether_fmu.models():
         decl = spintether_fmu.describe(md.modelName)
@@ -101,7 +110,7 @@ def declaration_of(fmu: str | Path) -> ModelDeclaration:
             raise LookupError(f"{fmu}: no declaration of {md.modelName} in fmu_src/ or "
                               f"{TEST_MODELS}")
         decl = found[0]
-    if fmu_guid(source_digest(decl, decl.src_root)) != md.guid:
+    if fmu_guid(source_digest(decl, decl.src_root, fmi_version_of(md))) != md.guid:
         raise LookupError(f"{fmu} was not built from the declaration in {decl.folder} (GUID "
                           f"{md.guid}): rebuild it")
     return decl
@@ -208,6 +217,7 @@ def prepare(fmu: str | Path, work: str | Path, sanitize: bool | str = True,
         zf.extractall(work)
     md = fmpy.read_model_description(str(fmu))
     name = md.coSimulation.modelIdentifier
+    version = fmi_version_of(md)
     decl = declaration or declaration_of(fmu)
     oracle = work / "oracle"
     oracle.mkdir(exist_ok=True)
@@ -222,11 +232,11 @@ def prepare(fmu: str | Path, work: str | Path, sanitize: bool | str = True,
         _run([cc, "-std=c11", "-O1", "-g", "-fPIC", "-shared", "-fvisibility=hidden",
               *flags, f"-I{sources}", f"-I{headers}", *c_files, "-o", str(library), "-lm"])
     else:
-        library = work / "binaries" / "linux64" / f"{name}.so"
-    fuzzer = work / f"fmi_fuzz{suffix}"
+        library = work / "binaries" / PLATFORM_DIRS[version] / f"{name}.so"
+    fuzzer = work / f"{FUZZER_SOURCES[version].stem}{suffix}"
     _run([cc, "-std=c11", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-pthread", *flags,
-          f"-I{oracle}", f"-I{headers}", str(FUZZER_SOURCE), "-o", str(fuzzer), "-ldl",
-          "-lm"])
+          f"-I{oracle}", f"-I{headers}", str(FUZZER_SOURCES[version]), "-o", str(fuzzer),
+          "-ldl", "-lm"])
     return FuzzTarget(name, md.guid, typical_step(fmu), work, library, fuzzer)
 
 
