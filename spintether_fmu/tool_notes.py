@@ -71,7 +71,8 @@ def tool_notes_markdown(decl: ModelDeclaration, fmi_version: int) -> str:
         ("Ecos (`ecospy`)", "CS", "a fixed `step_size`; start values as a parameter set "
          "(`instance::variable`); it passes no tolerance either: set `cs_tolerance`"),
         ("CVode-based importers (fmusim, SUNDIALS)", "ME", f"{events}; a relative tolerance "
-         "as for FMPy (`atol = rtol · nominal`)"),
+         "as for FMPy (`atol = rtol · nominal`); fmusim's CVode too takes at most 500 steps "
+         "per output interval (`--output-interval`)"),
     ]
     lines = ["## Importing this FMU into other tools", "",
              f"Tested in the project's CI with FMI {fmi_version}.0 (`tests/test_interop_*.py`)"
@@ -87,6 +88,7 @@ def tool_notes_markdown(decl: ModelDeclaration, fmi_version: int) -> str:
               "`fmi3EnterInitializationMode`); else its default "
               f"{_g(cs_tolerance)}. With debug logging on, category `logIntegrator` says "
               "which integrator and tolerance a run uses, and where the tolerance came from.",
-              "- **A step past stopTime** by more than 1e-9 of it is refused (fmi2Error).",
+              f"- **A step past stopTime** by more than 1e-9 of it is refused "
+              f"(fmi{fmi_version}Error).",
               ""]
     return "\n".join(lines)

@@ -241,3 +241,21 @@ def test_fmi3_tolerance_of_the_experiment_drives_co_simulation(case):
         finals[label] = cs.get(*names)
         cs.fmu.freeInstance()
     assert finals["explicit"] == finals["fine"] != finals["experiment"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_documentation_says_what_to_set_in_each_tool(case, version):
+    """documentation/index.html of every FMU carries the generated section "Importing this
+    FMU into other tools": one row per tested tool, the model's time unit, cs_tolerance's
+    default, the FMU's event indicators, and for FMI 3.0 that libcosim cannot import it."""
+    decl = declaration(case)
+    with zipfile.ZipFile(fmu_of(case, version)) as zf:
+        page = zf.read("documentation/index.html").decode()
+    assert "<h2>Importing this FMU into other tools</h2>" in page
+    for tool in ("FMPy", "libcosim", "Ecos", "CVode-based importers (fmusim"):
+        assert f"<td>{tool}" in page, tool
+    assert f"(unit <code>{decl.time_unit}</code>)" in page
+    assert ("imports FMI 2.0 only" in page) == (version == 3)
+    events = (f"{decl.n_event_indicators} event indicator(s)" if decl.n_event_indicators
+              else "no event indicators")
+    assert events in page

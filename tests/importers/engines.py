@@ -107,13 +107,15 @@ def run_ecos(fmu: Path, instances: Instances, step: float, n_steps: int,
 
 
 def run_fmpy(fmu: Path, start_values: dict[str, float], step: float, n_steps: int,
-             outputs: list[str], fmi_type: str = "CoSimulation") -> EngineRun:
-    """The reference: one instance in ``fmpy.simulate_fmu`` with output_interval = step."""
+             outputs: list[str], fmi_type: str = "CoSimulation", **options) -> EngineRun:
+    """The reference: one instance in ``fmpy.simulate_fmu`` with output_interval = step
+    (``options``: more arguments of simulate_fmu, e.g. relative_tolerance)."""
     import fmpy
 
     cpu = time.process_time()
     r = fmpy.simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=n_steps * step,
-                          output_interval=step, start_values=start_values, output=outputs)
+                          output_interval=step, start_values=start_values, output=outputs,
+                          **options)
     return EngineRun(np.asarray(r["time"][1:]),
                      {"fmpy": {v: np.asarray(r[v][1:]) for v in outputs}},
                      time.process_time() - cpu)
