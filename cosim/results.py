@@ -4,14 +4,14 @@ CSV (the FMPy/fmusim convention) and a self-describing binary format (``.npz``).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from spintether_fmu.files import atomic_write
 
 __all__ = ["Event", "ControllerLog", "Result", "atomic_write"]
 
@@ -45,23 +45,6 @@ class ControllerLog:
         return out
 
 
-def atomic_write(path: Path, write) -> None:
-    """Write through a temporary file in the same folder and rename it into place: a
-    reader (or a crash) sees the old file or the complete new one, never a partial one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 class Result:
     """A run's results.
 
@@ -85,8 +68,8 @@ class Result:
     def __init__(self, names: Sequence[str], units: dict[str, str] | None = None,
                  descriptions: dict[str, str] | None = None):
         self.names = list(names)
-        self._rows: list[np.ndarray] = []
-        self._times: list[float] = []
+        self._blocks: list[np.ndarray] = []      # rows [t, values...], filled in order
+        self._filled = 0                          # rows used in the last block
         self._frozen: dict[str, np.ndarray] | None = None
         self.units = dict(units or {})
         self.descriptions = dict(descriptions or {})
@@ -99,15 +82,24 @@ class Result:
     # -- recording (used by the master) ---------------------------------------------------
 
     def record(self, t: float, row: np.ndarray) -> None:
-        self._times.append(t)
-        self._rows.append(np.array(row, dtype=float))
+        # blocks of rows (memory: 8 bytes a value, not a Python object per row)
+        if not self._blocks or self._filled == len(self._blocks[-1]):
+            size = min(max(64, 2 * sum(len(b) for b in self._blocks)), 1 << 16)
+            self._blocks.append(np.empty((size, len(self.names) + 1)))
+            self._filled = 0
+        block = self._blocks[-1]
+        block[self._filled, 0] = t
+        block[self._filled, 1:] = row
+        self._filled += 1
         self._frozen = None
 
     def _arrays(self) -> dict[str, np.ndarray]:
         if self._frozen is None:
-            data = np.array(self._rows).reshape(len(self._rows), len(self.names))
-            self._frozen = {n: data[:, k] for k, n in enumerate(self.names)}
-            self._frozen["time"] = np.array(self._times)
+            parts = self._blocks[:-1] + [self._blocks[-1][:self._filled]] if self._blocks \
+                else [np.zeros((0, len(self.names) + 1))]
+            data = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
+            self._frozen = {n: data[:, k + 1] for k, n in enumerate(self.names)}
+            self._frozen["time"] = data[:, 0]
         return self._frozen
 
     # -- access ---------------------------------------------------------------------------

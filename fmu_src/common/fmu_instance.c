@@ -4,6 +4,7 @@
 
 #include <complex.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -532,6 +533,65 @@ Status instance_set_integer(Instance *inst, const char *fn, const unsigned vr[],
 
 /* ---- FMU state ------------------------------------------------------------------------ */
 
+/* Every FMU state this binary handed out, process-wide (states may pass between its
+ * instances). An FMU state argument is looked up here before it is read or written: a
+ * state of another model (another binary), a freed state or any other pointer is refused
+ * without touching it, so no call can write past a foreign allocation or free it twice. */
+static pthread_mutex_t g_states_lock = PTHREAD_MUTEX_INITIALIZER;
+static Snapshot **g_states;
+static size_t g_n_states, g_cap_states;
+
+static int state_known(const void *state)
+{
+    int found = 0;
+    pthread_mutex_lock(&g_states_lock);
+    for (size_t k = 0; k < g_n_states && !found; k++) found = (const void *)g_states[k] == state;
+    pthread_mutex_unlock(&g_states_lock);
+    return found;
+}
+
+/* a new state (zeroed), registered; NULL when out of memory */
+static Snapshot *state_new(void)
+{
+    Snapshot *snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+    if (!snap) return NULL;
+    pthread_mutex_lock(&g_states_lock);
+    if (g_n_states == g_cap_states) {
+        const size_t cap = g_cap_states ? 2 * g_cap_states : 16;
+        Snapshot **grown = (Snapshot **)realloc(g_states, cap * sizeof *grown);
+        if (!grown) {
+            pthread_mutex_unlock(&g_states_lock);
+            free(snap);
+            return NULL;
+        }
+        g_states = grown;
+        g_cap_states = cap;
+    }
+    g_states[g_n_states++] = snap;
+    pthread_mutex_unlock(&g_states_lock);
+    return snap;
+}
+
+/* unregister and free; 0 if the pointer is not a live state of this binary */
+static int state_free(void *state)
+{
+    int found = 0;
+    pthread_mutex_lock(&g_states_lock);
+    for (size_t k = 0; k < g_n_states; k++) {
+        if ((void *)g_states[k] == state) {
+            g_states[k] = g_states[--g_n_states];
+            found = 1;
+            break;
+        }
+    }
+    pthread_mutex_unlock(&g_states_lock);
+    if (found) free(state);
+    return found;
+}
+
+#define NOT_OURS "is not a live FMU state of this model (another model's, freed, or not " \
+                 "an FMU state)"
+
 static int snapshot_valid(const Instance *inst, const Snapshot *s, char *why, size_t size)
 {
     const Machine *m = inst->layer->machine;
@@ -588,10 +648,10 @@ Status instance_get_state(Instance *inst, const char *fn, void **state)
     if (!state) return instance_fail(inst, "%s: FMUstate is NULL", fn);
     Snapshot *snap = (Snapshot *)*state;
     if (!snap) {
-        snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+        snap = state_new();
         if (!snap) return instance_fail(inst, "%s: out of memory", fn);
-    } else if (snap->magic != SNAPSHOT_MAGIC_OF_MODEL) {
-        return instance_fail(inst, "%s: *FMUstate is not an FMU state of this model", fn);
+    } else if (!state_known(snap) || snap->magic != SNAPSHOT_MAGIC_OF_MODEL) {
+        return instance_fail(inst, "%s: *FMUstate " NOT_OURS, fn);
     }
     memcpy(snap, &inst->s, sizeof(Snapshot));
     *state = snap;
@@ -603,6 +663,7 @@ Status instance_set_state(Instance *inst, const char *fn, const void *state)
     const Snapshot *snap = (const Snapshot *)state;
     char why[200];
     if (!snap) return instance_fail(inst, "%s: FMUstate is NULL", fn);
+    if (!state_known(snap)) return instance_fail(inst, "%s: FMUstate " NOT_OURS, fn);
     if (!snapshot_valid(inst, snap, why, sizeof why))
         return instance_fail(inst, "%s: %s", fn, why);
     if (snap->type != inst->s.type)
@@ -616,7 +677,8 @@ Status instance_set_state(Instance *inst, const char *fn, const void *state)
 Status instance_free_state(Instance *inst, const char *fn, void **state)
 {
     if (!state) return instance_fail(inst, "%s: FMUstate is NULL", fn);
-    free(*state);
+    if (*state && !state_free(*state))
+        return instance_fail(inst, "%s: *FMUstate " NOT_OURS, fn);
     *state = NULL;
     return ST_OK;
 }
@@ -649,6 +711,7 @@ Status instance_serialized_size(Instance *inst, const char *fn, const void *stat
                                 size_t *size)
 {
     if (!state || !size) return instance_fail(inst, "%s: NULL argument", fn);
+    if (!state_known(state)) return instance_fail(inst, "%s: FMUstate " NOT_OURS, fn);
     *size = sizeof(SerialHeader) + sizeof(Snapshot);
     return ST_OK;
 }
@@ -657,6 +720,7 @@ Status instance_serialize(Instance *inst, const char *fn, const void *state,
                           unsigned char bytes[], size_t size)
 {
     if (!state || !bytes) return instance_fail(inst, "%s: NULL argument", fn);
+    if (!state_known(state)) return instance_fail(inst, "%s: FMUstate " NOT_OURS, fn);
     if (size < sizeof(SerialHeader) + sizeof(Snapshot))
         return instance_fail(inst, "%s: buffer of %zu bytes is too small (%zu needed)", fn,
                              size, sizeof(SerialHeader) + sizeof(Snapshot));
@@ -703,8 +767,10 @@ Status instance_deserialize(Instance *inst, const char *fn, const unsigned char 
         return instance_fail(inst, "%s: %s", fn, why);
     Snapshot *snap = (Snapshot *)*state;
     if (!snap) {
-        snap = (Snapshot *)malloc(sizeof(Snapshot));
+        snap = state_new();
         if (!snap) return instance_fail(inst, "%s: out of memory", fn);
+    } else if (!state_known(snap)) {   /* never written into: it may be smaller than ours */
+        return instance_fail(inst, "%s: *FMUstate " NOT_OURS, fn);
     }
     memcpy(snap, &tmp, sizeof tmp);
     *state = snap;
@@ -875,6 +941,10 @@ Status instance_do_step(Instance *inst, const char *fn, double t, double h, doub
         return instance_fail(inst, "%s: communicationStepSize = %g must be finite and > 0",
                              fn, h);
     const double t1 = t0 + h;
+    if (!(t1 > t0))   /* a step below the resolution of time at t0 would not advance it */
+        return instance_fail(inst, "%s: communicationStepSize = %g is below the resolution "
+                             "of time at t = %.17g (spacing %g): the step would not advance "
+                             "time", fn, h, t0, nextafter(t0, INFINITY) - t0);
     /* importers compute the last communication point with rounding (FMPy accepts 1e-9
      * relative): only a step clearly past stopTime is an error */
     if (inst->stop_time_defined && t1 > inst->stop_time + 1e-9 * fmax(1.0, fabs(inst->stop_time)))

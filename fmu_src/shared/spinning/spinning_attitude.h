@@ -27,8 +27,10 @@ static inline void attitude_direction(const real_t *iB, real_t *n)
 static inline int attitude_check(const real_t *iB, ModelDiag *diag)
 {
     const double n2 = RE(dot3(iB, iB));
+    /* |iB| = 1 is a first integral: a point far from it is an integrator trial step too
+       long (or a state set from outside), outside the domain: discarded, never an error */
     if (!(n2 > 0.25 && n2 < 4.0))
-        return model_fail(diag, MODEL_ERROR, "|iB| = %g: the tether direction iB_x, iB_y, "
+        return model_fail(diag, MODEL_DISCARD, "|iB| = %g: the tether direction iB_x, iB_y, "
                           "iB_z must be a unit vector", sqrt(n2));
     return MODEL_OK;
 }
