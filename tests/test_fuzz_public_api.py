@@ -358,7 +358,7 @@ def _dump(data) -> str:
 
 _OPTIONS = {
     "list": [["-v"]],
-    "build": [["MODEL"], ["--out", "V"], ["--force"]],
+    "build": [["MODEL"], ["--out", "V"], ["--force"], ["--fmi-version", "V"]],
     "run": [["SCENARIO"], ["--out", "V"], ["--plot"], ["--controller-timeout", "V"]],
     "stability": [["MODEL"], ["--set", "V"], ["--sweep", "V"], ["--along", "V"],
                   ["--workers", "V"], ["--timeout", "V"], ["--scheme", "V"], ["--step", "V"],

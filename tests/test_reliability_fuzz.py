@@ -97,5 +97,5 @@ def test_fuzzed_fmi_calls_give_no_sanitizer_report_and_no_violation(case, fuzz_t
     texts = " | ".join(m[3] for m in report.messages)
     for phrase in ("not allowed in state", "is not the value reference of a Real variable",
                    "checksum mismatch", "is invalid: it must be finite and in",
-                   "not an FMU state of this model", "the model has"):
+                   "FMU state of this model", "the model has"):
         assert phrase in texts, phrase

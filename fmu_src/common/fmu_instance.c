@@ -419,16 +419,36 @@ static Status refresh_for_get(Instance *inst, const char *fn)
     return evaluate(inst, fn);
 }
 
+/* Value references and their array, every one of a variable of `type` (else 0, logged). */
+static int typed_vrs(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
+                     const void *values, int type)
+{
+    if (!check_vrs(inst, fn, vr, nvr, values)) return 0;
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != type) {
+            instance_fail(inst, "%s: %u is not the value reference of %s %s variable", fn,
+                          vr[k], type == TYPE_REAL ? "a" : "an",
+                          type == TYPE_REAL ? inst->layer->real_type
+                                            : inst->layer->integer_type);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* A getter's value references, then the values brought up to date with the current inputs
+ * and states: ST_ERROR (logged), or what refresh_for_get gave. */
+static Status prepare_get(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
+                          const void *values, int type)
+{
+    if (!typed_vrs(inst, fn, vr, nvr, values, type)) return ST_ERROR;
+    return nvr > 0 ? refresh_for_get(inst, fn) : ST_OK;
+}
+
 Status instance_get_real(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
                          double value[])
 {
-    if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_REAL)
-            return instance_fail(inst, "%s: %u is not the value reference of a %s variable",
-                                 fn, vr[k], inst->layer->real_type);
-    }
-    const Status status = nvr > 0 ? refresh_for_get(inst, fn) : ST_OK;
+    const Status status = prepare_get(inst, fn, vr, nvr, value, TYPE_REAL);
     if (status == ST_ERROR) return status;
     for (size_t k = 0; k < nvr; k++) value[k] = inst->s.v[vr[k]];
     /* in the Error state values are not re-evaluated: never pass on a failed evaluation */
@@ -444,13 +464,7 @@ Status instance_get_real(Instance *inst, const char *fn, const unsigned vr[], si
 Status instance_get_integer(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
                             int32_t value[])
 {
-    if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
-            return instance_fail(inst, "%s: %u is not the value reference of an %s variable",
-                                 fn, vr[k], inst->layer->integer_type);
-    }
-    const Status status = nvr > 0 ? refresh_for_get(inst, fn) : ST_OK;
+    const Status status = prepare_get(inst, fn, vr, nvr, value, TYPE_INTEGER);
     if (status == ST_ERROR) return status;
     for (size_t k = 0; k < nvr; k++) value[k] = (int32_t)lround(inst->s.v[vr[k]]);
     return status;
@@ -521,13 +535,8 @@ Status instance_set_real(Instance *inst, const char *fn, const unsigned vr[], si
 Status instance_set_integer(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
                             const void *value)
 {
-    if (!check_vrs(inst, fn, vr, nvr, value)) return ST_ERROR;
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] >= N_VARS || VAR_INFO[vr[k]].type != TYPE_INTEGER)
-            return instance_fail(inst, "%s: %u is not the value reference of an %s variable",
-                                 fn, vr[k], inst->layer->integer_type);
-        return instance_fail(inst, "%s: %s is an output", fn, vr_name(vr[k]));
-    }
+    if (!typed_vrs(inst, fn, vr, nvr, value, TYPE_INTEGER)) return ST_ERROR;
+    if (nvr > 0) return instance_fail(inst, "%s: %s is an output", fn, vr_name(vr[0]));
     return ST_OK;
 }
 

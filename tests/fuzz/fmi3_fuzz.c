@@ -6,7 +6,8 @@
  * event indicators), nValues that do not match, NaN/Inf/huge values and times, hostile
  * instantiation (token, name, eventModeUsed, intermediate variables), clocks and
  * configuration mode that the FMU does not offer, directional and adjoint derivatives with
- * bad knowns, corrupted and truncated serialized FMU states. Built against fuzz_model.h
+ * bad knowns, corrupted and truncated serialized FMU states, pointers that are no FMU state
+ * of this binary. Built against fuzz_model.h
  * (tests/fuzz/harness.py, from the model's declaration), never against the FMU's config.h:
  * the oracles below share no table with the layer they test. In the tests it runs with
  * AddressSanitizer and UndefinedBehaviorSanitizer, and under valgrind.
@@ -678,10 +679,14 @@ static int read_time_and_states(Slot *s, double *t, double *x)
 
 static void act_do_step(Slot *s)
 {
+    /* hostile steps that are refused at once: a huge finite step would be a legal request
+     * to integrate for ages (up to the FMU's million internal steps per call) */
+    static const double refused[] = {NAN, INFINITY, -INFINITY, -1.0, -0.0, 1e-300,
+                                     4.9406564584124654e-324};
     const unsigned r = below(100);
     double h = g_step * (0.05 + 2.0 * uniform01()), t = s->time;
     if (r < 3) h = -h;
-    else if (r < 6) h = hostile();
+    else if (r < 6) h = refused[below(sizeof refused / sizeof refused[0])];
     else if (r < 8) t = s->time + 1.0 + fabs(s->time);
     else if (r < 9) h = 0.0;
     const int past_stop = s->stop_defined && t + h > s->stop + 1e-9 * fmax(1.0, fabs(s->stop));
@@ -832,6 +837,37 @@ static void act_deserialize(Slot *s)
     free(copy);
 }
 
+/* A pointer that is not an FMU state of this binary (zeroed or random memory, or one the
+ * other slot freed): every FMU-state function refuses it without touching it. */
+static void act_forged_state(Slot *s)
+{
+    enum { SIZE = 4096 };
+    unsigned char *forged = (unsigned char *)calloc(1, SIZE);
+    if (percent(50))
+        for (int k = 0; k < SIZE; k++) forged[k] = (unsigned char)below(256);
+    fmi3FMUState state = forged;
+    size_t size = 0;
+    switch (below(4)) {
+    case 0:
+        begin(s, F_SetFMUState);
+        finish(s, api.SetFMUState(s->c, state), 1);
+        break;
+    case 1:
+        begin(s, F_FreeFMUState);
+        finish(s, api.FreeFMUState(s->c, &state), 1);
+        break;
+    case 2:
+        begin(s, F_SerializedFMUStateSize);
+        finish(s, api.SerializedFMUStateSize(s->c, state, &size), 1);
+        break;
+    default:
+        begin(s, F_GetFMUState);      /* into a state the FMU did not make */
+        finish(s, api.GetFMUState(s->c, &state), 1);
+        break;
+    }
+    free(forged);
+}
+
 static void act_free_state(Slot *s)
 {
     if (!s->held) return;
@@ -845,7 +881,7 @@ static void act_free_state(Slot *s)
 /* Any action, in any state: the misuse the state machine must refuse. */
 static void act_any(Slot *s)
 {
-    switch (below(22)) {
+    switch (below(23)) {
     case 0: act_initialize(s); break;
     case 1: act_simple(s, F_ExitInitializationMode); break;
     case 2: act_simple(s, F_EnterContinuousTimeMode); break;
@@ -867,6 +903,7 @@ static void act_any(Slot *s)
     case 18: act_deserialize(s); break;
     case 19: act_free_state(s); break;
     case 20: act_output_derivatives(s); break;
+    case 21: act_forged_state(s); break;
     default: act_simple(s, F_Reset); break;
     }
 }
