@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from spintether_fmu.checks import describe_value, number
+from spintether_fmu.checks import choice, describe_value, number
 from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUArchiveError, FMUInstance, open_fmu
 from spintether_fmu.units import UnitError, parse_quantity
 
@@ -130,11 +130,18 @@ class Master:
 
     Examples
     --------
-    >>> m = Master()                                            # doctest: +SKIP
-    >>> m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
-    >>> m.add_controller(ctrl, measurements={"phi": "tether.phi1"},
-    ...                  commands={"eps": "tether.eps1"}, period=0.05)
-    >>> result = m.run(stop_time=62.8, output_interval=0.1)
+    >>> from spintether_fmu.cosim.master import Master
+    >>> def modulation(t, y):            # a controller: any callable, given a period
+    ...     return {"eps": 0.2 * (1 - 2.0 * y["phi"])}
+    >>> with Master() as m:
+    ...     m.add_fmu("tether", "TwoBarTether", parameters={"inclination": 0.5})
+    ...     m.add_controller(modulation, measurements={"phi": "tether.phi1"},
+    ...                      commands={"eps": "tether.eps1"}, period=0.05)
+    ...     result = m.run(stop_time=6.28, output_interval=0.1)
+    >>> sorted(result.controllers)
+    ['modulation']
+    >>> result.status
+    'completed'
     """
 
     def __init__(self) -> None:
@@ -171,11 +178,8 @@ class Master:
                                      "'.'")
         if name in self.nodes:
             raise ConfigurationError(f"an FMU named {name!r} was already added")
-        if kind not in ("ModelExchange", "CoSimulation"):
-            raise ConfigurationError(f"kind = {describe_value(kind)}: use 'ModelExchange' or "
-                                     "'CoSimulation'")
-        if solver not in ("bdf", "adams"):
-            raise ConfigurationError(f"solver = {describe_value(solver)}: use 'bdf' or 'adams'")
+        choice("kind", kind, ("ModelExchange", "CoSimulation"), ConfigurationError)
+        choice("solver", solver, ("bdf", "adams"), ConfigurationError)
         if not isinstance(jacobian, (bool, np.bool_)):
             raise ConfigurationError(f"jacobian = {describe_value(jacobian)} must be True or "
                                      "False")
@@ -258,6 +262,15 @@ class Master:
         delay : bool
             Apply each sample's commands one period later (a computation delay of one
             sample); until the first delayed command arrives the inputs keep their values.
+        name : str, optional
+            The controller's name in the result (``result.controllers[name]``). Default:
+            a function's ``__name__``, an object's class name (``"controller"`` for a
+            lambda), with ``_2``, ``_3``, ... if taken.
+
+        Measurements may name any variable of an FMU: outputs, states, inputs,
+        parameters, calculated parameters and local variables; each is read at every
+        sample (so a calculated parameter such as a derived scale factor is available to
+        the controller). Commands must name inputs.
         """
         if name is not None and (not isinstance(name, str) or not name):
             raise ConfigurationError(f"controller name {describe_value(name)} must be a "
@@ -272,7 +285,8 @@ class Master:
         except (TypeError, ValueError) as exc:
             raise ConfigurationError(f"controller {name or describe_value(controller)}: "
                                      f"{exc}") from None
-        name = name or f"{type(ctrl).__name__}{len(self.slots)}"
+        if name is None:
+            name = _default_name(controller, {s.name for s in self.slots})
         if any(s.name == name for s in self.slots):
             raise ConfigurationError(f"a controller named {name!r} was already added")
 
@@ -321,7 +335,9 @@ class Master:
         node.next_time_event = math.inf
         node.stats = {"steps": 0, "events": 0}
         inst = node.inst
-        inst.setupExperiment(startTime=t0, stopTime=stop, tolerance=rtol)
+        # rtol is CVode's (Model Exchange); a Co-Simulation FMU keeps its own cs_tolerance
+        inst.setupExperiment(startTime=t0, stopTime=stop,
+                             tolerance=rtol if node.kind == "ModelExchange" else None)
         inst.enterInitializationMode()
         try:
             inst.set({k: float(v) for k, v in node.parameters.items()})
@@ -454,9 +470,7 @@ class Master:
         if communication_step is not None:
             communication_step = number("communication_step", communication_step,
                                         positive=True, error=ConfigurationError)
-        if on_failure not in ("raise", "return"):
-            raise ConfigurationError(f"on_failure = {describe_value(on_failure)}: use 'raise' "
-                                     "or 'return'")
+        choice("on_failure", on_failure, ("raise", "return"), ConfigurationError)
         rtol = number("rtol", rtol, error=ConfigurationError)
         if not (0 < rtol < 1):
             raise ConfigurationError(f"rtol = {rtol!r} must be in (0, 1)")
@@ -729,6 +743,20 @@ class Master:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _default_name(controller: Any, taken: set[str]) -> str:
+    """A function's ``__name__``, else an object's class name, made unique."""
+    if hasattr(controller, "step"):
+        base = type(controller).__name__
+    else:
+        base = getattr(controller, "__name__", "")
+        base = base if base.isidentifier() else "controller"      # "<lambda>"
+    name, k = base, 1
+    while name in taken:
+        k += 1
+        name = f"{base}_{k}"
+    return name
 
 
 class _Terminate(Exception):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import difflib
 import math
 import sys
@@ -20,8 +21,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"{name:22s} {decl.description}")
         if args.verbose:
             for var in decl.variables:
+                unit = f"{var.unit}, shown in deg" if var.unit == "rad" else var.unit
                 print(f"    {var.value_reference:3d} {var.name:22s} {var.causality:20s} "
-                      f"[{var.unit}] {var.description}")
+                      f"[{unit}] {var.description}")
     return 0
 
 
@@ -35,7 +37,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
             raise UsageError(f"unknown model {name!r}" + (f" (did you mean {close[0]!r}?)"
                              if close else f"; the models are {', '.join(models())}"))
     for name in names:
-        print(fmu_path(name, out_dir=args.out, rebuild=args.force))
+        print(fmu_path(name, out_dir=args.out, rebuild=args.force,
+                       fmi_version=args.fmi_version))
     return 0
 
 
@@ -150,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("models", nargs="*", help="model identifiers (default: all)")
     p.add_argument("--out", default=None, help="output folder (default: the FMU cache)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI 2.0 or FMI 3.0 FMUs (default: 2; FMI 3.0 FMUs go to fmi3/ of "
+                        "the cache)")
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="run a scenario file (TOML)", formatter_class=_Formatter,
@@ -181,6 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .maneuver import add_command as add_maneuver   # maneuver
 
     add_maneuver(sub, formatter=_Formatter)
+    from .docs import add_docs_command   # docs
+
+    add_docs_command(sub, formatter=_Formatter)
 
     p = sub.add_parser("demo", help="build every FMU and run the flagship demo",
                        formatter_class=_Formatter, epilog="example:\n  spintether demo")
@@ -212,6 +221,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"spintether {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # the reader went away (e.g. `| head`): nothing to say
+        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (KeyError, ValueError, RuntimeError, OSError) as exc:
         text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"spintether {args.command}: {text}", file=sys.stderr)
