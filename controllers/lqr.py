@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import choice, count, number, numbers_by_name, optional_number
+from ..checks import choice, count, number, numbers_by_name, optional_number, vector
 from ..cosim.stability import (ConvergenceError, Flow, FlowError, ModelView, periodic_orbit,
                                state_names)
 from ..fmi import FMIError, FMUArchiveError, open_fmu
@@ -308,10 +308,7 @@ class PeriodicOrbitLQR:
             raise ValueError("unbounded inputs need input_scales (the default is half the "
                              "bounds' width)")
         if symmetry is not None:
-            try:
-                symmetry = np.asarray(symmetry, float)
-            except (TypeError, ValueError):
-                raise ValueError(f"symmetry = {symmetry!r} must be a list of numbers") from None
+            symmetry = vector("symmetry", symmetry)
         self.h = self.orbit_period / self.samples
         self.period = self.h               # the sampling period (the protocol's meaning)
         try:

@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..checks import choice, count, name_list, number, numbers_by_name
+from ..checks import choice, count, name_list, number, numbers_by_name, vector
 
 from ..cosim.stability import ModelView
 
@@ -120,10 +120,7 @@ class SpinController(abc.ABC):
                              "periodic design needs the non-tilted dipole")
         self.parameters.update(inclination=inclination, eccentricity=eccentricity)
         if normal is not None:
-            try:
-                k = np.asarray(normal, float)
-            except (TypeError, ValueError):
-                raise ValueError(f"normal = {normal!r} must be a nonzero 3-vector") from None
+            k = vector("normal", normal, 3)
         elif theta_ref is not None and beta_ref is not None:
             k = spin_plane_normal(number("theta_ref [rad]", theta_ref),
                                   number("beta_ref [rad]", beta_ref))

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spintether_fmu.checks import choice
 from spintether_fmu.spinning_orbit import normal_angles, spinning_orbit_parameters
 
 from .stability import Flow
@@ -84,9 +85,7 @@ class OrbitSamples:
 
 
 def _element(element: str) -> tuple[str, str, str]:
-    if element not in ELEMENTS:
-        raise ValueError(f"element = {element!r}: choose one of {', '.join(ELEMENTS)}")
-    return ELEMENTS[element]
+    return ELEMENTS[choice("element", element, list(ELEMENTS))]
 
 
 def sample_orbit(parameters: Mapping[str, float] | None = None, samples: int = 360,

@@ -33,7 +33,7 @@ from multiprocessing.connection import wait
 
 import numpy as np
 
-from spintether_fmu.checks import count, describe_value, number
+from spintether_fmu.checks import choice, count, describe_value, number
 
 from .stability import ConvergenceError, Flow, FlowError, label_modes, periodic_orbit
 
@@ -481,9 +481,8 @@ def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | M
         workers = count("workers", workers, minimum=0)
     if timeout is not None:
         timeout = number("timeout", timeout, positive=True)
-    if start_method is not None and start_method not in mp.get_all_start_methods():
-        raise ValueError(f"start_method = {describe_value(start_method)}: use one of "
-                         f"{mp.get_all_start_methods()}")
+    if start_method is not None:
+        start_method = choice("start_method", start_method, mp.get_all_start_methods())
     if isinstance(chains, Mapping):
         chains = grid_chains(chains, along)
     chains = _checked_chains(chains)

@@ -19,6 +19,8 @@ import zipfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+import numpy as np
+
 from .codegen import config_header, constants_header, documentation_html, model_description_xml
 from .codegen_fmi3 import build_description_xml, model_description_xml_fmi3
 from .declaration import ModelDeclaration, read_declaration
@@ -57,7 +59,8 @@ class BuildError(RuntimeError):
 
 def check_fmi_version(fmi_version: int) -> int:
     """``fmi_version`` if it is one of :data:`FMI_VERSIONS`, else a ValueError naming it."""
-    if fmi_version not in FMI_VERSIONS or isinstance(fmi_version, bool):
+    if (not isinstance(fmi_version, (int, np.integer)) or isinstance(fmi_version, bool)
+            or fmi_version not in FMI_VERSIONS):
         raise ValueError(f"fmi_version = {fmi_version!r}: the FMUs are built for FMI "
                          f"{' or '.join(map(str, FMI_VERSIONS))}")
     return fmi_version

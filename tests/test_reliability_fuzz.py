@@ -90,10 +90,11 @@ def test_fuzzed_fmi_calls_give_no_sanitizer_report_and_no_violation(case, fuzz_t
                "fmi2SetFMUstate", "fmi2GetDirectionalDerivative",
                "fmi2ExitInitializationMode"):
         assert ok.get(fn, 0) > 20, (fn, report.calls.get(fn))
-    # of the ~45 deserializations, 30% get intact bytes and 25% forged ones (which the
-    # layer's semantic checks may refuse): a third succeeding is a deep run
+    # deserializations: most calls hand over foreign blobs (refused: another model's
+    # size), of the own ones 30% are intact and 25% forged (which the layer's semantic
+    # checks may refuse): more than 20 restored states is a deep run
     calls = report.calls.get("fmi2DeSerializeFMUstate", [0, 0])
-    assert calls[1] > calls[0] / 3, ("fmi2DeSerializeFMUstate", calls)
+    assert calls[1] > 20, ("fmi2DeSerializeFMUstate", calls)
     for fn in ("fmi2DoStep", "fmi2DeSerializeFMUstate", "fmi2SetReal", "fmi2SetFMUstate",
                "fmi2GetReal", "fmi2SetContinuousStates"):
         assert errors.get(fn, 0) > 20, (fn, report.calls.get(fn))

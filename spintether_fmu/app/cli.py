@@ -95,7 +95,7 @@ def find_benchmarks(checkout: str | None = None) -> Path | None:
 def _cmd_bench(args: argparse.Namespace) -> int:
     bench = find_benchmarks(args.checkout)
     if bench is None:
-        where = (f"{args.checkout} is not" if args.checkout else
+        where = (f"--checkout {args.checkout!r} is not" if args.checkout else
                  "neither the current folder nor its parents are")
         print(f"spintether bench: {where} a source checkout with bench/run_all.py; run it "
               "inside a clone or pass --checkout DIR", file=sys.stderr)

@@ -26,7 +26,8 @@ import fmpy
 import spintether_fmu
 from spintether_fmu.build import compiler, fmi_headers_dir, fmu_guid, source_digest
 from spintether_fmu.codegen import LOG_CATEGORIES
-from spintether_fmu.declaration import ModelDeclaration, Variable, read_declaration
+from spintether_fmu.declaration import (CS_INTEGRATORS, ModelDeclaration, Variable,
+                                        read_declaration)
 
 HERE = Path(__file__).resolve().parent
 FUZZER_SOURCE = HERE / "fmi_fuzz.c"
@@ -182,9 +183,12 @@ def oracle_header(decl: ModelDeclaration, guid: str) -> str:
     lines.append("static const double NOMINAL[N_STATES > 0 ? N_STATES : 1] = {"
                  + (", ".join(_c(s.nominal) for s in states) or "0") + "};")
     cs = [v for v in decl.variables if v.name in ("cs_tolerance", "cs_max_step",
-                                                   "cs_fixed_step")]
+                                                   "cs_fixed_step", "cs_integrator")]
     lines.append("enum { " + ", ".join(f"VR_{v.name} = {v.value_reference}" for v in cs)
                  + " };")
+    # the integrator codes the declaration names (the FMU must accept these and no other)
+    mask = sum(1 << CS_INTEGRATORS[name][0] for name in decl.cs_integrators)
+    lines.append(f"#define CS_INTEGRATOR_MASK {mask}u")
     lines.append(f"#define N_LOG_CATEGORIES {len(LOG_CATEGORIES)}")
     lines.append("static const char *const LOG_CATEGORY[N_LOG_CATEGORIES] = {"
                  + ", ".join(f'"{c.name}"' for c in LOG_CATEGORIES) + "};")
