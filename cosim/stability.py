@@ -32,13 +32,14 @@ import ctypes
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from spintether_fmu.checks import (choice, count, describe_value, number, numbers_by_name,
                                    optional_number, vector)
 from spintether_fmu.declaration import CS_INTEGRATORS
-from spintether_fmu.fmi import FMIError, FMUInstance, open_fmu
+from spintether_fmu.fmi import ExtractedFMU, FMIError, FMUInstance, open_fmu
 
 __all__ = [
     "FlowError", "ConvergenceError", "state_names", "Flow", "ModelView",
@@ -54,18 +55,55 @@ class FlowError(RuntimeError):
 
 
 class ConvergenceError(RuntimeError):
-    """Newton's method did not converge; ``last`` holds the last iterate, ``residual`` its
-    residual norm."""
+    """Newton's method (an equilibrium, a periodic orbit) did not converge.
 
-    def __init__(self, message: str, last=None, residual: float = math.nan):
+    Parameters
+    ----------
+    message : str
+        What failed, with the residual reached and the number of Newton steps.
+    last : numpy.ndarray, optional
+        The last iterate (a state vector), kept as the attribute ``last``.
+    residual : float
+        Its residual norm (``nan`` when unknown), kept as the attribute ``residual``:
+        ``max |f|`` for an equilibrium, the nominal-scaled shooting residual for a
+        periodic orbit.
+    """
+
+    def __init__(self, message: str, last: np.ndarray | None = None,
+                 residual: float = math.nan):
         super().__init__(message)
         self.last, self.residual = last, residual
 
 
 # ---- FMUs ----------------------------------------------------------------------------
 
-def state_names(fmu) -> list[str]:
-    """The continuous states in the FMU's state-vector order."""
+def state_names(fmu: str | Path | ExtractedFMU) -> list[str]:
+    """The names of an FMU's continuous states, in the order of its state vector.
+
+    Parameters
+    ----------
+    fmu : str, pathlib.Path or ExtractedFMU
+        A model identifier of ours (built on first use), an ``.fmu`` path or an extracted
+        FMU (anything :func:`spintether_fmu.fmi.open_fmu` takes).
+
+    Returns
+    -------
+    list of str
+        The variables whose derivatives the modelDescription lists, in that order.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``fmu`` is neither an FMU file nor one of our models.
+    spintether_fmu.fmi.FMUArchiveError
+        The file is not a readable FMU.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.stability import state_names
+    >>> state_names("OneBarTether")
+    ['theta', 'phi', 'theta_rate', 'phi_rate']
+    """
     md = open_fmu(fmu).model_description
     return [d.variable.derivative.name for d in md.derivatives]
 
@@ -94,9 +132,11 @@ class Flow:
 
     Parameters
     ----------
-    fmu : model identifier, ``.fmu`` path or ExtractedFMU
-    parameters, inputs : dict
-        Values set before every run (inputs are held constant over the run).
+    fmu : str, pathlib.Path or ExtractedFMU
+        A model identifier, an ``.fmu`` path or an extracted FMU (needs Co-Simulation).
+    parameters, inputs : dict, optional
+        Values set before every run, by name, in the FMU's units (inputs are held
+        constant over the run).
     start : names, optional
         What ``x`` sets: states (their start values) or parameters from which the FMU
         computes its initial state. Default: the continuous states.
@@ -119,9 +159,31 @@ class Flow:
         Relative finite-difference step: start variable ``j`` is perturbed by ``fd_step``
         times its nominal value (default 1e-5 for central differences, about the cube root
         of the rounding error; 1e-8 for forward differences, its square root).
+
+    Raises
+    ------
+    ValueError
+        A tolerance or step that is not > 0, ``start``/``observe`` that are not lists of
+        names, an unknown parameter or input, or ``fixed_step``/``order`` on an FMU
+        without ``cs_fixed_step``/``cs_extrapolation_order``.
+    FileNotFoundError, spintether_fmu.fmi.FMUArchiveError
+        ``fmu`` cannot be found or read.
+
+    Examples
+    --------
+    The in-plane libration of the rigid tether (``OneBarTether``, no current): a small
+    pitch angle ``θ`` (rad) returns after one period ``2π/√3`` of FMU time (argument of
+    latitude, rad):
+
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import Flow
+    >>> with Flow("OneBarTether") as flow:
+    ...     y = flow([0.01, 0.0, 0.0, 0.0], 0.0, 2 * math.pi / math.sqrt(3))
+    >>> print(y.round(4))               # θ, φ (rad), θ', φ' (rad per rad)
+    [0.01 0.   0.   0.  ]
     """
 
-    def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
+    def __init__(self, fmu: str | Path | ExtractedFMU, parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | None = None, *,
                  start: Sequence[str] | None = None, observe: Sequence[str] | None = None,
                  tolerance: float = 1e-10, fixed_step: float | None = None,
@@ -176,8 +238,22 @@ class Flow:
     # the values of every run: parameters, inputs, integrator settings, then x
     def set(self, parameters: Mapping[str, float] | None = None,
             inputs: Mapping[str, float] | None = None, replace: bool = False) -> None:
-        """Change parameters or inputs (kept for all later runs; ``replace``: forget the
-        values set before)."""
+        """Change parameters or inputs of all later runs.
+
+        Parameters
+        ----------
+        parameters, inputs : dict, optional
+            Values by name (FMU units); an integrator setting (``cs_tolerance`` …) given
+            here overrides the flow's own.
+        replace : bool
+            Forget the values set before (else the new ones are added to them).
+
+        Raises
+        ------
+        ValueError
+            A value that is not a number, a name the FMU does not have, or one of the
+            flow's ``start`` variables.
+        """
         values = {**numbers_by_name("parameters", parameters or {}),
                   **numbers_by_name("inputs", inputs or {})}
         if replace:
@@ -201,10 +277,17 @@ class Flow:
                                     for k in names[: self._nfix]]
 
     def settings(self) -> dict[str, float]:
-        """The integrator settings of every run, those of ``cs_tolerance``,
-        ``cs_max_step``, ``cs_fixed_step`` and ``cs_extrapolation_order`` the FMU has:
-        from ``tolerance``, ``fixed_step`` and ``order`` unless set explicitly as
-        parameters."""
+        """The integrator settings set before every run.
+
+        Returns
+        -------
+        dict of str to float
+            Those of ``cs_tolerance``, ``cs_max_step``, ``cs_fixed_step``,
+            ``cs_extrapolation_order`` and ``cs_integrator`` the FMU has: from
+            ``tolerance``, ``fixed_step`` and ``order`` (``cs_integrator`` = GBS when an
+            order is given) unless set explicitly as parameters. Empty for an FMU
+            without these parameters.
+        """
         out = {"cs_tolerance": self.tolerance, "cs_max_step": 0.0,
                "cs_fixed_step": float(self.fixed_step or 0.0)}
         if self.order is not None:
@@ -214,6 +297,7 @@ class Flow:
 
     @property
     def values(self) -> dict[str, float]:
+        """The parameters and inputs set before every run (a copy, by name)."""
         return dict(self._values)
 
     def _fail(self, function: str, mark: int) -> FlowError:
@@ -235,7 +319,26 @@ class Flow:
             del self.inst.messages[:-100]
 
     def __call__(self, x: Sequence[float], t0: float, t1: float) -> np.ndarray:
-        """``y`` after advancing from ``t0`` to ``t1`` (a new array)."""
+        """The flow map: ``observe`` at ``t1`` after starting from ``start = x`` at ``t0``.
+
+        Parameters
+        ----------
+        x : sequence of float
+            Values of the ``start`` variables (FMU units).
+        t0, t1 : float
+            Start and end time (FMU time units); ``t1 <= t0`` reads the initialized
+            values without stepping.
+
+        Returns
+        -------
+        numpy.ndarray
+            Values of ``observe`` at ``t1`` (a new array of length ``m``).
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            The FMU refused the start point or the step (its log message is included).
+        """
         mark = len(self.inst.messages)
         self._start(x, t0, mark)
         self.runs += 1
@@ -245,11 +348,41 @@ class Flow:
             raise self._fail("fmi2GetReal", mark)
         return self._out.copy()
 
-    def trajectory(self, x, times: Sequence[float], names: Sequence[str] | None = None
-                   ) -> np.ndarray:
-        """Values of ``names`` (default: ``observe``) at ``times`` (increasing, the first
-        being the start time), by successive ``fmi2DoStep`` calls from ``x`` (in
-        fixed-step mode each call divides its interval into equal steps)."""
+    def trajectory(self, x: Sequence[float], times: Sequence[float],
+                   names: Sequence[str] | None = None) -> np.ndarray:
+        """A trajectory sampled at given times, by successive ``fmi2DoStep`` calls from
+        ``x`` (in fixed-step mode each call divides its interval into equal steps).
+
+        Parameters
+        ----------
+        x : sequence of float
+            Values of the ``start`` variables at ``times[0]``.
+        times : sequence of float
+            Increasing sample times (FMU time units), the first being the start time.
+        names : sequence of str, optional
+            The variables read (states or outputs); default ``observe``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(len(times), len(names))``: row ``k`` holds the values at
+            ``times[k]``.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            The FMU refused the start point or a step.
+        KeyError
+            A name the FMU does not have.
+
+        Examples
+        --------
+        >>> from spintether_fmu.cosim.stability import Flow
+        >>> with Flow("OneBarTether") as flow:
+        ...     path = flow.trajectory([0.01, 0.0, 0.0, 0.0], [0.0, 0.5, 1.0], ["theta"])
+        >>> path.shape
+        (3, 1)
+        """
         times = np.asarray(times, float)
         names = list(names or self.observe)
         mark = len(self.inst.messages)
@@ -264,10 +397,37 @@ class Flow:
         self.runs += 1
         return out
 
-    def jacobian(self, x, t0: float, t1: float, scheme: str = "central",
+    def jacobian(self, x: Sequence[float], t0: float, t1: float, scheme: str = "central",
                  base: np.ndarray | None = None) -> np.ndarray:
-        """``∂y/∂x`` by finite differences of runs (``scheme`` "central": 2n runs, error
-        O(δ²); "forward": n runs, error O(δ), using ``base`` = the run at ``x`` if given)."""
+        """``∂y/∂x`` of the flow map by finite differences of runs.
+
+        Start variable ``j`` is perturbed by ``fd_step`` times its nominal value.
+
+        Parameters
+        ----------
+        x : sequence of float
+            The point (values of ``start``).
+        t0, t1 : float
+            Start and end time of the runs (FMU time units).
+        scheme : {"central", "forward"}
+            "central": 2n runs, error O(δ²); "forward": n runs (n + 1 without
+            ``base``), error O(δ).
+        base : numpy.ndarray, optional
+            For "forward": the run at ``x`` (``self(x, t0, t1)``) if already computed.
+
+        Returns
+        -------
+        numpy.ndarray
+            The ``m × n`` Jacobian (for states observed as themselves over a period: the
+            monodromy matrix).
+
+        Raises
+        ------
+        ValueError
+            An unknown ``scheme``.
+        spintether_fmu.cosim.stability.FlowError
+            A perturbed run failed.
+        """
         x = np.asarray(x, float)
         h = (self.fd_step or (1e-5 if scheme == "central" else 1e-8)) * self.scale
         J = np.empty((self.m, self.n))
@@ -288,6 +448,7 @@ class Flow:
         return J
 
     def close(self) -> None:
+        """Free the Co-Simulation instance (the flow cannot run afterwards)."""
         self.inst.free()
 
     def __enter__(self) -> "Flow":
@@ -316,23 +477,36 @@ class ModelView:
 
     Parameters
     ----------
-    fmu : model identifier, ``.fmu`` path or ExtractedFMU
+    fmu : str, pathlib.Path or ExtractedFMU
+        A model identifier, an ``.fmu`` path or an extracted FMU (needs Model Exchange).
     parameters : dict, optional
-        Parameters (and start values) of the instance.
+        Parameters (and start values) of the instance, by name, in FMU units.
     inputs : names or dict, optional
         The inputs ``u``: their names are the columns of ``∂f/∂u`` in :meth:`evaluate`; a
         dict also sets their values at initialization.
     start_time : float
         FMU time of the initialization.
 
+    Raises
+    ------
+    FileNotFoundError, spintether_fmu.fmi.FMUArchiveError
+        ``fmu`` cannot be found or read.
+    spintether_fmu.fmi.FMIError
+        The FMU refuses the parameters or its initialization.
+
     Examples
     --------
-    >>> view = ModelView("SpinPlaneAveraged", {"inclination": 0.87},
-    ...                  inputs=["current"])                       # doctest: +SKIP
-    >>> f, A, B = view.evaluate(0.0, view.initial_state(), [1.0])  # doctest: +SKIP
+    The averaged spin-plane model at inclination 0.87 rad with the current as input:
+
+    >>> from spintether_fmu.cosim.stability import ModelView
+    >>> with ModelView("SpinPlaneAveraged", {"inclination": 0.87},
+    ...                inputs=["current"]) as view:
+    ...     f, A, B = view.evaluate(0.0, view.initial_state(), [1.0])
+    >>> view.states, A.shape, B.shape
+    (['k_x', 'k_y', 'k_z', 'spin_rate'], (4, 4), (4, 1))
     """
 
-    def __init__(self, fmu, parameters: Mapping[str, float] | None = None,
+    def __init__(self, fmu: str | Path | ExtractedFMU, parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | Sequence[str] | None = None,
                  start_time: float = 0.0):
         self.fmu = open_fmu(fmu)
@@ -347,26 +521,111 @@ class ModelView:
         self._set_time = self.inst.raw("fmi2SetTime", ctypes.c_double)
 
     def initial_state(self) -> np.ndarray:
-        """The state after initialization (the FMU's start values)."""
+        """The state after initialization.
+
+        Returns
+        -------
+        numpy.ndarray
+            The continuous states the FMU computed from its start values and parameters
+            (a state set since is returned instead: this reads the instance).
+        """
         return self.inst.states()
 
-    def set(self, t: float, x, u: Mapping[str, float] | None = None) -> None:
-        """Set time, inputs (by name) and state."""
+    def set(self, t: float, x: Sequence[float], u: Mapping[str, float] | None = None
+            ) -> None:
+        """Set time, inputs and state of the instance (before reading derivatives).
+
+        Parameters
+        ----------
+        t : float
+            FMU time.
+        x : sequence of float
+            The continuous states, in :attr:`states` order.
+        u : dict, optional
+            Input values by name.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            ``fmi2SetTime`` failed.
+        spintether_fmu.fmi.FMIError
+            The FMU refused the inputs or the state.
+        ValueError
+            ``x`` has the wrong length.
+        """
         if self._set_time(self.inst.component, float(t)) > 1:
             raise FlowError(f"fmi2SetTime({t}) failed")
         if u:
             self.inst.set(u)
         self.inst.set_states(np.asarray(x, float))
 
-    def f(self, t: float, x, u: Mapping[str, float] | None = None) -> np.ndarray:
-        """``ẋ = f(t, x, u)``."""
+    def f(self, t: float, x: Sequence[float], u: Mapping[str, float] | None = None
+          ) -> np.ndarray:
+        """The right-hand side ``ẋ = f(t, x, u)``.
+
+        Parameters
+        ----------
+        t : float
+            FMU time.
+        x : sequence of float
+            The continuous states.
+        u : dict, optional
+            Input values by name (kept by the instance for later calls).
+
+        Returns
+        -------
+        numpy.ndarray
+            The state derivatives (per unit FMU time).
+
+        Raises
+        ------
+        spintether_fmu.fmi.FMIError
+            The FMU refuses the point (e.g. outside its domain).
+
+        Examples
+        --------
+        The restoring gravity-gradient torque of a pitched rigid tether, ``θ'' = −3 sin θ
+        cos θ``:
+
+        >>> from spintether_fmu.cosim.stability import ModelView
+        >>> with ModelView("OneBarTether") as view:
+        ...     print(view.f(0.0, [0.1, 0.0, 0.0, 0.0]).round(6))
+        [ 0.        0.       -0.298004  0.      ]
+        """
         self.set(t, x, u)
         return self.inst.derivatives()
 
-    def jacobian(self, t: float, x, u: Mapping[str, float] | None = None,
+    def jacobian(self, t: float, x: Sequence[float], u: Mapping[str, float] | None = None,
                  knowns: Sequence[str] | None = None,
                  unknowns: Sequence[str] | None = None) -> np.ndarray:
-        """``∂ unknowns/∂ knowns`` (default ``∂ẋ/∂x``) from directional derivatives."""
+        """An exact Jacobian at one point, from the FMU's directional derivatives.
+
+        Parameters
+        ----------
+        t : float
+            FMU time.
+        x : sequence of float
+            The continuous states.
+        u : dict, optional
+            Input values by name.
+        knowns : sequence of str, optional
+            The variables differentiated by (columns); default the states.
+        unknowns : sequence of str, optional
+            The variables differentiated (rows); default the state derivatives.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``∂ unknowns/∂ knowns``, shape ``(len(unknowns), len(knowns))``
+            (default ``∂ẋ/∂x``, n × n).
+
+        Raises
+        ------
+        spintether_fmu.fmi.FMIError
+            The FMU refuses the point or the derivative.
+        KeyError
+            A name the FMU does not have.
+        """
         self.set(t, x, u)
         return self.inst.jacobian(list(unknowns or self.derivatives),
                                   list(knowns or self.states))
@@ -412,7 +671,23 @@ class ModelView:
 
 @dataclass
 class Linearization:
-    """``δẋ = A δx + B δu``, ``δy = C δx + D δu`` about ``(t, x, u)``."""
+    """The linear model ``δẋ = A δx + B δu``, ``δy = C δx + D δu`` about ``(t, x, u)``.
+
+    Parameters
+    ----------
+    A, B, C, D : numpy.ndarray
+        ``∂ẋ/∂x`` (n × n), ``∂ẋ/∂u`` (n × m), ``∂y/∂x`` (p × n), ``∂y/∂u`` (p × m), per
+        unit FMU time and in the variables' own units.
+    t : float
+        FMU time of the operating point.
+    x : numpy.ndarray
+        The state of the operating point.
+    u : dict
+        The input values set there, by name.
+    states, inputs, outputs : list of str
+        Names of the rows and columns: the states (of ``x``), the inputs (columns of
+        ``B``, ``D``), the outputs (rows of ``C``, ``D``).
+    """
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
@@ -426,23 +701,68 @@ class Linearization:
 
     @property
     def eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of ``A`` (per unit FMU time; complex)."""
         return np.linalg.eigvals(self.A)
 
     def frequencies(self) -> np.ndarray:
-        """Distinct positive imaginary parts of the eigenvalues (oscillation frequencies,
-        per unit FMU time), increasing."""
+        """The oscillation frequencies of the linear model.
+
+        Returns
+        -------
+        numpy.ndarray
+            The distinct positive imaginary parts of the eigenvalues (rad per unit FMU
+            time), increasing, rounded to 12 decimals so a conjugate pair counts once.
+        """
         w = np.sort(np.abs(self.eigenvalues.imag))
         return np.unique(np.round(w[w > 1e-12], 12))
 
 
-def linearize(fmu, x=None, u: Mapping[str, float] | None = None, t: float = 0.0,
+def linearize(fmu: str | Path | ExtractedFMU | ModelView, x: Sequence[float] | None = None,
+              u: Mapping[str, float] | None = None, t: float = 0.0,
               parameters: Mapping[str, float] | None = None, inputs: Sequence[str] = (),
               outputs: Sequence[str] = ()) -> Linearization:
-    """The linearization at ``(t, x, u)`` from the FMU's directional derivatives.
+    """The linearization at ``(t, x, u)`` from the FMU's directional derivatives (exact:
+    complex step in our FMUs).
 
-    ``x`` defaults to the FMU's initial state; ``u`` sets inputs; ``inputs`` names the
-    inputs for ``B``/``D`` (default: those in ``u``); ``outputs`` names outputs for
-    ``C``/``D``.
+    Parameters
+    ----------
+    fmu : str, pathlib.Path, ExtractedFMU or ModelView
+        The model (a :class:`ModelView` is used as it is, else one is made and freed).
+    x : sequence of float, optional
+        The state; default the FMU's initial state.
+    u : dict, optional
+        Input values by name (FMU units).
+    t : float
+        FMU time.
+    parameters : dict, optional
+        Parameter values by name (ignored when ``fmu`` is a ModelView).
+    inputs : sequence of str
+        The inputs of ``B`` and ``D`` (default: the names of ``u``).
+    outputs : sequence of str
+        The outputs of ``C`` and ``D`` (default none).
+
+    Returns
+    -------
+    Linearization
+        ``A``, ``B``, ``C``, ``D`` with the operating point and the names.
+
+    Raises
+    ------
+    ValueError
+        A value that is not a number, ``inputs``/``outputs`` that are not lists of
+        names, an unknown variable in ``parameters`` or ``u``, or ``x`` of the wrong
+        length.
+    spintether_fmu.fmi.FMIError
+        The FMU refuses the point or a derivative.
+
+    Examples
+    --------
+    The rigid tether at the local vertical librates at ``√3`` in plane and ``2`` out of
+    plane (rad per rad of orbit):
+
+    >>> from spintether_fmu.cosim.stability import linearize
+    >>> linearize("OneBarTether").frequencies().round(6)
+    array([1.732051, 2.      ])
     """
     t = number("t", t)
     if u is not None:
@@ -477,6 +797,19 @@ def linearize(fmu, x=None, u: Mapping[str, float] | None = None, t: float = 0.0,
 
 @dataclass
 class Equilibrium:
+    """An equilibrium ``f(t, x, u) = 0`` of an FMU, with its linearization.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The equilibrium state.
+    residual : float
+        ``max |f(t, x, u)|`` there.
+    iterations : int
+        Newton steps taken.
+    linearization : Linearization
+        The linear model about ``x``.
+    """
     x: np.ndarray
     residual: float
     iterations: int
@@ -484,15 +817,58 @@ class Equilibrium:
 
     @property
     def eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of the linearization's ``A`` (per unit FMU time)."""
         return self.linearization.eigenvalues
 
 
-def equilibrium(fmu, guess, u: Mapping[str, float] | None = None, t: float = 0.0,
+def equilibrium(fmu: str | Path | ExtractedFMU | ModelView, guess: Sequence[float],
+                u: Mapping[str, float] | None = None, t: float = 0.0,
                 parameters: Mapping[str, float] | None = None, tol: float = 1e-12,
                 max_iter: int = 50) -> Equilibrium:
-    """A state with ``f(t, x, u) = 0`` by Newton's method from ``guess`` (exact Jacobian;
-    least-squares steps, so manifolds of equilibria and first integrals are handled, with
-    backtracking on ``|f|``). Raises ConvergenceError."""
+    """A state with ``f(t, x, u) = 0`` by Newton's method from ``guess``.
+
+    The Jacobian is exact (directional derivatives); the steps are least-squares
+    solutions, so manifolds of equilibria and first integrals are handled, with
+    backtracking on ``|f|`` (a trial point the FMU refuses is skipped).
+
+    Parameters
+    ----------
+    fmu : str, pathlib.Path, ExtractedFMU or ModelView
+        The model (a :class:`ModelView` is used as it is, else one is made and freed).
+    guess : sequence of float
+        The start of Newton's method (a state).
+    u : dict, optional
+        Input values by name.
+    t : float
+        FMU time.
+    parameters : dict, optional
+        Parameter values by name (ignored when ``fmu`` is a ModelView).
+    tol : float
+        Convergence: ``max |f|`` at most this (per unit FMU time).
+    max_iter : int
+        Newton steps at most.
+
+    Returns
+    -------
+    Equilibrium
+        The state, its residual, the Newton steps and the linearization there.
+
+    Raises
+    ------
+    spintether_fmu.cosim.stability.ConvergenceError
+        No convergence in ``max_iter`` steps, or the FMU refuses every point along a
+        step (``last`` holds the last iterate).
+    spintether_fmu.fmi.FMIError
+        The FMU refuses ``guess`` itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.stability import equilibrium
+    >>> eq = equilibrium("OneBarTether", [0.1, 0.05, 0.0, 0.0])   # the local vertical
+    >>> bool(np.allclose(eq.x, 0.0, atol=1e-12)), eq.iterations
+    (True, 3)
+    """
     view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, u)
     try:
         x = np.asarray(guess, float).copy()
@@ -540,6 +916,31 @@ class PeriodicOrbit:
     ``monodromy`` is ``∂x(t0 + T)/∂x(t0)``; with a half-period symmetry ``P``
     (``x(t + T/2) = P x(t)``), ``half_map`` is the Jacobian of ``G(x) = P φ_{T/2}(x)`` and
     ``monodromy = half_map²``.
+
+    Parameters
+    ----------
+    x0 : numpy.ndarray
+        The orbit's state at ``t0``.
+    period : float
+        The period ``T`` (FMU time units).
+    t0 : float
+        The time of the section ``x0`` lies on.
+    monodromy : numpy.ndarray
+        ``∂x(t0 + T)/∂x(t0)`` (n × n).
+    multipliers : numpy.ndarray
+        Its eigenvalues (Floquet multipliers), by decreasing modulus.
+    residual : float
+        The nominal-scaled shooting residual ``max |G(x0) − x0| / nominal``.
+    iterations : int
+        Newton steps taken.
+    runs : int
+        Trajectories computed (the cost).
+    method : str
+        How the monodromy was computed, in words.
+    symmetry : numpy.ndarray, optional
+        The involution ``P`` used, if any.
+    half_map : numpy.ndarray, optional
+        The Jacobian of ``G`` when ``symmetry`` is given.
     """
     x0: np.ndarray
     period: float
@@ -555,17 +956,28 @@ class PeriodicOrbit:
 
     @property
     def moduli(self) -> np.ndarray:
+        """``|λ|`` of the multipliers (same order)."""
         return np.abs(self.multipliers)
 
     @property
     def determinant(self) -> float:
+        """``det M`` (real part): 1 for a Hamiltonian system (Liouville), a check of the
+        monodromy's accuracy."""
         return float(np.linalg.det(self.monodromy).real)
 
     def exponents(self) -> np.ndarray:
+        """The Floquet exponents ``log(λ)/T`` of the multipliers.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex, per unit FMU time (see :func:`floquet_exponents`).
+        """
         return floquet_exponents(self.multipliers, self.period)
 
     @property
     def stable(self) -> bool:
+        """Whether no multiplier lies outside the unit circle (``|λ| ≤ 1 + 1e-9``)."""
         return bool(np.all(self.moduli <= 1 + 1e-9))
 
 
@@ -580,7 +992,9 @@ def _check_symmetry(P, n):
     return P
 
 
-def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
+def periodic_orbit(fmu: Flow | str | Path | ExtractedFMU, period: float,
+                   guess: Sequence[float], symmetry: Sequence[float] | np.ndarray | None = None,
+                   t0: float = 0.0, *,
                    parameters: Mapping[str, float] | None = None,
                    inputs: Mapping[str, float] | None = None, tol: float = 1e-11,
                    max_iter: int = 25, jacobian: np.ndarray | None = None,
@@ -590,25 +1004,66 @@ def periodic_orbit(fmu, period: float, guess, symmetry=None, t0: float = 0.0, *,
 
     Parameters
     ----------
-    fmu : Flow, or what :class:`Flow` accepts (then ``parameters``, ``inputs`` and
-        ``flow_options`` make the flow)
+    fmu : Flow, str, pathlib.Path or ExtractedFMU
+        A :class:`Flow` (used as it is; ``parameters``/``inputs`` are set on it), or what
+        :class:`Flow` accepts (then ``parameters``, ``inputs`` and ``flow_options`` make
+        the flow).
     period : float
         Period ``T`` in FMU time (the forcing period of a non-autonomous model).
-    guess : array
+    guess : sequence of float
         Start point at ``t0``.
     symmetry : n x n involution or its diagonal, optional
         ``P`` with ``x(t + T/2) = P x(t)`` on the orbit and ``f(P x, t + T/2) = P f(x, t)``:
         shooting then solves ``P φ_{T/2}(x) = x`` over half the period.
+    t0 : float
+        The section: the orbit is sought through ``guess`` at this time.
+    parameters, inputs : dict, optional
+        Values by name for the flow (FMU units).
     tol : float
         Convergence: scaled residual ``max |G(x) - x| / nominal`` below ``tol``.
+    max_iter : int
+        Newton steps at most.
     jacobian : array, optional
         An approximate Jacobian of the shooting map (e.g. the neighbouring point's
         ``half_map`` or ``monodromy`` in a continuation): Newton then starts with
         Broyden updates of it and differentiates only at the converged orbit.
     scheme : "central" | "forward"
         Finite differences of the final monodromy (see :meth:`Flow.jacobian`).
+    **flow_options
+        Keyword arguments of :class:`Flow` (``fixed_step``, ``order``, ``tolerance``,
+        ``fd_step``, ...) when ``fmu`` is not a Flow.
 
-    Raises ConvergenceError (or FlowError if a trajectory fails).
+    Returns
+    -------
+    PeriodicOrbit
+        The orbit, its monodromy matrix, multipliers and cost.
+
+    Raises
+    ------
+    spintether_fmu.cosim.stability.ConvergenceError
+        Newton does not converge in ``max_iter`` steps, its matrix is singular, or the
+        trajectories fail from the guess or near the orbit.
+    spintether_fmu.cosim.stability.FlowError
+        A trajectory of the final finite differences fails.
+    ValueError
+        A bad period, tolerance, count, scheme, guess, Jacobian or symmetry (not an
+        n × n involution).
+
+    Examples
+    --------
+    The periodic orbit of the rigid electrodynamic tether (Peláez et al. 2000) at
+    ``ε = 0.02`` and inclination 45°, by half-period shooting with the mirror symmetry;
+    the out-of-plane pair of multipliers lies just outside the unit circle (the
+    instability):
+
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import periodic_orbit
+    >>> orbit = periodic_orbit("OneBarTether", 2 * math.pi, [-0.0047, 0.0, 0.0, 0.0],
+    ...                        symmetry=(1, -1, 1, -1),
+    ...                        parameters={"inclination": math.radians(45)},
+    ...                        inputs={"eps": 0.02}, fixed_step=math.pi / 20, order=10)
+    >>> orbit.moduli.round(6), orbit.stable
+    (array([1.000001, 1.000001, 0.999999, 0.999999]), False)
     """
     period = number("period", period, positive=True)
     t0 = number("t0", t0)
@@ -703,30 +1158,120 @@ def _sort_multipliers(lam: np.ndarray) -> np.ndarray:
     return lam[np.lexsort((-lam.imag, -np.abs(lam)))]
 
 
-def floquet_multipliers(M) -> np.ndarray:
-    """Eigenvalues of a monodromy matrix (or of ``orbit.monodromy``), by decreasing
-    modulus."""
+def floquet_multipliers(M: np.ndarray | PeriodicOrbit) -> np.ndarray:
+    """The Floquet multipliers: eigenvalues of a monodromy matrix.
+
+    Parameters
+    ----------
+    M : numpy.ndarray or PeriodicOrbit
+        A square monodromy matrix, or an orbit (its ``monodromy`` is used).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex eigenvalues by decreasing modulus (ties: decreasing imaginary part).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``M`` is not square.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.stability import floquet_multipliers
+    >>> floquet_multipliers(np.diag([0.5, 2.0]))
+    array([2. +0.j, 0.5+0.j])
+    """
     M = M.monodromy if isinstance(M, PeriodicOrbit) else np.asarray(M)
     return _sort_multipliers(np.linalg.eigvals(M))
 
 
-def floquet_exponents(multipliers, period: float) -> np.ndarray:
-    """``log(λ)/T`` (principal branch): real part = growth rate per unit time."""
+def floquet_exponents(multipliers: Sequence[complex] | np.ndarray, period: float
+                      ) -> np.ndarray:
+    """The Floquet exponents ``log(λ)/T`` (principal branch of the logarithm).
+
+    Parameters
+    ----------
+    multipliers : sequence of complex
+        Floquet multipliers ``λ``.
+    period : float
+        The period ``T`` (FMU time units).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex exponents: the real part is the growth rate per unit time, the imaginary
+        part the frequency modulo ``2π/T``.
+
+    Examples
+    --------
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import floquet_exponents
+    >>> floquet_exponents([math.e, 1.0], 1.0)
+    array([1.+0.j, 0.+0.j])
+    """
     return np.log(np.asarray(multipliers, complex)) / period
 
 
-def monodromy(fmu, x0, period: float, t0: float = 0.0, symmetry=None,
+def monodromy(fmu: Flow | ModelView | str | Path | ExtractedFMU, x0: Sequence[float],
+              period: float, t0: float = 0.0,
+              symmetry: Sequence[float] | np.ndarray | None = None,
               method: str = "central", *, parameters: Mapping[str, float] | None = None,
               inputs: Mapping[str, float] | None = None, rtol: float = 1e-12,
               **flow_options) -> np.ndarray:
     """The monodromy matrix ``∂x(t0 + T)/∂x(t0)`` at ``x0``.
 
-    method:
-      * ``"central"`` / ``"forward"``: finite differences of Co-Simulation runs
+    Parameters
+    ----------
+    fmu : Flow, ModelView, str, pathlib.Path or ExtractedFMU
+        The model: a :class:`Flow` for the difference methods, a :class:`ModelView` for
+        ``"variational"`` (used as they are), or what they accept.
+    x0 : sequence of float
+        The start state (on the orbit, for the monodromy of a periodic orbit).
+    period : float
+        The period ``T`` (FMU time units).
+    t0 : float
+        The start time.
+    symmetry : n x n involution or its diagonal, optional
+        ``P`` with ``x(t + T/2) = P x(t)`` (difference methods only): the matrix is then
+        ``H²`` with ``H = P ∂φ_{T/2}/∂x``.
+    method : {"central", "forward", "variational"}
+        ``"central"`` / ``"forward"``: finite differences of Co-Simulation runs
         (:meth:`Flow.jacobian`), over the half period when ``symmetry`` is given;
-      * ``"variational"``: ``Φ' = A(t, x(t)) Φ`` together with the state, integrated by
+        ``"variational"``: ``Φ' = A(t, x(t)) Φ`` together with the state, integrated by
         SciPy's DOP853 (``rtol``), ``A`` from the FMU's directional derivatives on a Model
         Exchange instance. Independent of the Co-Simulation integrator; Python per step.
+    parameters, inputs : dict, optional
+        Values by name for the flow or view that is made.
+    rtol : float
+        Relative tolerance of ``"variational"`` (absolute: ``rtol/100``).
+    **flow_options
+        Keyword arguments of :class:`Flow` for the difference methods.
+
+    Returns
+    -------
+    numpy.ndarray
+        The n × n monodromy matrix.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``method``, or ``symmetry`` not an n × n involution.
+    spintether_fmu.cosim.stability.FlowError
+        A run failed, or SciPy's integration of the variational equations failed.
+
+    Examples
+    --------
+    At the local vertical without current the rigid tether's linear librations are
+    neutral: every multiplier has modulus 1.
+
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import floquet_multipliers, monodromy
+    >>> M = monodromy("OneBarTether", [0.0] * 4, 2 * math.pi, fixed_step=math.pi / 20,
+    ...               order=10)
+    >>> abs(floquet_multipliers(M)).round(6)
+    array([1., 1., 1., 1.])
     """
     if method in ("central", "forward"):
         flow = _as_flow(fmu, parameters, inputs, **flow_options)
@@ -765,7 +1310,22 @@ def monodromy(fmu, x0, period: float, t0: float = 0.0, symmetry=None,
 
 @dataclass
 class FixedPoint:
-    """A fixed point of a map, with the map's Jacobian there."""
+    """A fixed point of a map (a stroboscopic map, the one-orbit map of the spin plane),
+    with the map's Jacobian there.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The fixed point.
+    jacobian : numpy.ndarray
+        The map's Jacobian at ``x`` (for a stroboscopic map: the monodromy matrix).
+    multipliers : numpy.ndarray
+        Its eigenvalues.
+    residual : float
+        The residual ``|P(x) − x|`` (scaled as by the finder).
+    iterations : int
+        Newton steps taken.
+    """
     x: np.ndarray
     jacobian: np.ndarray
     multipliers: np.ndarray
@@ -779,8 +1339,28 @@ class FixedPoint:
         return int(np.sign(d)) if abs(d) > 1e-10 else 0
 
     def classify(self, tol: float = 1e-6) -> str:
-        """"elliptic" (multipliers on the unit circle, complex), "hyperbolic" (real,
-        |λ| ≠ 1), "parabolic" (λ = ±1 within tol), or "unstable"/"stable" otherwise."""
+        """The type of the fixed point, from its multipliers.
+
+        Parameters
+        ----------
+        tol : float
+            Tolerance on ``|λ| = 1`` and on a zero imaginary part.
+
+        Returns
+        -------
+        str
+            "elliptic" (all multipliers on the unit circle and complex), "parabolic"
+            (all on the unit circle, some real: λ = ±1), "hyperbolic" (all real, some
+            ``|λ| > 1``), else "unstable" (some ``|λ| > 1``) or "stable".
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from spintether_fmu.cosim.stability import FixedPoint
+        >>> J = np.array([[0.0, -1.0], [1.0, 0.0]])         # a quarter turn
+        >>> FixedPoint(np.zeros(2), J, np.linalg.eigvals(J), 0.0, 0).classify()
+        'elliptic'
+        """
         lam = self.multipliers
         mod = np.abs(lam)
         if np.all(np.abs(mod - 1) < tol):
@@ -794,47 +1374,213 @@ class FixedPoint:
 
 class StroboscopicMap:
     """``P(x) = φ_{t0 → t0+T}(x)``: the Poincaré map of a ``T``-periodic system on the
-    section ``t = t0 (mod T)``. Its fixed points are the ``T``-periodic orbits."""
+    section ``t = t0 (mod T)``. Its fixed points are the ``T``-periodic orbits.
+
+    Parameters
+    ----------
+    flow : Flow
+        The flow whose start and observed variables are the states.
+    period : float
+        The period ``T`` (FMU time units).
+    t0 : float
+        The section's time.
+    scheme : {"central", "forward"}
+        Finite differences of :meth:`jacobian` (see :meth:`Flow.jacobian`).
+
+    Examples
+    --------
+    The local vertical is a fixed point of the rigid tether's one-orbit map:
+
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import Flow, StroboscopicMap
+    >>> with Flow("OneBarTether") as flow:
+    ...     print(StroboscopicMap(flow, 2 * math.pi)([0.0] * 4))
+    [0. 0. 0. 0.]
+    """
 
     def __init__(self, flow: Flow, period: float, t0: float = 0.0, scheme: str = "central"):
         self.flow, self.period, self.t0, self.scheme = flow, float(period), float(t0), scheme
 
-    def __call__(self, x) -> np.ndarray:
+    def __call__(self, x: Sequence[float]) -> np.ndarray:
+        """The image ``P(x)``: the state one period after ``x``.
+
+        Parameters
+        ----------
+        x : sequence of float
+            A state on the section.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state at ``t0 + T``.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            The run failed.
+        """
         return self.flow(x, self.t0, self.t0 + self.period)
 
-    def jacobian(self, x) -> np.ndarray:
+    def jacobian(self, x: Sequence[float]) -> np.ndarray:
+        """The map's Jacobian ``∂P/∂x`` by finite differences (at a fixed point: the
+        monodromy matrix).
+
+        Parameters
+        ----------
+        x : sequence of float
+            A state on the section.
+
+        Returns
+        -------
+        numpy.ndarray
+            n × n.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            A run failed.
+        """
         return self.flow.jacobian(x, self.t0, self.t0 + self.period, scheme=self.scheme)
 
-    def iterate(self, x, count: int) -> np.ndarray:
-        """``count`` iterates ``x, P(x), P²(x), …`` (rows)."""
+    def iterate(self, x: Sequence[float], count: int) -> np.ndarray:
+        """The orbit of the map: ``x, P(x), P²(x), …``.
+
+        Parameters
+        ----------
+        x : sequence of float
+            The first point.
+        count : int
+            Points wanted (``x`` included).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(count, n)`` (one row for ``count <= 1``).
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.FlowError
+            A run failed.
+        """
         out = [np.asarray(x, float)]
         for _ in range(count - 1):
             out.append(self(out[-1]))
         return np.array(out)
 
-    def fixed_point(self, guess, tol: float = 1e-11, max_iter: int = 30) -> FixedPoint:
+    def fixed_point(self, guess: Sequence[float], tol: float = 1e-11, max_iter: int = 30
+                    ) -> FixedPoint:
+        """The fixed point near ``guess`` (a ``T``-periodic orbit) by shooting
+        (:func:`periodic_orbit` without symmetry).
+
+        Parameters
+        ----------
+        guess : sequence of float
+            Start of Newton's method.
+        tol : float
+            Convergence on the nominal-scaled residual.
+        max_iter : int
+            Newton steps at most.
+
+        Returns
+        -------
+        FixedPoint
+            With the monodromy matrix as Jacobian and its multipliers.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.ConvergenceError
+            Newton does not converge.
+        spintether_fmu.cosim.stability.FlowError
+            A run of the final differences fails.
+        """
         orbit = periodic_orbit(self.flow, self.period, guess, t0=self.t0, tol=tol,
                                max_iter=max_iter, scheme=self.scheme)
         return FixedPoint(orbit.x0, orbit.monodromy, orbit.multipliers, orbit.residual,
                           orbit.iterations)
 
 
-def poincare_map(fmu, period: float, t0: float = 0.0, *,
+def poincare_map(fmu: Flow | str | Path | ExtractedFMU, period: float, t0: float = 0.0, *,
                  parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | None = None, scheme: str = "central",
                  **flow_options) -> StroboscopicMap:
     """The stroboscopic map over one forcing period (the Poincaré map on ``t = t0 mod T``;
-    the forced FMUs here are periodic in their time, so this is their natural section)."""
+    the forced FMUs here are periodic in their time, so this is their natural section).
+
+    Parameters
+    ----------
+    fmu : Flow, str, pathlib.Path or ExtractedFMU
+        A :class:`Flow` (used as it is), or what :class:`Flow` accepts.
+    period : float
+        The forcing period ``T`` (FMU time units).
+    t0 : float
+        The section's time.
+    parameters, inputs : dict, optional
+        Values by name for the flow.
+    scheme : {"central", "forward"}
+        Finite differences of the map's Jacobian.
+    **flow_options
+        Keyword arguments of :class:`Flow` when ``fmu`` is not a Flow.
+
+    Returns
+    -------
+    StroboscopicMap
+        The map (it owns a new Flow unless one was given: close ``map.flow``).
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, inputs or flow options.
+    """
     return StroboscopicMap(_as_flow(fmu, parameters, inputs, **flow_options), period, t0,
                            scheme)
 
 
-def converged_step(flow: Flow, x, t0: float, t1: float, tol: float = 1e-11,
+def converged_step(flow: Flow, x: Sequence[float], t0: float, t1: float, tol: float = 1e-11,
                    h0: float | None = None, max_halvings: int = 8) -> float:
-    """The largest of ``h0, h0/2, …`` whose fixed-step run differs from the run with half
-    that step by less than ``tol`` (scaled by the nominals): the step size for
-    ``Flow(fixed_step=...)`` that meets ``tol`` at ``x`` (Richardson: for a method of
-    order p the error of step ``h`` is about 2^p/(2^p − 1) times that difference)."""
+    """The step size for ``Flow(fixed_step=...)`` that meets ``tol`` at ``x``.
+
+    The largest of ``h0, h0/2, …`` whose fixed-step run differs from the run with half
+    that step by less than ``tol`` (scaled by the nominals; Richardson: for a method of
+    order p the error of step ``h`` is about 2^p/(2^p − 1) times that difference). The
+    flow's own ``fixed_step`` is restored afterwards.
+
+    Parameters
+    ----------
+    flow : Flow
+        The flow (its FMU needs ``cs_fixed_step``).
+    x : sequence of float
+        The start point of the test runs.
+    t0, t1 : float
+        Start and end time of the test runs (FMU time units).
+    tol : float
+        Accepted difference between a run and the run with half its step.
+    h0 : float, optional
+        The first step tried; default ``(t1 − t0)/64``.
+    max_halvings : int
+        Halvings at most.
+
+    Returns
+    -------
+    float
+        The step (FMU time units); ``h0/2**max_halvings`` if no halving met ``tol``.
+
+    Raises
+    ------
+    ValueError
+        The FMU has no ``cs_fixed_step`` parameter.
+    spintether_fmu.cosim.stability.FlowError
+        A run failed.
+
+    Examples
+    --------
+    >>> import math
+    >>> from spintether_fmu.cosim.stability import Flow, converged_step
+    >>> with Flow("OneBarTether", order=10, fixed_step=math.pi / 20) as flow:
+    ...     h = converged_step(flow, [0.01, 0.0, 0.0, 0.0], 0.0, 2 * math.pi, tol=1e-9,
+    ...                        h0=math.pi / 10)
+    >>> round(h / math.pi, 3)
+    0.1
+    """
     if "cs_fixed_step" not in flow._settable:
         raise ValueError(f"{flow.fmu.model_description.modelName} has no cs_fixed_step "
                          "parameter: its runs cannot take fixed steps")
@@ -861,18 +1607,73 @@ def converged_step(flow: Flow, x, t0: float, t1: float, tol: float = 1e-11,
 # ---- which mode is which -------------------------------------------------------------------
 
 def modal_weights(vectors: np.ndarray, basis: np.ndarray) -> np.ndarray:
-    """``w[i, k]``: the share of eigenvector ``vectors[:, i]`` on basis vector
-    ``basis[:, k]`` (coefficients of ``vectors`` in ``basis``, squared moduli, rows summing
-    to 1)."""
+    """The modal shares of eigenvectors in a basis (e.g. the normal modes of the unforced
+    system).
+
+    Parameters
+    ----------
+    vectors : numpy.ndarray
+        Eigenvectors as columns (n × r, real or complex).
+    basis : numpy.ndarray
+        Basis vectors as columns (n × n, invertible).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``w[i, k]``: the share of ``vectors[:, i]`` on ``basis[:, k]`` (squared moduli of
+        the coefficients of ``vectors`` in ``basis``, each row summing to 1).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``basis`` is singular.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.stability import modal_weights
+    >>> modal_weights(np.array([[1.0, 1.0], [1.0, -1.0]]), np.eye(2))
+    array([[0.5, 0.5],
+           [0.5, 0.5]])
+    """
     c = np.linalg.solve(basis, vectors)
     w = np.abs(c.T) ** 2
     return w / w.sum(axis=1, keepdims=True)
 
 
 def label_modes(vectors: np.ndarray, basis: np.ndarray, names: Sequence[str]) -> list[str]:
-    """Name each eigenvector (column of ``vectors``) after the basis vector (e.g. a normal
-    mode of the unforced system, ``names[k]`` for ``basis[:, k]``) it continues: a
-    one-to-one assignment maximizing the total modal share (Hungarian algorithm)."""
+    """Name each eigenvector after the normal mode it continues.
+
+    A one-to-one assignment of columns of ``vectors`` to columns of ``basis`` maximizing
+    the total modal share (:func:`modal_weights`; Hungarian algorithm).
+
+    Parameters
+    ----------
+    vectors : numpy.ndarray
+        Eigenvectors as columns (e.g. of a monodromy matrix), n × r with r <= n.
+    basis : numpy.ndarray
+        Basis vectors as columns (n × n, invertible), e.g. the unforced normal modes.
+    names : sequence of str
+        ``names[k]`` names ``basis[:, k]``.
+
+    Returns
+    -------
+    list of str
+        One name per column of ``vectors``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``basis`` is singular.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.stability import label_modes
+    >>> label_modes(np.array([[0.1, 1.0], [1.0, 0.2]]), np.eye(2),
+    ...             ["in-plane", "out-of-plane"])
+    ['out-of-plane', 'in-plane']
+    """
     from scipy.optimize import linear_sum_assignment
 
     w = modal_weights(vectors, basis)
@@ -883,7 +1684,8 @@ def label_modes(vectors: np.ndarray, basis: np.ndarray, names: Sequence[str]) ->
     return out
 
 
-def exponential_monodromy(fmu, times: Sequence[float], states: np.ndarray,
+def exponential_monodromy(fmu: ModelView | str | Path | ExtractedFMU, times: Sequence[float],
+                          states: np.ndarray,
                           parameters: Mapping[str, float] | None = None,
                           inputs: Mapping[str, float] | None = None) -> np.ndarray:
     """``Φ(t_N, t_0) ≈ Π_k exp(A_k (t_{k+1} − t_k))``, ``A_k`` the FMU's exact Jacobian at
@@ -893,6 +1695,36 @@ def exponential_monodromy(fmu, times: Sequence[float], states: np.ndarray,
     For stiff oscillatory systems (tethers much stiffer than the slow dynamics of
     interest): each factor is exact for frozen coefficients, so the step need resolve only
     the variation of the reference motion, not the fast modes. Check by halving the steps.
+
+    Parameters
+    ----------
+    fmu : ModelView, str, pathlib.Path or ExtractedFMU
+        The model (a :class:`ModelView` is used as it is, with its inputs).
+    times : sequence of float
+        The step boundaries ``t_0 < … < t_N`` (FMU time units).
+    states : numpy.ndarray
+        The reference states at the step midpoints, one row per step (at least N rows).
+    parameters, inputs : dict, optional
+        Values by name for the view that is made.
+
+    Returns
+    -------
+    numpy.ndarray
+        The n × n transition matrix ``Φ(t_N, t_0)``.
+
+    Raises
+    ------
+    spintether_fmu.fmi.FMIError
+        The FMU refuses a reference state.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.stability import exponential_monodromy
+    >>> times = np.linspace(0.0, 2 * np.pi, 201)
+    >>> Phi = exponential_monodromy("OneBarTether", times, np.zeros((200, 4)))
+    >>> abs(np.linalg.eigvals(Phi)).round(9)
+    array([1., 1., 1., 1.])
     """
     from scipy.linalg import expm
 
