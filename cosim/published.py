@@ -70,7 +70,19 @@ class Source:
     line: int
 
     def cite(self) -> str:
-        """``"paper, eq. (12)"``: the document's short name and the location."""
+        """The citation of the passage in the report's style.
+
+        Returns
+        -------
+        str
+            The document's short name and the location, e.g. ``"paper, eq. (12)"``.
+
+        Examples
+        --------
+        >>> from spintether_fmu.cosim.published import Source
+        >>> Source("paper", "eq. (12)", 307).cite()
+        'paper, eq. (12)'
+        """
         return f"{self.document}, {self.location}"
 
 
@@ -97,7 +109,19 @@ class Published:
         return self.value if isinstance(self.value, tuple) else (self.value,)
 
     def printed(self) -> str:
-        """The number(s) as printed, comma separated (``"8.81, 8.87"``)."""
+        """The number(s) as printed.
+
+        Returns
+        -------
+        str
+            Comma separated, each number's shortest repr (its printed digits).
+
+        Examples
+        --------
+        >>> from spintether_fmu.cosim.published import PROSEDS_LATERAL_FREQUENCIES
+        >>> PROSEDS_LATERAL_FREQUENCIES.printed()
+        '8.81, 8.87'
+        """
         return ", ".join(str(v) for v in self.values)
 
 
@@ -125,18 +149,26 @@ def _paper(location: str, line: int) -> Source:
 #: ProSEDS mass ratios as the paper prints them (δ1 ≃ 0.49, δ2 ≃ 0.098; Λ = 1/3)
 PROSEDS_MASS_RATIOS = Published((0.49, 0.098), _paper("ProSEDS example after eq. (10)", 272),
                                 "δ1, δ2 of ProSEDS (rounded)")
+#: ProSEDS lateral frequencies ω2, ω4 as printed (per orbital rate)
 PROSEDS_LATERAL_FREQUENCIES = Published(
     (8.81, 8.87), _paper("ProSEDS example after eq. (10)", 274),
     "ω2, ω4 of ProSEDS (per orbital rate)")
+#: ProSEDS critical values Λ*, ω2*, ω4* as printed (the Λ where ω2 and ω4 come closest)
 PROSEDS_CRITICAL = Published(
     (0.475, 8.437, 8.496), _paper("ProSEDS example after eq. (10)", 276),
     "Λ*, ω2*, ω4* of ProSEDS")
+#: the mass ratios δ1, δ2 of the paper's Fig. 2a
 FIG2A_MASS_RATIOS = Published((0.1, 0.5), _paper("Fig. 2a", 257), "δ1, δ2 of Fig. 2a")
+#: Λ*, ω2*, ω4* of Fig. 2a as printed
 FIG2A_CRITICAL = Published((0.466, 9.42, 9.47), _paper("text after eq. (10), Fig. 2a", 270),
                            "Λ*, ω2*, ω4* of Fig. 2a")
+#: the rigid tether's libration frequencies √3 (in plane) and 2 (out of plane), per
+#: orbital rate (paper, eq. 9)
 RIGID_LIBRATION_FREQUENCIES = Published(
     (math.sqrt(3.0), 2.0), _paper("eq. (9) and the text after it", 251),
     "in-plane and out-of-plane libration frequencies √3, 2")
+#: where the paper gives the uniform tether's closed-form ω2
+#: (:func:`uniform_lateral_frequency`)
 UNIFORM_FREQUENCY_SOURCE = _paper("uniform tether, formula after Fig. 2", 280)
 
 
@@ -166,6 +198,29 @@ class PrintedCoefficient(NamedTuple):
     [(p_k, q_k)]``. ``printed_scale`` is the power of ten the equation prints where it
     differs from ``scale`` (the θ2 ε⁴ bracket: printed 10⁻³ · 10⁻³, the numbers fit
     10⁻⁵ · 10⁻³); the report tests both.
+
+    Attributes
+    ----------
+    label : str
+        The group in the report's words, e.g. ``"θ1: ε ci"``.
+    component : str
+        The FMU state: ``theta1``, ``phi1``, ``theta2`` or ``phi2``.
+    harmonic : int
+        ``n`` of ``cos nν``/``sin nν`` (0: the constant term).
+    kind : str
+        "cos" or "sin".
+    power : int
+        The power of ``ε``.
+    factors : tuple of (int, int)
+        The exponents ``(p_k, q_k)`` of ``cos i`` and ``sin i`` of each term.
+    printed : tuple of float
+        The printed numbers ``printed_k``, one per factor.
+    scale : float
+        The power of ten the printed numbers are in units of (rad).
+    source : Source
+        The equation and line.
+    printed_scale : float, optional
+        The power of ten as the equation prints it, where it differs from ``scale``.
     """
 
     label: str
@@ -228,7 +283,10 @@ APPENDIX_TERMS = dict(A0=("theta1", 2, "sin", 2), A1=("theta1", 0, "cos", 3),
                       C0=("theta2", 2, "sin", 2), C1=("theta2", 0, "cos", 3),
                       C2=("theta2", 2, "cos", 3), D0=("phi2", 1, "sin", 2),
                       D1=("phi2", 1, "cos", 3), D2=("phi2", 3, "cos", 3))
+#: where the paper's Appendix prints the coefficients A0…D2 (:func:`paper_appendix`)
 APPENDIX_SOURCE = _paper("Appendix (coefficients of eqs. 16-19)", 526)
+#: where the paper gives the uniform tether's periodic solution (eqs. 16-19;
+#: :func:`uniform_first_order`)
 UNIFORM_SOLUTION_SOURCE = _paper("eqs. (16)-(19)", 395)
 
 
@@ -310,6 +368,7 @@ def paper_appendix(d: float, i: float) -> dict:
 
 # ---- two-bar paper: Floquet multipliers (Figs. 5-10) ------------------------------------
 
+#: where the paper quotes the one-bar multipliers of its Ref. 8 (:func:`one_bar_sigma`)
 ONE_BAR_SOURCE = _paper("one-bar multipliers of its Ref. 8, after Fig. 5", 343)
 
 
@@ -330,21 +389,31 @@ def one_bar_sigma(inclination: float) -> float:
     return math.pi / 9 * math.cos(inclination) * math.sin(inclination) ** 2
 
 
+#: the largest ε1 sin i of the paper's Floquet computations (the range of its ε⁵
+#: expansion of the periodic solution)
 PERIODIC_SOLUTION_RANGE = Published(
     0.6, _paper("text before Fig. 6; 'Our numerical calculation process…'", 355),
     "largest ε1 sin i of the Floquet computations (the ε⁵ expansion's range)")
+#: the number of multiplier pairs with |λ| > 1 for ProSEDS at every ε1 and i (Fig. 5a)
 PROSEDS_UNSTABLE_PAIRS = Published(
     2, _paper("Fig. 5a text ('Two pairs always have |λ| > 1') and summary", 322),
     "number of multiplier pairs with |λ| > 1, ProSEDS, every ε1 and i")
+#: (δ, i_min [deg], i_max [deg]) = (1.2, 10, 20): above this δ, at inclinations in
+#: [10°, 20°], pairs bifurcate into real multipliers at low current (text before Fig. 8)
 HEAVY_TETHER_BIFURCATIONS = Published(
     (1.2, 10.0, 20.0), _paper("text before Fig. 8", 427),
     "δ above which, for i in [10°, 20°], pairs bifurcate into real numbers at low current")
+#: the current ε1 of Figs. 4a and 7a (dimensionless)
 FIG4_CURRENT = Published(0.5, _paper("Fig. 4a caption", 339), "ε1 of Fig. 4a and Fig. 7a")
+#: the inclination [deg] of Figs. 4b and 7b
 FIG4_INCLINATION_DEG = Published(45.0, _paper("Fig. 4b caption", 339),
                                  "i [deg] of Fig. 4b and Fig. 7b")
+#: the mass ratio δ of the uniform tether of Fig. 7
 FIG7_MASS_RATIO = Published(1.0, _paper("text after eqs. (16)-(19), Fig. 7", 423),
                             "δ of Fig. 7")
+#: the inclination [deg] of Fig. 9
 FIG9_INCLINATION_DEG = Published(10.0, _paper("Fig. 9 captions", 454), "i [deg] of Fig. 9")
+#: the mass ratio δ of Fig. 10
 FIG10_MASS_RATIO = Published(0.4, _paper("Fig. 10 caption", 484), "δ of Fig. 10")
 
 #: the statements of the sources that a finding of the report confirms or contradicts
@@ -383,13 +452,28 @@ CLAIMS = {
 
 # ---- slides: the spin plane of a spinning tether ------------------------------------------
 
+#: the orbit of the slides' spin-plane cases: inclination [deg] and eccentricity
 SPIN_PLANE_ORBIT = Published((50.0, 0.75), Source("slides", "spin-plane evolution slides",
                                                    199),
                              "orbit inclination i [deg] and eccentricity e")
 
 
 class SlidesCase(NamedTuple):
-    """A spin-plane start of the slides and the behaviour they show for it."""
+    """A spin-plane start of the slides and the behaviour they show for it.
+
+    Attributes
+    ----------
+    theta0_deg, beta0_deg : float
+        The 3-1-3 angles of the spin-plane normal at perigee [deg] (the ``theta0``,
+        ``beta0`` parameters of ``SpinPlaneAveraged``, there in rad).
+    spin_rate : float
+        The spin rate ``Ω`` per unit mean anomaly (negative: clockwise).
+    behaviour : str
+        What the slides show: "stable equilibrium", "unstable equilibrium" or "periodic
+        orbit".
+    source : Source
+        The slide.
+    """
 
     theta0_deg: float
     beta0_deg: float
@@ -424,17 +508,22 @@ FORMATION_HALF_CONE_ANGLE_DEG = {
                              "Φ, m_s/m_e = 3"),
     "L/D = 9": Published(88.5493, _thesis("§4.3, size ratio 9", 3417), "Φ, L/D = 9"),
 }
+#: the reference formation's transverse and axial moments of inertia I_t, I_a [kg km²]
 FORMATION_INERTIAS_KG_KM2 = Published((330_000.0, 20_000.0), _thesis("eqs. (4.36)-(4.37)", 3175),
                                       "I_t, I_a [kg km²] of the reference formation")
+#: the inertia ratio k_t = (I_a − I_t)/I_t of the reference formation
 FORMATION_INERTIA_RATIO = Published(-0.9394, _thesis("eq. (4.40)", 3201),
                                     "k_t = (I_a − I_t)/I_t, reference formation")
+#: the minimum spin rate for taut tethers, over the orbital rate ω_c (≈ √2)
 FORMATION_MINIMUM_SPIN_RATIO = Published(
     math.sqrt(2.0), _thesis("§4.2, after Fig. 4.7", 3130),
     "minimum spin rate for taut tethers over ω_c, m_e/m_s = 0.5 ('approximately √2 times' "
     "the orbital rate; the OCR text lost the √)")
+#: the smallest half-cone angle [deg] of a configuration the thesis calls stable
 FORMATION_HALF_CONE_CRITERION_DEG = Published(
     88.0, _thesis("§4.5, before Fig. 4.21", 3455),
     "smallest half-cone angle of a stable configuration (axis within 2° of nadir)")
+#: the range of the size ratio L/D of the thesis's stability map (Fig. 4.21)
 FORMATION_MAP_SIZE_RATIOS = Published((6.0, 15.0), _thesis("§4.5, Fig. 4.21", 3476),
                                       "range of L/D of the stability map")
 
