@@ -33,7 +33,34 @@ MODEL = "TetheredFormation"
 
 
 class FormationFloquet:
-    """Monodromy matrix and multipliers of the five-body model over one spin period."""
+    """Monodromy matrix and multipliers of the five-body model over one spin period.
+
+    Parameters
+    ----------
+    parameters : dict
+        The ``TetheredFormation`` parameters of the analysis.
+    monodromy : numpy.ndarray
+        The 30 × 30 monodromy matrix over one spin period, orbit-frame coordinates.
+    period : float
+        The spin period ``2π/|ν_s|`` [s].
+    calculated : dict
+        The FMU's calculated parameters: ``omega_c``, ``spin_rate`` [rad/s],
+        ``axis_mode_freq_low``, ``axis_mode_freq_high`` (per ω_c), ``half_cone_angle``
+        [rad], ``k_t``, ``stability_b1``, ``stability_b2`` and ``spin_ratio`` (ν_s/ω_c).
+    steps : int
+        Exponential factors per spin period.
+
+    Attributes
+    ----------
+    multipliers : numpy.ndarray
+        The eigenvalues of ``monodromy``.
+
+    Examples
+    --------
+    Made by :func:`formation_floquet` (seconds: a spin period of the 30-state model):
+
+    >>> fl = formation_floquet(steps=360)   # seconds  # doctest: +SKIP
+    """
 
     def __init__(self, parameters: Mapping[str, float], monodromy: np.ndarray,
                  period: float, calculated: dict, steps: int):
@@ -43,22 +70,61 @@ class FormationFloquet:
 
     def predicted(self) -> np.ndarray:
         """The rigid-body multipliers exp(±2πi ω_k/|ν̂_s|) from the FMU's modal
-        frequencies (its calculated parameters, from the thesis's polynomial)."""
+        frequencies (its calculated parameters, from the thesis's polynomial).
+
+        Returns
+        -------
+        numpy.ndarray
+            Four complex multipliers (see :func:`rigid_body_multipliers`).
+        """
         return rigid_body_multipliers(self.calculated["axis_mode_freq_low"],
                                       self.calculated["axis_mode_freq_high"],
                                       self.calculated["spin_ratio"])
 
     def match(self) -> np.ndarray:
-        """Distance from each predicted rigid-body multiplier to the nearest computed one."""
+        """How well the five-body multipliers reproduce the rigid-body ones.
+
+        Returns
+        -------
+        numpy.ndarray
+            For each multiplier of :meth:`predicted`, the distance (in the complex
+            plane) to the nearest computed one.
+        """
         lam = self.multipliers
         return np.array([np.min(np.abs(lam - p)) for p in self.predicted()])
 
     @property
     def max_modulus(self) -> float:
+        """The largest ``|λ|`` of the multipliers (> 1: unstable)."""
         return float(np.max(np.abs(self.multipliers)))
 
 
 def rigid_body_multipliers(w_low: float, w_high: float, spin_ratio: float) -> np.ndarray:
+    """The multipliers over one spin period of the rigid formation's two axis modes.
+
+    A mode of frequency ``ω_k ω_c`` over the period ``2π/|ν_s|`` gives
+    ``exp(±2πi ω_k/|ν̂_s|)``.
+
+    Parameters
+    ----------
+    w_low, w_high : float
+        The modal frequencies ``ω_k`` of the axis oscillation, per ω_c (roots of the
+        thesis's stability polynomial).
+    spin_ratio : float
+        ``ν̂_s = ν_s/ω_c`` (nonzero).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[e^{iφ_low}, e^{−iφ_low}, e^{iφ_high}, e^{−iφ_high}]`` with
+        ``φ_k = 2π ω_k/|ν̂_s|``.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.formation_stability import rigid_body_multipliers
+    >>> rigid_body_multipliers(1.0, 2.0, -2.0).real.round(6)
+    array([-1., -1.,  1.,  1.])
+    """
     phase = 2 * np.pi / abs(spin_ratio)
     return np.array([np.exp(s * 1j * phase * w) for w in (w_low, w_high) for s in (1, -1)])
 
@@ -67,9 +133,45 @@ def formation_floquet(parameters: Mapping[str, float] | None = None, steps: int 
                       tolerance: float = 1e-8) -> FormationFloquet:
     """Floquet analysis of the five-body model about the Likins-Pringle motion
     (``pretension_fraction = 1``: the tethers start stretched as the rigid motion needs, so
-    the axial modes are not excited). ``steps`` exponential factors per spin period;
-    ``tolerance`` of the FMU's integrator for the reference motion (1e-8 and 1e-10 give
-    end states equal to 1e-9 m)."""
+    the axial modes are not excited).
+
+    The reference motion is a Co-Simulation run over one spin period; the monodromy is
+    the exponential midpoint product of the FMU's exact Jacobians along it, in
+    coordinates spinning with the formation (see the module docstring).
+
+    Parameters
+    ----------
+    parameters : dict, optional
+        ``TetheredFormation`` parameters (default: its own, the thesis's reference case);
+        ``pretension_fraction = 1`` and ``tilt0 = 0`` unless given.
+    steps : int
+        Exponential factors per spin period.
+    tolerance : float
+        ``cs_tolerance`` of the FMU's integrator for the reference motion (1e-8 and 1e-10
+        give end states equal to 1e-9 m).
+
+    Returns
+    -------
+    FormationFloquet
+        The monodromy matrix, its multipliers and the FMU's calculated parameters.
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter.
+    spintether_fmu.cosim.stability.FlowError
+        The reference run failed.
+    spintether_fmu.fmi.FMIError
+        The FMU refused the parameters or a Jacobian.
+
+    Examples
+    --------
+    A spin period takes seconds (the reference run, then ``steps`` Jacobians and 30 × 30
+    matrix exponentials), too long for a doctest:
+
+    >>> fl = formation_floquet(steps=180)    # seconds  # doctest: +SKIP
+    >>> fl.match()                           # rigid-body multipliers reproduced  # doctest: +SKIP
+    """
     params = {"pretension_fraction": 1.0, "tilt0": 0.0, **(parameters or {})}
     names = state_names(MODEL)
     flow = Flow(MODEL, params, start=[], observe=names, tolerance=tolerance)
@@ -158,6 +260,7 @@ class RigidModeMatch:
     Attributes
     ----------
     predicted, nearest : complex
+        The rigid-body multiplier and the nearest five-body one.
     frequency_predicted, frequency_five_body : float
         ``ω_k`` (per ω_c) from the polynomial and from the five-body multiplier's angle.
     """
@@ -169,6 +272,7 @@ class RigidModeMatch:
 
     @property
     def distance(self) -> float:
+        """``|nearest − predicted|`` in the complex plane."""
         return abs(self.nearest - self.predicted)
 
 
@@ -193,16 +297,45 @@ class StabilityMap:
     criterion_deg: float
 
     def good_spans(self) -> list[tuple[float, float, float, int]]:
-        """Per L/D with a grid point meeting every criterion: (L/D, lowest spin ratio,
-        highest, number of grid points)."""
+        """The spin-ratio spans where the formation meets every criterion (code 4).
+
+        Returns
+        -------
+        list of (float, float, float, int)
+            Per L/D with such a grid point: (L/D, lowest spin ratio, highest, number of
+            grid points).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from spintether_fmu.cosim.formation_stability import stability_map
+        >>> grid = stability_map(np.array([-3.0, -2.0, -1.0]), np.array([8.0, 12.0]))
+        >>> grid.good_spans()
+        [(8.0, -2.0, -2.0, 1), (12.0, -3.0, -2.0, 2)]
+        """
         good = self.code == 4
         return [(float(ld), float(self.spin_ratios[row].min()),
                  float(self.spin_ratios[row].max()), int(row.sum()))
                 for ld, row in zip(self.size_ratios, good) if row.any()]
 
     def slack_after_spans(self) -> list[bool]:
-        """Per span of :meth:`good_spans`: whether the next slower spin on the grid (the
-        next spin ratio toward zero) leaves a tether slack (code 2)."""
+        """Whether spinning slower than each good span leaves a tether slack.
+
+        Returns
+        -------
+        list of bool
+            Per span of :meth:`good_spans`: whether the next slower spin on the grid
+            (the next spin ratio toward zero, for increasing negative ``spin_ratios``)
+            has code 2 (a tether slack).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from spintether_fmu.cosim.formation_stability import stability_map
+        >>> grid = stability_map(np.array([-3.0, -2.0, -1.0]), np.array([8.0, 12.0]))
+        >>> grid.slack_after_spans()
+        [True, True]
+        """
         out = []
         for row in self.code:
             good = np.flatnonzero(row == 4)
