@@ -81,7 +81,18 @@ def critical_length_ratio(delta1: float, delta2: float) -> CriticalLengthRatio:
 
 @dataclass(frozen=True)
 class UniformFrequency:
-    """ω2 of the uniform tether: the FMU's and the paper's closed form."""
+    """ω2 of the uniform tether: the FMU's and the paper's closed form.
+
+    Attributes
+    ----------
+    delta : float
+        The mass ratio ``δ = m_T/m_B``.
+    ours : float
+        ω2 from the FMU's linearization, per orbital rate.
+    paper : float
+        ω2 from the paper's formula after Fig. 2
+        (:func:`spintether_fmu.cosim.published.uniform_lateral_frequency`).
+    """
 
     delta: float
     ours: float

@@ -33,6 +33,8 @@ __all__ = ["SEPARATING_INCLINATIONS_DEG", "EXPANSION_NODES", "CHECK_NODES",
            "compare_appendix", "OrbitShape", "orbit_shapes", "continued_orbit",
            "PeriodicSolutions", "periodic_solutions"]
 
+#: The two inclinations [deg] whose orbits separate the s²i and c²i parts of a printed
+#: coefficient (two equations, two unknowns)
 SEPARATING_INCLINATIONS_DEG = (30, 60)
 #: Chebyshev nodes of the expansion, and of the second fit whose spread is our uncertainty
 EXPANSION_NODES, CHECK_NODES = 14, 12
@@ -194,7 +196,18 @@ def printed_scale_checks(comparisons: list[CoefficientComparison]) -> list[Scale
 
 @dataclass(frozen=True)
 class AppendixComparison:
-    """An Appendix coefficient (exact formula) beside our orbit's."""
+    """An Appendix coefficient (exact formula) beside our orbit's.
+
+    Attributes
+    ----------
+    name : str
+        The coefficient, ``"A0"`` … ``"D2"`` (:data:`spintether_fmu.cosim.published.APPENDIX_TERMS`
+        says where it stands).
+    appendix : float
+        Its value from the paper's Appendix formula (rad).
+    ours : float
+        The same coefficient of our orbit's ε-expansion (rad).
+    """
 
     name: str
     appendix: float
@@ -202,6 +215,7 @@ class AppendixComparison:
 
     @property
     def relative_difference(self) -> float:
+        """``ours/appendix − 1`` (dimensionless)."""
         return self.ours / self.appendix - 1
 
 

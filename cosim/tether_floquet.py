@@ -34,7 +34,10 @@ __all__ = ["RIGID", "LATERAL", "pair_moduli", "real_pairs", "chain_eps", "Latera
            "DampedLinearization", "Extensions", "extensions", "WallTime",
            "shooting_wall_times"]
 
+#: The mode labels of the two-bar tether's rigid-body pairs (those of
+#: :func:`spintether_fmu.cosim.tether_stability.two_bar_modes`)
 RIGID = ("rigid in-plane", "rigid out-of-plane")
+#: The mode labels of its lateral (bending) pairs
 LATERAL = ("lateral in-plane", "lateral out-of-plane")
 #: |λ| above 1 + this counts as unstable
 UNSTABLE = 1e-10
@@ -359,7 +362,18 @@ class UniformChain:
         return real_pairs(self.records)
 
     def sigma_curves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(ε > 0, σ of the lateral out-of-plane pair, σ of the rigid out-of-plane pair)."""
+        """The paper's ``σ = (|λ| − 1)/ε³`` along the chain, of the out-of-plane pairs.
+
+        Returns
+        -------
+        eps : numpy.ndarray
+            The currents ``ε > 0`` of the chain.
+        lateral : numpy.ndarray
+            σ of the lateral out-of-plane pair (its larger modulus; NaN where a point
+            failed).
+        rigid : numpy.ndarray
+            σ of the rigid out-of-plane pair, likewise.
+        """
         mods, sel = self.moduli, self.eps > 0
         e = self.eps[sel]
         return (e, (mods[LATERAL[1]][sel, 0] - 1) / e**3, (mods[RIGID[1]][sel, 0] - 1) / e**3)
@@ -665,7 +679,17 @@ def extensions(full: bool = False, progress: Progress | None = None) -> Extensio
 
 @dataclass(frozen=True)
 class WallTime:
-    """A timed task: ``seconds`` and a detail such as the number of runs."""
+    """A timed task of the report's cost table.
+
+    Attributes
+    ----------
+    task : str
+        What was timed, in words.
+    seconds : float
+        Its wall time [s].
+    detail : str
+        A detail such as the number of runs.
+    """
 
     task: str
     seconds: float
