@@ -22,7 +22,7 @@ from .progress import Progress, quiet
 from .published import (APPENDIX_TERMS, FIG4_CURRENT, FIG4_INCLINATION_DEG, FIG7_MASS_RATIO,
                         PROSEDS_PERIODIC_SOLUTION, PrintedCoefficient, paper_appendix,
                         printed_decimals, rounding_agrees, truncation_agrees)
-from .stability import Flow, periodic_orbit
+from .stability import Flow, PeriodicOrbit, periodic_orbit
 from .tether_stability import (FD_STEP, PROSEDS, PROSEDS_ROUNDED, TWO_BAR_ORDER,
                                TWO_BAR_STEP, TWO_BAR_SYMMETRY, TWO_PI, inclination_parts,
                                orbit_expansion, uniform_tether)
@@ -244,7 +244,7 @@ def compare_appendix(delta: float = 1.0, inclination_deg: float = 45.0
 
 
 def continued_orbit(flow: Flow, current: Callable[[float], dict], eps: float,
-                    steps: int = 5):
+                    steps: int = 5) -> PeriodicOrbit:
     """The periodic orbit at ``eps`` by continuation from ε = 0.
 
     Parameters

@@ -630,7 +630,7 @@ class ModelView:
         return self.inst.jacobian(list(unknowns or self.derivatives),
                                   list(knowns or self.states))
 
-    def evaluate(self, t: float, x, u: Sequence[float] = ()
+    def evaluate(self, t: float, x: Sequence[float], u: Sequence[float] = ()
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``f(t, x, u)``, ``∂f/∂x`` and ``∂f/∂u`` at one point.
 

@@ -57,6 +57,49 @@ class PeriodicOrbitProblem:
     multiplier by the unforced normal mode its eigenvector continues
     (:func:`spintether_fmu.cosim.stability.label_modes`). ``fixed_step``, ``order``, ``tolerance`` and
     ``fd_step`` are those of :class:`spintether_fmu.cosim.stability.Flow`.
+
+    Parameters
+    ----------
+    model : str
+        The model identifier (or ``.fmu`` path) of the FMU.
+    period : float
+        The orbit's period ``T`` (FMU time units).
+    parameters : dict
+        Parameter and input values common to all points (a point's values override them).
+    symmetry : sequence of float, optional
+        The diagonal of a half-period symmetry ``P`` (see
+        :func:`spintether_fmu.cosim.stability.periodic_orbit`).
+    guess : sequence of float, optional
+        The start of Newton's method at a chain's first point (default zeros).
+    fixed_step, order, tolerance, fd_step
+        The integrator settings and difference step of the flow.
+    scheme : {"central", "forward"}
+        Finite differences of the monodromy.
+    newton_tol : float
+        Convergence of the shooting (scaled residual).
+    max_iter : int
+        Newton steps at most per solve.
+    modes : (numpy.ndarray, list of str), optional
+        ``(basis, names)`` to label the multipliers by.
+    keep_orbit : bool
+        Keep the orbit's start state in the record (``x0``).
+    subdivisions : int
+        Levels of halving the step from the chain's last point when Newton fails.
+    max_failures : int
+        Failed points in a row after which the rest of the chain fails without trying.
+
+    Examples
+    --------
+    >>> import math
+    >>> from spintether_fmu.cosim.sweep import PeriodicOrbitProblem
+    >>> problem = PeriodicOrbitProblem("OneBarTether", 2 * math.pi,
+    ...                                {"inclination": math.radians(45)},
+    ...                                symmetry=(1, -1, 1, -1), fixed_step=math.pi / 20,
+    ...                                order=10)
+    >>> record, seed = problem({"eps": 0.01}, None)
+    >>> abs(record["determinant"] - 1) < 1e-6, record["multipliers"].shape
+    (True, (4,))
+    >>> problem.close()
     """
     model: str
     period: float
@@ -76,9 +119,21 @@ class PeriodicOrbitProblem:
     max_failures: int = 2
 
     def flow(self) -> Flow:
-        """The problem's :class:`~spintether_fmu.cosim.stability.Flow`: one instantiated
-        FMU, made on first use in each process and reused by every later point (it lives
-        on this object and is not pickled: a worker process makes its own)."""
+        """The problem's flow, made on first use in each process.
+
+        Returns
+        -------
+        spintether_fmu.cosim.stability.Flow
+            One instantiated FMU, reused by every later point (it lives on this object
+            and is not pickled: a worker process makes its own).
+
+        Raises
+        ------
+        ValueError
+            Bad integrator settings for the model.
+        FileNotFoundError
+            An unknown model.
+        """
         flow = self.__dict__.get("_flow")
         if flow is None:
             flow = self.__dict__["_flow"] = Flow(
@@ -122,7 +177,38 @@ class PeriodicOrbitProblem:
         history = ((seed or {}).get("history", []) + [(values, orbit.x0, jacobian)])[-3:]
         return {"history": history}
 
-    def __call__(self, point: Mapping[str, float], seed: dict | None):
+    def __call__(self, point: Mapping[str, float], seed: dict | None
+                 ) -> tuple[dict, dict]:
+        """Solve one grid point: its periodic orbit, monodromy and multipliers.
+
+        Parameters
+        ----------
+        point : dict
+            Parameter and input values of the point, by name (added to ``parameters``).
+        seed : dict or None
+            What the chain's previous point returned (continuation data: the last up to
+            three orbits and shooting Jacobians, and the count of failures in a row), or
+            None at a chain's start.
+
+        Returns
+        -------
+        record : dict
+            ``multipliers`` (by decreasing modulus), ``residual``, ``iterations``,
+            ``runs``, ``seconds`` (wall time, s), ``determinant`` (``det M``), with
+            ``keep_orbit`` ``x0``, with ``modes`` ``labels`` (one per multiplier).
+        seed : dict
+            The seed of the chain's next point.
+
+        Raises
+        ------
+        spintether_fmu.cosim.stability.ConvergenceError
+            Newton fails (also after the subdivisions), or ``max_failures`` points
+            failed before this one.
+        spintether_fmu.cosim.stability.FlowError
+            A trajectory fails.
+        ValueError
+            A name the model does not have, or a value that is not a number.
+        """
         if seed and seed.get("failures", 0) >= self.max_failures:
             raise ConvergenceError(f"continuation lost: {seed['failures']} points in a row "
                                    "failed before this one")
@@ -200,9 +286,34 @@ def _run_chain(problem, items, seed=None):
 
 def grid_chains(axes: Mapping[str, Sequence[float]], along: str | None = None
                 ) -> list[list[dict]]:
-    """The Cartesian grid of ``axes`` as chains: one chain per combination of the other
-    axes, running through ``along`` in the order given (start where the solution is known,
-    e.g. at zero current). ``along=None``: every point is its own chain."""
+    """The Cartesian grid of ``axes`` as chains for :func:`sweep`.
+
+    Parameters
+    ----------
+    axes : dict of str to sequence of float
+        The grid's axes: parameter or input name to its values.
+    along : str, optional
+        The continuation axis: one chain per combination of the other axes, running
+        through ``along`` in the order given (start where the solution is known, e.g. at
+        zero current). None: every point is its own chain.
+
+    Returns
+    -------
+    list of list of dict
+        The chains, each a list of point dicts ``{name: float}``.
+
+    Raises
+    ------
+    ValueError
+        ``along`` is not an axis, an axis name is not a non-empty string, or an axis is
+        empty or not a sequence of numbers.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.sweep import grid_chains
+    >>> grid_chains({"inclination": [0.5, 1.0], "eps": [0.0, 0.1]}, along="eps")
+    [[{'inclination': 0.5, 'eps': 0.0}, {'inclination': 0.5, 'eps': 0.1}], [{'inclination': 1.0, 'eps': 0.0}, {'inclination': 1.0, 'eps': 0.1}]]
+    """
     names = list(axes)
     if along is not None and (not isinstance(along, str) or along not in axes):
         raise ValueError(f"along = {describe_value(along)} is not one of the axes {names}")
@@ -233,7 +344,36 @@ def grid_chains(axes: Mapping[str, Sequence[float]], along: str | None = None
 class SweepResult:
     """One record per grid point, in chain order; ``points[k]`` is the grid point of
     ``records[k]``. Every record has ``status``: "ok", "failed", "crashed" or "timeout"
-    (with ``error``)."""
+    (with ``error``).
+
+    Parameters
+    ----------
+    points : list of dict
+        The grid points, chain after chain.
+    records : list of dict
+        The problem's record of each point, with ``status`` (and ``error`` unless "ok";
+        ``wall``: seconds, for the points evaluated without a crash or timeout).
+    chains : list of list of dict
+        The chains as run.
+    wall_seconds : float
+        Wall time of the whole sweep [s].
+    workers : int
+        Worker processes (1 in-process; Dask: the cluster's workers).
+    backend : str
+        "in-process", "processes" or "dask".
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.sweep import SweepResult
+    >>> result = SweepResult([{"eps": 0.0}, {"eps": 0.1}],
+    ...                      [{"status": "ok", "residual": 1e-13},
+    ...                       {"status": "failed", "error": "ConvergenceError: ..."}],
+    ...                      [[{"eps": 0.0}, {"eps": 0.1}]], 0.5, 1, "in-process")
+    >>> result.ok(), result.values("residual")
+    (array([ True, False]), [1e-13, nan])
+    >>> result.failures()[0][0]
+    {'eps': 0.1}
+    """
     points: list
     records: list
     chains: list
@@ -242,16 +382,62 @@ class SweepResult:
     backend: str
 
     def ok(self) -> np.ndarray:
+        """Which points succeeded.
+
+        Returns
+        -------
+        numpy.ndarray
+            Booleans, one per record: ``status == "ok"``.
+        """
         return np.array([r["status"] == "ok" for r in self.records])
 
     def failures(self) -> list[tuple[dict, dict]]:
+        """The points that did not succeed, with their records.
+
+        Returns
+        -------
+        list of (dict, dict)
+            ``(point, record)`` for each status other than "ok" (the record's ``error``
+            says why).
+        """
         return [(p, r) for p, r in zip(self.points, self.records) if r["status"] != "ok"]
 
     def chain_records(self, k: int) -> list[dict]:
+        """The records of one chain.
+
+        Parameters
+        ----------
+        k : int
+            The chain's index in ``chains``.
+
+        Returns
+        -------
+        list of dict
+            Its records, in the chain's order.
+
+        Raises
+        ------
+        IndexError
+            No chain ``k``.
+        """
         start = sum(len(c) for c in self.chains[:k])
         return self.records[start: start + len(self.chains[k])]
 
-    def values(self, key: str, fill=np.nan) -> list:
+    def values(self, key: str, fill: object = np.nan) -> list:
+        """One field of every record.
+
+        Parameters
+        ----------
+        key : str
+            The record field, e.g. ``"residual"`` or ``"multipliers"``.
+        fill : object
+            The value where a record lacks the field (e.g. a failed point).
+
+        Returns
+        -------
+        list
+            One value per record, in record order.
+        """
         return [r.get(key, fill) for r in self.records]
 
 
@@ -450,7 +636,8 @@ def _checked_chains(chains) -> list[list[dict]]:
 
 
 def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | Mapping,
-          *, along: str | None = None, workers: int | None = None, scheduler=None,
+          *, along: str | None = None, workers: int | None = None,
+          scheduler: object | None = None,
           timeout: float | None = None, start_method: str | None = None) -> SweepResult:
     """Evaluate ``problem(point, seed) -> (record, seed)`` over a grid.
 
@@ -461,6 +648,8 @@ def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | M
         chain returned (None at a chain's start): continuation data.
     chains : list of chains (lists of point dicts), or a dict of axes
         A dict is expanded by :func:`grid_chains` with ``along``.
+    along : str, optional
+        With a dict of axes: the continuation axis (see :func:`grid_chains`).
     workers : int, optional
         Worker processes (default: the number of CPUs); 0 runs in this process (no crash
         or hang protection).
@@ -468,11 +657,34 @@ def sweep(problem: Callable, chains: Sequence[Sequence[Mapping[str, float]]] | M
         Run on a Dask cluster instead.
     timeout : float, optional
         Seconds allowed per point (a slower point is recorded as "timeout").
+    start_method : str, optional
+        The :mod:`multiprocessing` start method of the worker processes ("fork" where
+        available, else "spawn", by default).
+
+    Returns
+    -------
+    SweepResult
+        One record per point, in chain order.
 
     Raises
     ------
     TypeError, ValueError
         A bad argument (named in the message), before any worker starts.
+
+    Examples
+    --------
+    The rigid tether's orbit continued in ε at inclination 45°, in this process:
+
+    >>> import math
+    >>> from spintether_fmu.cosim.sweep import PeriodicOrbitProblem, sweep
+    >>> problem = PeriodicOrbitProblem("OneBarTether", 2 * math.pi,
+    ...                                {"inclination": math.radians(45)},
+    ...                                symmetry=(1, -1, 1, -1), fixed_step=math.pi / 20,
+    ...                                order=10)
+    >>> result = sweep(problem, {"eps": [0.0, 0.01, 0.02]}, along="eps", workers=0)
+    >>> result.values("status"), result.backend
+    (['ok', 'ok', 'ok'], 'in-process')
+    >>> problem.close()
     """
     if not callable(problem):
         raise TypeError(f"problem = {describe_value(problem)} must be a callable "
