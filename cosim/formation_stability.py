@@ -289,6 +289,16 @@ class StabilityMap:
         3 stable and taut with Φ below the criterion, 4 every criterion met.
     criterion_deg : float
         Smallest Φ of the criterion (the thesis's 88°).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.formation_stability import stability_map
+    >>> grid = stability_map(np.array([-3.0, -2.0, -1.0]), np.array([8.0, 12.0]))
+    >>> grid.good_spans()               # (L/D, slowest, fastest spin ratio, points)
+    [(8.0, -2.0, -2.0, 1), (12.0, -3.0, -2.0, 2)]
+    >>> grid.slack_after_spans()        # spinning slower slackens a tether
+    [True, True]
     """
 
     spin_ratios: np.ndarray
@@ -304,14 +314,6 @@ class StabilityMap:
         list of (float, float, float, int)
             Per L/D with such a grid point: (L/D, lowest spin ratio, highest, number of
             grid points).
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from spintether_fmu.cosim.formation_stability import stability_map
-        >>> grid = stability_map(np.array([-3.0, -2.0, -1.0]), np.array([8.0, 12.0]))
-        >>> grid.good_spans()
-        [(8.0, -2.0, -2.0, 1), (12.0, -3.0, -2.0, 2)]
         """
         good = self.code == 4
         return [(float(ld), float(self.spin_ratios[row].min()),
@@ -327,14 +329,6 @@ class StabilityMap:
             Per span of :meth:`good_spans`: whether the next slower spin on the grid
             (the next spin ratio toward zero, for increasing negative ``spin_ratios``)
             has code 2 (a tether slack).
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from spintether_fmu.cosim.formation_stability import stability_map
-        >>> grid = stability_map(np.array([-3.0, -2.0, -1.0]), np.array([8.0, 12.0]))
-        >>> grid.slack_after_spans()
-        [True, True]
         """
         out = []
         for row in self.code:

@@ -491,6 +491,8 @@ class ModelView:
     ------
     FileNotFoundError, spintether_fmu.fmi.FMUArchiveError
         ``fmu`` cannot be found or read.
+    KeyError
+        A parameter or input the FMU does not have.
     spintether_fmu.fmi.FMIError
         The FMU refuses the parameters or its initialization.
 
@@ -540,7 +542,7 @@ class ModelView:
         t : float
             FMU time.
         x : sequence of float
-            The continuous states, in :attr:`states` order.
+            The continuous states, in the order of the view's ``states``.
         u : dict, optional
             Input values by name.
 
@@ -565,12 +567,9 @@ class ModelView:
 
         Parameters
         ----------
-        t : float
-            FMU time.
-        x : sequence of float
-            The continuous states.
-        u : dict, optional
-            Input values by name (kept by the instance for later calls).
+        t, x, u
+            Time, state and inputs (by name; kept by the instance for later calls), as
+            for :meth:`set`.
 
         Returns
         -------
@@ -602,12 +601,8 @@ class ModelView:
 
         Parameters
         ----------
-        t : float
-            FMU time.
-        x : sequence of float
-            The continuous states.
-        u : dict, optional
-            Input values by name.
+        t, x, u
+            Time, state and inputs, as for :meth:`set`.
         knowns : sequence of str, optional
             The variables differentiated by (columns); default the states.
         unknowns : sequence of str, optional
@@ -1422,23 +1417,23 @@ class StroboscopicMap:
         return self.flow(x, self.t0, self.t0 + self.period)
 
     def jacobian(self, x: Sequence[float]) -> np.ndarray:
-        """The map's Jacobian ``∂P/∂x`` by finite differences (at a fixed point: the
-        monodromy matrix).
+        """The map's Jacobian ``∂P/∂x`` by finite differences of the flow's runs.
 
         Parameters
         ----------
         x : sequence of float
-            A state on the section.
+            The point where the map is differentiated (the relative step is the flow's
+            ``fd_step``, the scheme this map's ``scheme``).
 
         Returns
         -------
         numpy.ndarray
-            n × n.
+            n × n; at a fixed point, the monodromy matrix of the periodic orbit.
 
         Raises
         ------
         spintether_fmu.cosim.stability.FlowError
-            A run failed.
+            A perturbed run failed.
         """
         return self.flow.jacobian(x, self.t0, self.t0 + self.period, scheme=self.scheme)
 
@@ -1649,26 +1644,20 @@ def label_modes(vectors: np.ndarray, basis: np.ndarray, names: Sequence[str]) ->
 
     Parameters
     ----------
-    vectors : numpy.ndarray
-        Eigenvectors as columns (e.g. of a monodromy matrix), n × r with r <= n.
-    basis : numpy.ndarray
-        Basis vectors as columns (n × n, invertible), e.g. the unforced normal modes.
+    vectors, basis : numpy.ndarray
+        As for :func:`modal_weights` (``vectors`` e.g. of a monodromy matrix, ``basis``
+        the unforced normal modes); at most n columns of ``vectors``.
     names : sequence of str
         ``names[k]`` names ``basis[:, k]``.
 
     Returns
     -------
     list of str
-        One name per column of ``vectors``.
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        ``basis`` is singular.
+        One name per column of ``vectors`` (``numpy.linalg.LinAlgError`` for a singular
+        ``basis``, as :func:`modal_weights`).
 
     Examples
     --------
-    >>> import numpy as np
     >>> from spintether_fmu.cosim.stability import label_modes
     >>> label_modes(np.array([[0.1, 1.0], [1.0, 0.2]]), np.eye(2),
     ...             ["in-plane", "out-of-plane"])
