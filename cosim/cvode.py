@@ -217,12 +217,29 @@ class CVodeIntegrator:
     def advance(self, t_stop: float) -> tuple[float, bool]:
         """Integrate to ``t_stop`` (not beyond) or to the first state event before it.
 
+        Parameters
+        ----------
+        t_stop : float
+            The time to reach (FMU time units); at or before the current time nothing
+            is integrated and ``(t, False)`` is returned.
+
         Returns
         -------
         t : float
             The time reached; the FMU's time and states are set to it.
         root : bool
             True if an event indicator crossed zero at ``t``.
+
+        Raises
+        ------
+        spintether_fmu.cosim.cvode.IntegratorError
+            CVode failed (step size too small, too many steps, or the FMU refused a
+            trial state); the message holds the FMU's last warning or error, if any.
+        spintether_fmu.fmi.FMIError
+            An FMI call of the right-hand side, root functions or Jacobian failed, or
+            setting the states of the point reached failed.
+        Exception
+            Any other exception raised inside a callback is re-raised here.
         """
         if t_stop <= self.t:
             return self.t, False
@@ -248,12 +265,34 @@ class CVodeIntegrator:
         return self.t, flag == CV_ROOT_RETURN
 
     def roots_found(self) -> np.ndarray:
-        """Which indicators crossed at the last root return (+1 rising, -1 falling)."""
+        """Which indicators crossed at the last root return (+1 rising, -1 falling).
+
+        Returns
+        -------
+        numpy.ndarray of int32
+            One entry per event indicator: +1 rising, -1 falling, 0 no crossing; valid
+            after :meth:`advance` returned ``root=True``.
+        """
         CVodeGetRootInfo(self.mem, self._roots_found.ctypes.data_as(POINTER(c_int)))
         return self._roots_found[: self.nz].copy()
 
     def restart(self, t: float) -> None:
-        """Re-initialize at ``t`` from the FMU's states (after an event or an input jump)."""
+        """Re-initialize at ``t`` from the FMU's states (after an event or an input jump).
+
+        The step and evaluation counts so far are kept for :meth:`statistics`.
+
+        Parameters
+        ----------
+        t : float
+            The time to restart from (FMU time units).
+
+        Raises
+        ------
+        spintether_fmu.fmi.FMIError
+            The FMU's continuous states could not be read.
+        spintether_fmu.cosim.cvode.IntegratorError
+            ``CVodeReInit`` failed.
+        """
         for key, value in self._counters().items():
             self._totals[key] += value
         self.restarts += 1
@@ -268,7 +307,14 @@ class CVodeIntegrator:
         return {"steps": steps.value, "rhs_evaluations": rhs.value}
 
     def statistics(self) -> dict[str, int]:
-        """Steps and right-hand-side evaluations over the whole run, and restarts."""
+        """Steps and right-hand-side evaluations over the whole run, and restarts.
+
+        Returns
+        -------
+        dict of str to int
+            ``steps`` and ``rhs_evaluations`` (CVode's counters summed over every
+            restart) and ``restarts`` (calls of :meth:`restart`).
+        """
         now = self._counters()
         out = {k: self._totals[k] + now[k] for k in now}
         out["restarts"] = self.restarts

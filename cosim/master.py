@@ -55,7 +55,23 @@ class ControllerError(RuntimeError):
 
 
 class SimulationError(RuntimeError):
-    """A run failed midway. ``result`` holds everything recorded up to the failure."""
+    """A run failed midway. ``result`` holds everything recorded up to the failure.
+
+    Raised by :meth:`Master.run` with ``on_failure="raise"`` (the default).
+
+    Parameters
+    ----------
+    message : str
+        When and where the run failed, and why (``"run failed at t = ... in <source>:
+        <reason>"``).
+    result : Result
+        The run's result up to the failure: ``status == "failed"``, ``failure`` set.
+
+    Attributes
+    ----------
+    result : Result
+        As given.
+    """
 
     def __init__(self, message: str, result: Result):
         super().__init__(message)
@@ -227,7 +243,23 @@ class Master:
 
     def connect(self, source: str, target: str) -> None:
         """Feed an FMU output (or state) into another FMU's input at every communication
-        point."""
+        point.
+
+        Parameters
+        ----------
+        source : str
+            ``"fmu.variable"`` to read: any variable that is not an input (an output, a
+            state, a parameter, a local).
+        target : str
+            ``"fmu.variable"`` of an input of another FMU (an FMU cannot feed itself:
+            use a controller for feedback), not yet connected.
+
+        Raises
+        ------
+        spintether_fmu.cosim.master.ConfigurationError
+            An unknown FMU or variable; ``target`` is not an input or is connected
+            already; ``source`` is an input; both are of the same FMU.
+        """
         src, dst = self._ref(source), self._ref(target)
         s_var = self.nodes[src[0]].variable(src[1])
         d_var = self.nodes[dst[0]].variable(dst[1])

@@ -12,4 +12,15 @@ Progress = Callable[[str], None]
 
 
 def quiet(message: str) -> None:
-    """Ignore a progress message (the default of every analysis)."""
+    """Ignore a progress message (the default :data:`Progress` of every analysis).
+
+    Parameters
+    ----------
+    message : str
+        The description of the sub-step that starts (discarded).
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.progress import quiet
+    >>> quiet("ProSEDS sweep, 50 points, 2 workers")
+    """

@@ -18,7 +18,25 @@ __all__ = ["Event", "ControllerLog", "Result", "atomic_write"]
 
 @dataclass(frozen=True)
 class Event:
-    """Something that happened at ``time``: a state event, a time event, a failure."""
+    """Something that happened at ``time``: a state event, a time event, a failure.
+
+    Parameters
+    ----------
+    time : float
+        When it happened (FMU time units, seconds for our tether models).
+    source : str
+        What reported it: an FMU instance or controller name, or ``"master"``.
+    kind : str
+        What it was, e.g. ``"state"``, ``"time"`` or ``"failure"``.
+    detail : str
+        A human-readable description (default empty).
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.results import Event
+    >>> Event(12.5, "tether", "failure", "fmi2Error in doStep")
+    Event(time=12.5, source='tether', kind='failure', detail='fmi2Error in doStep')
+    """
 
     time: float
     source: str
@@ -28,7 +46,33 @@ class Event:
 
 @dataclass
 class ControllerLog:
-    """Every sample of one controller: times, what it measured, what it commanded."""
+    """Every sample of one controller: times, what it measured, what it commanded.
+
+    The master appends one entry to each list at every controller sample.
+
+    Parameters
+    ----------
+    name : str
+        The controller's name in the run.
+    period : float
+        Its sample period (FMU time units).
+    times : list of float
+        Sample times (FMU time units).
+    measurements : dict of str to list of float
+        Measured values by key (the FMU output it reads), one per sample, in the
+        variable's unit.
+    commands : dict of str to list of float
+        Commanded values by key (the FMU input it drives), one per sample.
+    step_seconds : list of float
+        Wall-clock time each ``step`` call took (s).
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.results import ControllerLog
+    >>> log = ControllerLog("lqr", 0.5, times=[0.0, 0.5], commands={"current": [0.1, 0.2]})
+    >>> sorted(log.as_arrays())
+    ['commanded.current', 'step_seconds', 'time']
+    """
 
     name: str
     period: float
@@ -38,6 +82,14 @@ class ControllerLog:
     step_seconds: list[float] = field(default_factory=list)
 
     def as_arrays(self) -> dict[str, np.ndarray]:
+        """The log as arrays, as :meth:`Result.save` stores it.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``"time"``, ``"measured.<key>"`` and ``"commanded.<key>"`` per key, and
+            ``"step_seconds"``.
+        """
         out = {"time": np.asarray(self.times)}
         out.update({f"measured.{k}": np.asarray(v) for k, v in self.measurements.items()})
         out.update({f"commanded.{k}": np.asarray(v) for k, v in self.commands.items()})
@@ -46,10 +98,24 @@ class ControllerLog:
 
 
 class Result:
-    """A run's results.
+    """A run's results: recorded time series, events, controller logs, metadata.
+
+    The master creates it and fills it row by row (:meth:`record`); read the series by
+    name (``result["fmu.variable"]``, or a unique bare ``result["variable"]``).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The recorded series, ``"<fmu>.<variable>"``, in row order.
+    units : dict of str to str, optional
+        Unit of each series (e.g. ``"rad"``), by name.
+    descriptions : dict of str to str, optional
+        Description of each series, by name.
 
     Attributes
     ----------
+    names : list of str
+        The recorded series, in row order.
     time : ndarray
         Output times.
     series : dict of str to ndarray
@@ -63,6 +129,16 @@ class Result:
         ``"completed"`` or ``"failed"``; a failed run keeps everything up to ``failure``.
     failure : dict or None
         ``{"time", "source", "reason"}`` of a failed run.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> res = Result(["tether.theta"], units={"tether.theta": "rad"})
+    >>> for t in (0.0, 1.0, 2.0):
+    ...     res.record(t, np.array([t ** 2]))
+    >>> res.final("theta"), res.at("theta", 1.5), res.max("theta", before=1.0)
+    (4.0, 2.5, 1.0)
     """
 
     def __init__(self, names: Sequence[str], units: dict[str, str] | None = None,
@@ -82,6 +158,15 @@ class Result:
     # -- recording (used by the master) ---------------------------------------------------
 
     def record(self, t: float, row: np.ndarray) -> None:
+        """Append one output point (the master calls it at every output time).
+
+        Parameters
+        ----------
+        t : float
+            The output time (FMU time units); times are recorded in call order.
+        row : ndarray
+            One value per series of ``names``, in that order and in each one's unit.
+        """
         # blocks of rows (memory: 8 bytes a value, not a Python object per row)
         if not self._blocks or self._filled == len(self._blocks[-1]):
             size = min(max(64, 2 * sum(len(b) for b in self._blocks)), 1 << 16)
@@ -106,14 +191,34 @@ class Result:
 
     @property
     def time(self) -> np.ndarray:
+        """The output times (FMU time units), one per recorded point."""
         return self._arrays()["time"]
 
     @property
     def series(self) -> dict[str, np.ndarray]:
+        """Every recorded series by full name ``"<fmu>.<variable>"`` (a new dict of
+        arrays aligned with :attr:`time`)."""
         return {n: self._arrays()[n] for n in self.names}
 
     def resolve(self, name: str) -> str:
-        """The full series name for ``name`` (``"fmu.var"``, or a unique bare ``"var"``)."""
+        """The full series name for ``name`` (``"fmu.var"``, or a unique bare ``"var"``).
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"``, a bare ``"variable"`` recorded by one FMU only, or
+            ``"time"``.
+
+        Returns
+        -------
+        str
+            The recorded name (``"time"`` for ``"time"``).
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded, or a bare name is recorded by several FMUs.
+        """
         if name in self.names or name == "time":
             return name
         matches = [n for n in self.names if n.split(".", 1)[-1] == name]
@@ -157,6 +262,12 @@ class Result:
         after, before : float, optional
             The window ``after <= t <= before`` (FMU time units); default: the whole run.
         absolute : bool
+            Take the largest ``|value|`` instead.
+
+        Returns
+        -------
+        float
+            In the variable's unit.
 
         Raises
         ------
@@ -169,13 +280,42 @@ class Result:
         return float(np.max(np.abs(y) if absolute else y))
 
     def min(self, name: str, after: float | None = None, before: float | None = None) -> float:
-        """Smallest value of ``name`` in a time window (parameters and errors as for
-        :meth:`max`)."""
+        """Smallest value of ``name`` in a time window.
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+        after, before : float, optional
+            The window ``after <= t <= before`` (FMU time units); default: the whole run.
+
+        Returns
+        -------
+        float
+            In the variable's unit.
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded (or ambiguous).
+        ValueError
+            No output point lies in the window.
+        """
         return float(np.min(self._window(name, after, before)))
 
     def final(self, name: str) -> float:
         """Value of ``name`` at the last recorded time (the stop time, or the failure
         time of a failed run).
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+
+        Returns
+        -------
+        float
+            In the variable's unit.
 
         Raises
         ------
@@ -186,13 +326,37 @@ class Result:
 
     def at(self, name: str, t: float) -> float:
         """Value of ``name`` at time ``t`` (linear interpolation between output points;
-        the first or last value outside the recorded times)."""
+        the first or last value outside the recorded times).
+
+        Parameters
+        ----------
+        name : str
+            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+        t : float
+            The time (FMU time units).
+
+        Returns
+        -------
+        float
+            In the variable's unit.
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not recorded (or ambiguous).
+        """
         return float(np.interp(t, self.time, self[name]))
 
     # -- export ---------------------------------------------------------------------------
 
     def to_structured(self) -> np.ndarray:
-        """A structured array as ``fmpy.simulate_fmu`` returns (``time`` first)."""
+        """A structured array as ``fmpy.simulate_fmu`` returns (``time`` first).
+
+        Returns
+        -------
+        numpy.ndarray
+            One record per output point; fields ``time`` and every series name, floats.
+        """
         arrays = self._arrays()
         dtype = [("time", float)] + [(n, float) for n in self.names]
         out = np.zeros(len(self.time), dtype=dtype)
@@ -212,10 +376,17 @@ class Result:
         names : list of str, optional
             Series to include (default: all).
 
+        Returns
+        -------
+        pandas.DataFrame
+            One float column per series, the index named ``time``.
+
         Raises
         ------
         ImportError
             pandas is not installed.
+        KeyError
+            A name of ``names`` is not recorded (or ambiguous).
         """
         try:
             import pandas as pd
@@ -231,7 +402,28 @@ class Result:
         return frame
 
     def to_csv(self, path: str | Path, names: Sequence[str] | None = None) -> Path:
-        """CSV in the FMPy/fmusim convention: a quoted header, ``time`` first."""
+        """Write CSV in the FMPy/fmusim convention: a quoted header, ``time`` first.
+
+        The file is written atomically (a temporary file renamed into place); values are
+        written at full precision (``repr`` of each float).
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file to write (replaced if it exists).
+        names : sequence of str, optional
+            Series to write after ``time`` (default: all, in row order).
+
+        Returns
+        -------
+        Path
+            ``path``.
+
+        Raises
+        ------
+        KeyError
+            A name of ``names`` is not recorded (or ambiguous).
+        """
         cols = ["time"] + [self.resolve(n) for n in (names or self.names)]
         arrays = self._arrays()
 
@@ -272,6 +464,17 @@ class Result:
           one's period and measurement and command keys).
 
         Version 1 files (``meta.json`` as UTF-8 bytes in a ``uint8`` array) still load.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write, its name used as given (no ``.npz`` is appended);
+            replaced atomically if it exists.
+
+        Returns
+        -------
+        Path
+            ``path``.
         """
         arrays = {"time": self.time}
         arrays.update({f"series/{n}": self[n] for n in self.names})
@@ -286,10 +489,22 @@ class Result:
     def load(cls, path: str | Path) -> "Result":
         """Read a result written by :meth:`save`.
 
+        Parameters
+        ----------
+        path : str or Path
+            A ``.npz`` file written by :meth:`save` (format version 1 or 2).
+
+        Returns
+        -------
+        Result
+            The series, events, controller logs, metadata, status and failure as saved.
+
         Raises
         ------
         ValueError
             The file is not a spintether result file.
+        KeyError
+            The file has no ``meta.json`` (or lacks an array its metadata names).
         """
         with np.load(path) as data:
             raw = data["meta.json"]
