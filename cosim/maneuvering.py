@@ -51,7 +51,9 @@ class OrbitSamples:
     tau : array (N,)
         FMU times (``τ = ω_0 t``), ``τ_k = 2π k/N``.
     r, v, field, gauss_a, gauss_i, gauss_raan : arrays (N, 3)
-        Position [m], velocity [m/s], geomagnetic field [T], Gauss vectors [s], [rad s/m].
+        Position [m], velocity [m/s], geomagnetic field [T], Gauss vectors (``dq/dt =
+        g_q · f`` for a force per unit mass ``f``): [s] for ``a``, [rad s/m] for ``i``
+        and ``raan``.
     parameters : dict
         The FMU parameters of the run.
     mass, length, period : float
@@ -72,6 +74,7 @@ class OrbitSamples:
 
     @property
     def zenith(self) -> np.ndarray:
+        """Unit local vertical ``u_r = r/|r|`` at each sample, array (N, 3)."""
         return self.r / np.linalg.norm(self.r, axis=1, keepdims=True)
 
     @property
@@ -81,6 +84,24 @@ class OrbitSamples:
         return h / np.linalg.norm(h, axis=1, keepdims=True)
 
     def gauss(self, element: str) -> np.ndarray:
+        """The Gauss vectors ``g_q`` of one element at each sample.
+
+        Parameters
+        ----------
+        element : {"a", "i", "raan"}
+            Semi-major axis, inclination or right ascension of the node.
+
+        Returns
+        -------
+        numpy.ndarray
+            Array (N, 3): ``dq/dt = g_q · f`` for a perturbing force per unit mass ``f``
+            [m/s²]; in s for ``a`` (``q`` in m), in rad s/m for ``i`` and ``raan``.
+
+        Raises
+        ------
+        ValueError
+            ``element`` is not one of :data:`ELEMENTS`.
+        """
         return getattr(self, _element(element)[0])
 
 
@@ -104,10 +125,27 @@ def sample_orbit(parameters: Mapping[str, float] | None = None, samples: int = 3
     tolerance : float
         ``cs_tolerance`` of the run.
 
+    Returns
+    -------
+    OrbitSamples
+        The ``samples`` points ``τ_k = 2π k/N`` (``τ = 2π`` left out: it repeats
+        ``τ = 0`` in the periodic average), with the run's parameters, the total mass,
+        the tether length and the initial orbital period.
+
     Raises
     ------
     ValueError
-        If ``samples < 16`` or a current is given in ``parameters``.
+        If ``samples < 16``, a current is given in ``parameters``, or a parameter is not
+        one of the FMU's.
+    spintether_fmu.cosim.stability.FlowError
+        The FMU refused the parameters or the run.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.maneuvering import sample_orbit
+    >>> orbit = sample_orbit(samples=32)      # the FMU's defaults: 700 km, 60°
+    >>> orbit.r.shape, orbit.mass, orbit.length, round(orbit.period)
+    ((32, 3), 130.0, 1000.0, 5926)
     """
     if int(samples) < 16:
         raise ValueError(f"samples = {samples}: need at least 16 over the orbit")
@@ -156,7 +194,40 @@ def spin_plane_rates(orbit: OrbitSamples, element: str, normals, current: float 
 
 
 def orbit_plane_rate(orbit: OrbitSamples, element: str, current: float = 1.0) -> float:
-    """``R_q`` with the spin plane in the (osculating) orbit plane at every sample."""
+    """``R_q`` with the spin plane in the (osculating) orbit plane at every sample.
+
+    The normal ``k = ĥ`` follows the orbit normal (a reference strategy of the spec);
+    the rate is ``(L I1/(2m)) ⟨|ĥ × (B × g_q)|⟩``.
+
+    Parameters
+    ----------
+    orbit : OrbitSamples
+        One sampled orbit (:func:`sample_orbit`).
+    element : {"a", "i", "raan"}
+        The element changed.
+    current : float
+        First-harmonic amplitude bound ``I1`` [A].
+
+    Returns
+    -------
+    float
+        Orbit-averaged best rate [m/s for ``a``, rad/s for ``i``, ``raan``] (>= 0).
+
+    Raises
+    ------
+    ValueError
+        ``element`` is not one of :data:`ELEMENTS`.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.maneuvering import (hanging_rate, orbit_plane_rate,
+    ...                                               sample_orbit)
+    >>> orbit = sample_orbit(samples=32)
+    >>> round(orbit_plane_rate(orbit, "a") * orbit.period)    # m per orbit at 1 A
+    485
+    >>> round(hanging_rate(orbit, "a") * orbit.period)
+    970
+    """
     w = np.cross(orbit.field, orbit.gauss(element))
     perp = np.linalg.norm(np.cross(orbit.orbit_normal, w), axis=1)
     return float(0.5 * orbit.length * current / orbit.mass * perp.mean())
@@ -165,7 +236,31 @@ def orbit_plane_rate(orbit: OrbitSamples, element: str, current: float = 1.0) ->
 def hanging_rate(orbit: OrbitSamples, element: str, current: float = 1.0) -> float:
     """The hanging (local-vertical) tether's best rate, ``(L I1/m)⟨|(u_r × B)·g_q|⟩``: the
     whole current along one direction, its sign chosen at each instant (analytical rate on
-    the sampled orbit; the tether is assumed to hang exactly vertical)."""
+    the sampled orbit; the tether is assumed to hang exactly vertical).
+
+    Parameters
+    ----------
+    orbit : OrbitSamples
+        One sampled orbit (:func:`sample_orbit`).
+    element : {"a", "i", "raan"}
+        The element changed.
+    current : float
+        The current bound ``I1`` [A], all of it along the tether.
+
+    Returns
+    -------
+    float
+        Orbit-averaged best rate [m/s for ``a``, rad/s for ``i``, ``raan``] (>= 0).
+
+    Raises
+    ------
+    ValueError
+        ``element`` is not one of :data:`ELEMENTS`.
+
+    Examples
+    --------
+    See :func:`orbit_plane_rate`.
+    """
     proj = np.einsum("ij,ij->i", np.cross(orbit.zenith, orbit.field), orbit.gauss(element))
     return float(orbit.length * current / orbit.mass * np.abs(proj).mean())
 
@@ -195,26 +290,74 @@ class SpinPlaneOptimum:
 
     Rates are orbit averages [m/s for ``a``, rad/s for ``i``, ``raan``]; ``per_orbit``
     multiplies by the initial orbital period.
+
+    Attributes
+    ----------
+    element : str
+        ``"a"``, ``"i"`` or ``"raan"``.
+    current : float
+        First-harmonic amplitude bound ``I1`` [A].
+    normal : numpy.ndarray
+        ``k*``, the optimal spin-plane normal: inertial unit vector (3,), signed so that
+        ``k* · ĥ >= 0``.
+    rate : float
+        ``R_q(k*)``, the optimizer's rate.
+    grid_normal : numpy.ndarray
+        The best normal of the hemisphere grid (3,).
+    grid_rate : float
+        ``R_q`` there.
+    rate_orbit_plane : float
+        The rate with the spin plane in the orbit plane (:func:`orbit_plane_rate`).
+    rate_hanging : float
+        The hanging tether's rate (:func:`hanging_rate`).
+    neutral_normal : numpy.ndarray
+        The best normal ``k ⊥ ĥ`` (a plane containing ĥ: no mean gravity-gradient drift,
+        :func:`neutral_spin_plane`).
+    rate_neutral : float
+        ``R_q`` there.
+    period : float
+        Initial orbital period ``2π/ω_0`` [s].
+    frame : numpy.ndarray
+        Orbital frame (3, 3), rows: node line, 90° ahead in the orbit plane, ``ĥ``
+        (at the first sample).
+    azimuth, elevation : numpy.ndarray
+        Grid axes [rad]: azimuth in the orbit plane from the node, elevation toward ĥ.
+    grid_rates : numpy.ndarray
+        ``R_q`` on the grid, shape (len(azimuth), len(elevation)).
+    optimizer : dict
+        L-BFGS-B's ``success`` (bool), ``iterations`` (int) and ``message`` (str).
     """
 
     element: str
     current: float
-    normal: np.ndarray              # k*, inertial unit vector (sign: k* . ĥ >= 0)
-    rate: float                     # R_q(k*) by the optimizer
-    grid_normal: np.ndarray         # best grid point
+    normal: np.ndarray
+    rate: float
+    grid_normal: np.ndarray
     grid_rate: float
     rate_orbit_plane: float
     rate_hanging: float
-    neutral_normal: np.ndarray      # best plane containing ĥ (no mean gravity-gradient drift)
+    neutral_normal: np.ndarray
     rate_neutral: float
     period: float
-    frame: np.ndarray               # rows: node, in-plane 90° ahead, ĥ
-    azimuth: np.ndarray             # grid axes [rad]
+    frame: np.ndarray
+    azimuth: np.ndarray
     elevation: np.ndarray
-    grid_rates: np.ndarray          # (azimuth, elevation)
+    grid_rates: np.ndarray
     optimizer: dict = field(default_factory=dict)
 
     def per_orbit(self, rate: float) -> float:
+        """The change of the element in one initial orbital period at ``rate``.
+
+        Parameters
+        ----------
+        rate : float
+            A rate of this optimum (m/s for ``a``, rad/s for ``i``, ``raan``).
+
+        Returns
+        -------
+        float
+            ``rate * period``: m (``a``) or rad (``i``, ``raan``) per orbit.
+        """
         return rate * self.period
 
     @property
@@ -254,10 +397,29 @@ def optimal_spin_plane(orbit: OrbitSamples | Mapping[str, float] | None = None,
     grid_step_deg : float
         Spacing of the global grid [deg].
 
+    Returns
+    -------
+    SpinPlaneOptimum
+        ``k*`` and its rate, the grid's best, the references (orbit plane, hanging,
+        best plane containing ĥ) and the whole grid map.
+
     Raises
     ------
     ValueError
-        For an unknown element or a current that is not > 0.
+        For an unknown element or a current that is not > 0 (or, when an orbit is
+        sampled, a bad parameter: :func:`sample_orbit`).
+    spintether_fmu.cosim.stability.FlowError
+        The orbit could not be sampled.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.maneuvering import optimal_spin_plane, sample_orbit
+    >>> import math
+    >>> opt = optimal_spin_plane(sample_orbit(samples=32), "a", grid_step_deg=10.0)
+    >>> round(opt.per_orbit(opt.rate)), round(opt.per_orbit(opt.rate_hanging))  # m/orbit
+    (1208, 970)
+    >>> [round(math.degrees(angle), 1) for angle in opt.orbital_angles]
+    [270.0, 16.1]
     """
     from scipy.optimize import minimize
 
@@ -316,11 +478,25 @@ def neutral_spin_plane(orbit: OrbitSamples, element: str = "a", current: float =
     ``∝ k·ĥ``: the planes with ``k ⊥ ĥ`` are the ones that a free spinning tether keeps
     (on average), and the only ones besides the orbit plane that need no attitude current.
 
+    Parameters
+    ----------
+    orbit : OrbitSamples
+        One sampled orbit (:func:`sample_orbit`).
+    element : {"a", "i", "raan"}
+        The element changed.
+    current : float
+        First-harmonic amplitude bound ``I1`` [A].
+
     Returns
     -------
     (normal, rate)
         The unit normal (inertial) and ``R_q`` there [unit/s], from a 0.25° scan of the
         ring refined by a bounded scalar search.
+
+    Raises
+    ------
+    ValueError
+        ``element`` is not one of :data:`ELEMENTS`.
     """
     from scipy.optimize import minimize_scalar
 
@@ -392,7 +568,29 @@ def _per_orbit_text(element: str, value: float) -> str:
 
 def performance_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
     """Header and cells of the comparison table (``a``: km per orbit, ``i``/``raan``: deg
-    per orbit)."""
+    per orbit).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`performance_table`.
+
+    Returns
+    -------
+    header : list of str
+        The column titles.
+    cells : list of list of str
+        One formatted row per row: element and unit, inclination, the hanging,
+        orbit-plane and optimal changes per orbit, the gain optimal/hanging (``∞`` when
+        the hanging tether cannot change the element, ``—`` when nothing can), ``k*``
+        (orbital azimuth, elevation in deg; the elevation alone at 90°) and the best
+        plane containing ĥ.
+
+    Raises
+    ------
+    KeyError
+        A row lacks a key of :func:`performance_table`'s rows.
+    """
     header = ["element", "i [deg]", "hanging", "spin plane = orbit plane",
               "optimal spin plane", "optimal/hanging", "k* azimuth, elevation [deg]",
               "best plane containing ĥ"]
@@ -411,19 +609,78 @@ def performance_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]
 
 
 def markdown_table(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
-    """A Markdown table of already formatted cells."""
+    """A Markdown table of already formatted cells.
+
+    Parameters
+    ----------
+    header : sequence of str
+        The column titles.
+    cells : sequence of sequence of str
+        The rows, each one string per column (written as given).
+
+    Returns
+    -------
+    str
+        The table, header and separator first, one line per row (no final newline).
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.maneuvering import markdown_table
+    >>> print(markdown_table(["i [deg]", "gain"], [["60", "1.25"]]))
+    | i [deg] | gain |
+    |---|---|
+    | 60 | 1.25 |
+    """
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in cells])
 
 
 def format_performance(rows: Sequence[dict]) -> str:
-    """The comparison table as Markdown (:func:`performance_cells`)."""
+    """The comparison table as Markdown (:func:`performance_cells`).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`performance_table`.
+
+    Returns
+    -------
+    str
+        A Markdown table (:func:`markdown_table`).
+
+    Raises
+    ------
+    KeyError
+        A row lacks a key of :func:`performance_table`'s rows.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.maneuvering import format_performance, performance_table
+    >>> table = format_performance(performance_table([60], ["a"], samples=32))
+    >>> table.splitlines()[2].split(" | ")[:2]
+    ['| a (km/orbit)', '60']
+    """
     return markdown_table(*performance_cells(rows))
 
 
 def plot_rate_map(opt: SpinPlaneOptimum, ax=None):
     """``R_q`` over the hemisphere of spin-plane normals (orbital frame: azimuth from the
-    node, elevation toward ĥ), per orbit, with ``k*`` and the orbit normal marked."""
+    node, elevation toward ĥ), per orbit, with ``k*`` and the orbit normal marked.
+
+    Parameters
+    ----------
+    opt : SpinPlaneOptimum
+        The optimum whose grid map is drawn (``|R_q| * period``, km per orbit for ``a``,
+        deg per orbit for ``i`` and ``raan``).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (a colorbar is added to its figure); default a new 7.5 x 3.6 in
+        figure of ``matplotlib.pyplot``.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``, or the new axes.
+    """
     import matplotlib.pyplot as plt
     from matplotlib import patheffects
 
@@ -451,7 +708,26 @@ def plot_rate_map(opt: SpinPlaneOptimum, ax=None):
 
 def plot_performance(rows: Sequence[dict], path=None):
     """The comparison table as a figure: per element, the change per orbit of the three
-    strategies against the inclination."""
+    strategies against the inclination.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of :func:`performance_table`; one panel per element, in the order first
+        met (km per orbit for ``a``, deg per orbit for ``i`` and ``raan``).
+    path : str or Path, optional
+        Also write the figure here (at 120 dpi, format from the suffix) and close it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (closed in ``matplotlib.pyplot`` if it was written to ``path``).
+
+    Raises
+    ------
+    KeyError
+        A row lacks a key of :func:`performance_table`'s rows.
+    """
     import matplotlib.pyplot as plt
 
     elements = list(dict.fromkeys(r["element"] for r in rows))

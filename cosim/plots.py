@@ -33,7 +33,32 @@ _GREEK = {"nu": "ν", "tau": "τ", "omega": "ω"}
 def display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
     """``values`` in the unit people read and that unit: degrees for angles (the display
     unit our modelDescriptions declare, :func:`spintether_fmu.units.display_unit`), no
-    unit for a dimensionless ``"1"``."""
+    unit for a dimensionless ``"1"``.
+
+    Parameters
+    ----------
+    values : array_like
+        Values in the stored unit ``unit``.
+    unit : str
+        The stored unit (``"rad"``, ``"rad/s"``, ``"1"``, ``""``, or any other string:
+        a unit without a display unit, e.g. another tool's, is kept as it is).
+
+    Returns
+    -------
+    values : numpy.ndarray
+        The values (floats) in the display unit.
+    unit : str
+        The display unit (``""`` for a dimensionless value).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.plots import display
+    >>> display(np.array([np.pi / 2]), "rad")
+    (array([90.]), 'deg')
+    >>> display([0.3], "1")
+    (array([0.3]), '')
+    """
     from spintether_fmu.units import UnitError, display_unit
 
     if unit in ("", "1"):
@@ -48,7 +73,26 @@ def display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
 
 @dataclass
 class Curve:
-    """One plotted line: its full name (``"fmu.variable"``), values and stored unit."""
+    """One plotted line: its full name (``"fmu.variable"``), values and stored unit.
+
+    Parameters
+    ----------
+    name : str
+        ``"<fmu>.<variable>"`` for a recorded series; a derived series may have any name
+        (without a dot it has no instance).
+    values : numpy.ndarray
+        One value per output time, in the stored unit.
+    unit : str
+        The stored unit (shown converted by :func:`display`); default none.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.plots import Curve
+    >>> curve = Curve("lqr.bend_angle", np.zeros(3), "rad")
+    >>> curve.instance, curve.variable
+    ('lqr', 'bend_angle')
+    """
 
     name: str
     values: np.ndarray
@@ -56,10 +100,12 @@ class Curve:
 
     @property
     def instance(self) -> str:
+        """The FMU instance of the name (before the first dot; ``""`` without a dot)."""
         return self.name.split(".", 1)[0] if "." in self.name else ""
 
     @property
     def variable(self) -> str:
+        """The variable of the name (after the first dot; the whole name without one)."""
         return self.name.split(".", 1)[-1]
 
 
@@ -180,7 +226,31 @@ def time_axis(metadata: Mapping[str, Any]) -> tuple[float, str]:
 
     Runs of our tether models, whose FMU time is an orbit angle (dimensionless, 2π per
     orbit), are shown in orbits; runs of models with a time unit in that unit; others in
-    plain FMU time."""
+    plain FMU time.
+
+    Parameters
+    ----------
+    metadata : mapping
+        A result's ``metadata`` (:class:`~spintether_fmu.cosim.results.Result`); its
+        ``"fmus"`` entry maps each instance to a dict with the ``"model"``
+        identifier. Models that are not ours, or models with different time axes, give
+        plain FMU time.
+
+    Returns
+    -------
+    divisor : float
+        The axis shows ``time / divisor``: 2π for an orbit-angle time, else 1.
+    label : str
+        The axis label, e.g. ``"orbits (argument of latitude ν / 2π)"``.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.plots import time_axis
+    >>> time_axis({"fmus": {"tether": {"model": "TwoBarTether"}}})
+    (6.283185307179586, 'orbits (argument of latitude ν / 2π)')
+    >>> time_axis({})
+    (1.0, 'time')
+    """
     from spintether_fmu.registry import describe
 
     times = set()
@@ -203,7 +273,45 @@ def time_axis(metadata: Mapping[str, Any]) -> tuple[float, str]:
 def plot_panels(time: np.ndarray, panels: Sequence[Panel], *, time_scale: float,
                 time_label: str, title: str | None = None,
                 failures: Sequence[float] = (), figsize: tuple[float, float] | None = None):
-    """A figure with one axes per panel, ``ROWS_PER_COLUMN`` rows per column at most."""
+    """A figure with one axes per panel, ``ROWS_PER_COLUMN`` rows per column at most.
+
+    Curves are drawn in their display unit (:func:`display`), one color per FMU
+    instance; bounds are dashed black lines, failures dashed red vertical lines.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        The output times (FMU time units).
+    panels : sequence of Panel
+        One axes each, filled column by column (see :func:`panels_for`).
+    time_scale : float
+        The x axis shows ``time / time_scale`` (see :func:`time_axis`).
+    time_label : str
+        The x axis label.
+    title : str, optional
+        The figure's title.
+    failures : sequence of float
+        Failure times (FMU time units), marked in every axes.
+    figsize : (float, float), optional
+        Width and height in inches; default 8 in wide (4.6 in per column for several
+        columns) and about 2 in per row.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Created with ``matplotlib.pyplot`` (close it with ``pyplot.close`` when done).
+
+    Examples
+    --------
+    >>> import numpy as np, matplotlib.pyplot as plt
+    >>> from spintether_fmu.cosim.plots import Curve, Panel, plot_panels
+    >>> t = np.linspace(0.0, 4 * np.pi, 50)
+    >>> fig = plot_panels(t, [Panel([Curve("tether.phi1", 0.1 * np.sin(t), "rad")])],
+    ...                   time_scale=2 * np.pi, time_label="orbits")
+    >>> fig.axes[0].get_ylabel()
+    'tether.phi1 [deg]'
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     n = max(len(panels), 1)
@@ -274,7 +382,34 @@ def plot_panels(time: np.ndarray, panels: Sequence[Panel], *, time_scale: float,
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Write ``fig`` atomically (format from the suffix, PNG without one)."""
+    """Write ``fig`` atomically (format from the suffix, PNG without one).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to write.
+    path : str or Path
+        The file (replaced if it exists; its folder is created if missing).
+    dpi : int
+        Resolution of a raster format, dots per inch.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        matplotlib does not know the format of the suffix.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from spintether_fmu.cosim.plots import save_figure
+    >>> save_figure(Figure(figsize=(2, 1)), "figures/empty.png").stat().st_size > 0
+    True
+    """
     from .results import atomic_write
 
     path = Path(path)
@@ -343,13 +478,45 @@ class DerivedSeries:
     An expression holds numbers, ``+ - * / **``, comparisons, ``time``, ``pi``, ``deg``
     (π/180), the numpy functions of :data:`FUNCTIONS`, ``delay(x, lag)`` (:func:`delay`),
     ``peak(x, window)`` (:func:`peak`), ``average(x, window)`` (:func:`average`),
-    ``initial(x)`` (:func:`initial`) and recorded series written ``<fmu>.<variable>``; nothing else (no other names,
-    attributes, subscripts).
+    ``initial(x)`` (:func:`initial`) and recorded series written ``<fmu>.<variable>``;
+    nothing else (no other names, attributes, subscripts).
+
+    Parameters
+    ----------
+    name : str
+        The series' name (its curve's name in a plot).
+    expression : str
+        The expression, checked when the series is made.
+    unit : str
+        The unit of the values the expression gives (e.g. ``"rad"``: shown in degrees).
+
+    Attributes
+    ----------
+    series : list of str
+        The recorded series the expression reads, sorted.
+    instances : set of str
+        The FMU instances of those series.
 
     Raises
     ------
     ValueError
         Naming the expression and what is not allowed in it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.plots import DerivedSeries
+    >>> from spintether_fmu.cosim.results import Result
+    >>> res = Result(["tether.phi1", "tether.phi2"])
+    >>> for t in (0.0, 1.0):
+    ...     res.record(t, np.array([0.1 * t, 0.3 * t]))
+    >>> bend = DerivedSeries("bend", "abs(tether.phi2 - tether.phi1)", "rad")
+    >>> bend.series, bend.evaluate(res)
+    (['tether.phi1', 'tether.phi2'], array([0. , 0.2]))
+    >>> DerivedSeries("bad", "tether.phi1[0]")
+    Traceback (most recent call last):
+    ...
+    ValueError: derived series 'bad': Subscript is not allowed in 'tether.phi1[0]'
     """
 
     def __init__(self, name: str, expression: str, unit: str = ""):
@@ -387,7 +554,26 @@ class DerivedSeries:
         self._code = compile(tree, f"<derived {name}>", "eval")
 
     def evaluate(self, result) -> np.ndarray:
-        """The series' values at ``result.time``."""
+        """The series' values at ``result.time``.
+
+        Parameters
+        ----------
+        result : Result
+            A run's result (:class:`~spintether_fmu.cosim.results.Result`) that records
+            every series of ``series``.
+
+        Returns
+        -------
+        numpy.ndarray
+            One float per output time (NaN where the expression is undefined, e.g. a
+            :func:`delay` before its lag has passed; floating-point warnings are
+            silenced).
+
+        Raises
+        ------
+        KeyError
+            A series the expression reads is not recorded in ``result``.
+        """
         from functools import partial
         from types import SimpleNamespace
 
