@@ -294,9 +294,50 @@ class Scenario:
 
     def run(self, progress: bool = False, on_failure: str = "raise",
             controller_timeout: float | None = None) -> Result:
-        """Run the scenario (see :meth:`Master.run`); ``controller_timeout`` overrides the
-        file's ``[simulation] controller_timeout``. The progress bar counts in the plot's
-        time unit (e.g. orbits) when the file has one."""
+        """Run the scenario (see :meth:`Master.run
+        <spintether_fmu.cosim.master.Master.run>`) with the file's ``[simulation]``
+        settings.
+
+        Parameters
+        ----------
+        progress : bool
+            Show a progress bar of the simulated time; it counts in the plot's time unit
+            (``[plot] time_scale`` and ``time_label``, e.g. orbits) when the file has
+            one, else in FMU time units.
+        on_failure : {"raise", "return"}
+            On a failure midway, raise
+            :class:`~spintether_fmu.cosim.master.SimulationError` or return the partial
+            result with ``status == "failed"``.
+        controller_timeout : float, optional
+            Seconds a controller's ``reset`` or ``step`` may take; overrides the file's
+            ``[simulation] controller_timeout``.
+
+        Returns
+        -------
+        Result
+            The run's :class:`~spintether_fmu.cosim.results.Result`.
+
+        Raises
+        ------
+        spintether_fmu.cosim.scenario.ScenarioError
+            A setting the master refuses at run time (named with the file).
+        spintether_fmu.cosim.master.SimulationError
+            The run failed midway (with ``on_failure="raise"``); ``.result`` is the
+            partial result.
+
+        Examples
+        --------
+        >>> from spintether_fmu.cosim.scenario import Scenario
+        >>> scenario = Scenario({
+        ...     "simulation": {"stop_time": 1.0, "output_interval": 0.5,
+        ...                    "outputs": ["tether.phi1"]},
+        ...     "fmu": {"tether": {"model": "TwoBarTether",
+        ...                        "parameters": {"inclination": "20 deg"}}}})
+        >>> result = scenario.run()
+        >>> result.status, result.time.tolist()
+        ('completed', [0.0, 0.5, 1.0])
+        >>> scenario.close()
+        """
         options = dict(self.run_options)
         if controller_timeout is not None:
             options["controller_timeout"] = controller_timeout
@@ -309,12 +350,27 @@ class Scenario:
             raise ScenarioError(f"{self.path or 'scenario'}: {exc}") from None
 
     def close(self) -> None:
+        """Free the scenario's FMU instances (its master's); the scenario cannot run
+        afterwards."""
         self.master.close()
 
 
 def shipped_scenarios() -> dict[str, Path]:
     """The scenario files that come with the package, by name (``spin_hold``, ...): the
-    closed loops of the controllers. In a source checkout they are ``scenarios/``."""
+    closed loops of the controllers. In a source checkout they are ``scenarios/``.
+
+    Returns
+    -------
+    dict of str to Path
+        File stem -> ``.toml`` file, sorted by name; empty if no scenario folder is
+        installed.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.scenario import shipped_scenarios
+    >>> "spin_hold" in shipped_scenarios()
+    True
+    """
     package = Path(__file__).resolve().parent.parent      # spintether_fmu/ when installed
     for folder in (package / "scenarios", package.parent / "scenarios"):
         if folder.is_dir():
@@ -329,7 +385,29 @@ def load_scenario(path: str | Path, progress: bool = False) -> Scenario:
     ----------
     path : str or path
         A scenario file, or the name of a shipped one (:func:`shipped_scenarios`, e.g.
-        ``"spin_hold"``).
+        ``"spin_hold"``; a file of that name in the working folder comes first).
+    progress : bool
+        Say on stderr which controller is being set up (a design can take seconds).
+
+    Returns
+    -------
+    Scenario
+        Checked and ready to run (close it, or its FMU instances stay loaded).
+
+    Raises
+    ------
+    spintether_fmu.cosim.scenario.ScenarioError
+        No such file or shipped scenario (with the closest name), a file that is not
+        UTF-8 text or not valid TOML, or any entry the checks of :class:`Scenario`
+        refuse.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.scenario import load_scenario
+    >>> load_scenario("spin_hol")
+    Traceback (most recent call last):
+    ...
+    spintether_fmu.cosim.scenario.ScenarioError: no scenario file spin_hol and no shipped scenario of that name (did you mean 'spin_hold'?); shipped: ...
     """
     path = Path(path)
     shipped = shipped_scenarios()
@@ -358,6 +436,18 @@ def load_scenario(path: str | Path, progress: bool = False) -> Scenario:
 def prepare_output(out_dir: str | Path) -> Path:
     """Make sure results can be written to ``out_dir`` (created if missing), before a run.
 
+    An empty probe file is written and removed.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The output folder (its parents are created too).
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+
     Raises
     ------
     ScenarioError
@@ -385,6 +475,46 @@ def run_scenario(path: str | Path, out_dir: str | Path | None = None, plot: bool
     result, then raises :class:`spintether_fmu.cosim.master.SimulationError`; so does an
     interrupted one (Ctrl-C: the ``KeyboardInterrupt`` is re-raised after the write, with
     the partial result as its ``result``). Every file is written atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        A scenario file, or the name of a shipped one (:func:`load_scenario`).
+    out_dir : str or Path, optional
+        Where to write the results; default: nothing is written.
+    plot : bool
+        Also write the figure of the ``[plot]`` table (:func:`plot_scenario`), when the
+        run recorded any point.
+    progress : bool
+        Report the controllers' set-up on stderr and show a progress bar of the run.
+    controller_timeout : float, optional
+        Seconds a controller's ``reset`` or ``step`` may take (overrides the file's).
+
+    Returns
+    -------
+    Result
+        The completed run's :class:`~spintether_fmu.cosim.results.Result`.
+
+    Raises
+    ------
+    spintether_fmu.cosim.scenario.ScenarioError
+        The file or an entry is wrong, or ``out_dir`` cannot be written.
+    spintether_fmu.cosim.master.SimulationError
+        The run failed midway (its partial result written first).
+    KeyboardInterrupt
+        The run was interrupted (its partial result written first).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from spintether_fmu.cosim.scenario import run_scenario
+    >>> with open("tiny.toml", "w", encoding="utf-8") as toml:
+    ...     for line in ("[simulation]", "stop_time = 1.0", 'outputs = ["tether.phi1"]',
+    ...                  "[fmu.tether]", 'model = "TwoBarTether"'):
+    ...         print(line, file=toml)
+    >>> result = run_scenario("tiny.toml", out_dir="out")
+    >>> sorted(p.name for p in Path("out").iterdir())
+    ['tiny.csv', 'tiny.npz']
     """
     if out_dir is not None:
         prepare_output(out_dir)
@@ -483,7 +613,33 @@ def _derived_series(where: str, table: Any, master: Master,
 
 
 def plot_scenario(scenario: Scenario, result: Result, path: str | Path | None = None):
-    """The figure of a scenario's ``[plot]`` table for ``result`` (saved if ``path``)."""
+    """The figure of a scenario's ``[plot]`` table for ``result`` (saved if ``path``).
+
+    The ``[plot]`` entries are those of :meth:`Result.plot
+    <spintether_fmu.cosim.results.Result.plot>`; the title defaults to the scenario's
+    name, the ``[plot.derived]`` series are evaluated on ``result``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario whose ``[plot]`` table is drawn.
+    result : Result
+        A run of it (:class:`~spintether_fmu.cosim.results.Result`).
+    path : str or Path, optional
+        Also write the figure here (PNG unless the suffix says otherwise).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, open in ``matplotlib.pyplot`` (close it when done).
+
+    Raises
+    ------
+    spintether_fmu.cosim.scenario.ScenarioError
+        A derived series reads a series that ``result`` did not record.
+    KeyError
+        A plotted variable is not recorded in ``result``.
+    """
     opts = scenario.plot_options
     derived = {}
     for series in scenario.derived:

@@ -47,7 +47,20 @@ __all__ = ["ControlAssertionError", "Signal", "signal", "command", "settling_tim
 
 @dataclass
 class Signal:
-    """A time series to judge: times, values, a name and its unit."""
+    """A time series to judge: times, values, a name and its unit.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times (FMU time units), increasing.
+    values : numpy.ndarray
+        One value per time, in ``unit``.
+    name : str
+        How messages and plots name it (``"fmu.variable"``, ``"controller.command"`` or
+        a label).
+    unit : str
+        Its stored unit (``"rad"`` is reported in degrees too); default none.
+    """
 
     time: np.ndarray
     values: np.ndarray
@@ -59,12 +72,43 @@ def signal(result: Result, which: str | Sequence[float] | np.ndarray,
            label: str | None = None, unit: str | None = None) -> Signal:
     """The :class:`Signal` of a recorded series name, or of an array over ``result.time``.
 
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    which : str or array_like
+        A recorded series, ``"fmu.variable"`` or a unique bare ``"variable"``; or values
+        at ``result.time`` (a derived quantity).
+    label : str, optional
+        The signal's name; default the series' full name, ``"signal"`` for an array.
+    unit : str, optional
+        The signal's unit; default the series' recorded unit, none for an array.
+
+    Returns
+    -------
+    Signal
+        Over ``result.time``.
+
     Raises
     ------
     KeyError
         No recorded series of that name.
     ValueError
         An array whose length is not the number of output points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> from spintether_fmu.cosim.testing import signal
+    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
+    >>> for t in (0.0, 1.0):
+    ...     res.record(t, np.array([0.1 + t]))
+    >>> sig = signal(res, "phi1")
+    >>> sig.name, sig.unit, sig.values
+    ('tether.phi1', 'rad', array([0.1, 1.1]))
+    >>> signal(res, 2 * sig.values, label="twice phi1").name
+    'twice phi1'
     """
     if isinstance(which, str):
         name = result.resolve(which)
@@ -80,10 +124,33 @@ def signal(result: Result, which: str | Sequence[float] | np.ndarray,
 def command(result: Result, name: str) -> Signal:
     """The samples of a controller command, ``"<controller>.<command>"``.
 
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    name : str
+        ``"<controller>.<command>"``: the controller's name in the run and its own name
+        of the command.
+
+    Returns
+    -------
+    Signal
+        Over the controller's sample times (not the output grid); no unit.
+
     Raises
     ------
     KeyError
         Naming the controllers and commands there are.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.results import ControllerLog, Result
+    >>> from spintether_fmu.cosim.testing import command
+    >>> res = Result([])
+    >>> res.controllers["mod"] = ControllerLog("mod", 1.0, times=[0.0, 1.0],
+    ...                                        commands={"eps": [0.0, 0.3]})
+    >>> command(res, "mod.eps").values
+    array([0. , 0.3])
     """
     controller, _, key = name.partition(".")
     log = result.controllers.get(controller)
@@ -96,7 +163,30 @@ def command(result: Result, name: str) -> Signal:
 
 class ControlAssertionError(AssertionError):
     """A control assertion failed: ``signal`` left ``bounds`` (``(low, high)`` over the
-    window ``after``..``before``) at ``when``; the pytest plugin saves its ``plot()``."""
+    window ``after``..``before``) at ``when``; the pytest plugin saves its ``plot()``.
+
+    Parameters
+    ----------
+    message : str
+        What failed: when, by how much, how many samples.
+    sig : Signal
+        The offending signal (stored as ``signal``).
+    result : Result or None
+        The run, for the time axis of the plot (orbits for our tether models).
+    bounds : (float or None, float or None)
+        ``(low, high)`` in the signal's unit; None: not bounded on that side.
+    when : float
+        The first time the signal is outside (FMU time units).
+    after, before : float, optional
+        The checked window (FMU time units); None: from the start, to the end.
+
+    Attributes
+    ----------
+    signal : Signal
+        ``sig``.
+    result, bounds, when, after, before
+        As given.
+    """
 
     def __init__(self, message: str, sig: Signal, result: Result | None,
                  bounds: tuple[float | None, float | None], when: float,
@@ -106,8 +196,27 @@ class ControlAssertionError(AssertionError):
         self.after, self.before = after, before
 
     def plot(self, path: str | Path | None = None):
-        """A figure of the signal, its bounds (shaded outside), the window and the first
-        violation; saved to ``path`` if given."""
+        """A figure of the signal, its bounds (the allowed band shaded), the window and
+        the first violation; saved to ``path`` if given.
+
+        Selects matplotlib's ``Agg`` backend unless pyplot is in use already.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure here (format from the suffix, PNG without one) and close it
+            in ``matplotlib.pyplot``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (already closed if it was written).
+
+        Raises
+        ------
+        ValueError
+            matplotlib does not know the format of the suffix of ``path``.
+        """
         import matplotlib
 
         matplotlib.use("Agg", force=False)
@@ -214,7 +323,42 @@ def _check_bounds(sig: Signal, result: Result | None, low: float | None, high: f
 def settling_time(result: Result, which: str | np.ndarray, target: float,
                   tolerance: float, label: str | None = None) -> float:
     """The time after which ``|signal - target| <= tolerance`` holds to the end of the run
-    (the start time if it always holds, ``inf`` if it does not hold at the end)."""
+    (the start time if it always holds, ``inf`` if it does not hold at the end).
+
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    which : str or array_like
+        A recorded series name, or values at ``result.time``.
+    target, tolerance : float
+        The band ``target ± tolerance``, in the signal's unit (NaN is outside).
+    label : str, optional
+        Name of an array signal.
+
+    Returns
+    -------
+    float
+        The first output time from which the signal stays in the band (FMU time units).
+
+    Raises
+    ------
+    KeyError
+        No recorded series of that name.
+    ValueError
+        An array whose length is not the number of output points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> from spintether_fmu.cosim.testing import settling_time
+    >>> res = Result(["tether.phi1"])
+    >>> for t in np.linspace(0.0, 10.0, 101):
+    ...     res.record(t, np.array([0.2 * np.exp(-t)]))     # below 0.01 from t = ln 20
+    >>> settling_time(res, "phi1", target=0.0, tolerance=0.01)
+    3.0
+    """
     sig = signal(result, which, label)
     outside = np.nonzero(~(np.abs(sig.values - target) <= tolerance))[0]
     if len(outside) == 0:
@@ -239,11 +383,36 @@ def assert_settles(result: Result, which: str | np.ndarray, target: float, toler
     label, unit : str, optional
         Name and unit of an array signal.
 
+    Returns
+    -------
+    float
+        The settling time (:func:`settling_time`): no later than the first output
+        time at or after ``by``.
+
     Raises
     ------
     ControlAssertionError
         With the first time after ``by`` the signal is outside the band, how far, and the
         time it last is.
+    KeyError
+        No recorded series of that name.
+    ValueError
+        An array of the wrong length, or no output point at or after ``by``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> from spintether_fmu.cosim.testing import assert_settles
+    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
+    >>> for t in np.linspace(0.0, 10.0, 101):
+    ...     res.record(t, np.array([0.2 * np.exp(-t)]))
+    >>> assert_settles(res, "phi1", target=0.0, tolerance=0.01, by=5.0)
+    3.0
+    >>> assert_settles(res, "phi1", target=0.0, tolerance=0.01, by=2.0)
+    Traceback (most recent call last):
+    ...
+    spintether_fmu.cosim.testing.ControlAssertionError: tether.phi1 does not settle by t = 2 within [-0.01 rad (-0.573 deg), 0.01 rad (0.573 deg)]: it first leaves at t = 2 with ...
     """
     sig = signal(result, which, label, unit)
     _check_bounds(sig, result, target - tolerance, target + tolerance, by, None,
@@ -258,10 +427,41 @@ def assert_within(result: Result, which: str | np.ndarray, low: float | None = N
     """Assert ``low <= signal <= high`` in the window ``after <= t <= before`` (stays within
     bounds after T). A bound of None is not checked; NaN is always outside.
 
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    which : str or array_like
+        A recorded series name, or values at ``result.time`` (then give ``label``).
+    low, high : float, optional
+        The bounds, in the signal's unit.
+    after, before : float, optional
+        The window (FMU time units); default the whole run.
+    label, unit : str, optional
+        Name and unit of an array signal.
+
     Raises
     ------
     ControlAssertionError
         With the first time and value outside, the worst excess and where it is.
+    KeyError
+        No recorded series of that name.
+    ValueError
+        An array of the wrong length, or no output point in the window.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> from spintether_fmu.cosim.testing import assert_within
+    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
+    >>> for t in np.linspace(0.0, 10.0, 101):
+    ...     res.record(t, np.array([0.2 * np.exp(-t)]))
+    >>> assert_within(res, "phi1", low=0.0, high=0.2)
+    >>> assert_within(res, "phi1", high=0.1, after=0.5)
+    Traceback (most recent call last):
+    ...
+    spintether_fmu.cosim.testing.ControlAssertionError: tether.phi1 leaves after t = 0.5 [-inf, 0.1 rad (5.73 deg)]: it first leaves at t = 0.5 with 0.1213 rad (6.95 deg), ...; 2 of 96 samples outside, the last at t = 0.6
     """
     sig = signal(result, which, label, unit)
     window = "" if after is None else f" after {_when(result, after)}"
@@ -276,12 +476,50 @@ def assert_overshoot_below(result: Result, which: str | np.ndarray, target: floa
     as a fraction of the step ``|target - start|`` with ``relative``). Returns the
     overshoot (same measure).
 
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    which : str or array_like
+        A recorded series name, or values at ``result.time`` (then give ``label``).
+    target : float
+        The value the signal moves to, in its unit.
+    limit : float
+        The largest overshoot allowed: in the signal's unit, or a fraction of the step
+        (``0.1`` = 10 %) with ``relative``.
+    relative : bool
+        Measure the overshoot as a fraction of the step ``|target - start|``.
+    after : float, optional
+        The step starts at the first output point at or after ``after`` (FMU time
+        units); default the start of the run.
+    label, unit : str, optional
+        Name and unit of an array signal.
+
+    Returns
+    -------
+    float
+        The overshoot beyond ``target`` (>= 0), in the measure of ``limit``.
+
     Raises
     ------
     ControlAssertionError
         With the overshoot, when it peaks, and the limit.
+    KeyError
+        No recorded series of that name.
     ValueError
-        ``relative`` with a zero step.
+        ``relative`` with a zero step; an array of the wrong length; no output point
+        at or after ``after``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spintether_fmu.cosim.results import Result
+    >>> from spintether_fmu.cosim.testing import assert_overshoot_below
+    >>> res = Result(["tether.phi1"])
+    >>> for t in np.linspace(0.0, 10.0, 101):          # a damped step response to 1
+    ...     res.record(t, np.array([1 - np.exp(-t) * np.cos(2 * t)]))
+    >>> round(assert_overshoot_below(res, "phi1", target=1.0, limit=0.3, relative=True), 3)
+    0.234
     """
     sig = signal(result, which, label, unit)
     mask = _window(sig, after, None)
@@ -319,12 +557,42 @@ def assert_commands_within(result: Result, name: str, low: float | None = None,
     the run) stay within ``[low, high]`` and change by at most ``max_rate`` per FMU time
     unit between samples (a slew-rate limit).
 
+    Parameters
+    ----------
+    result : Result
+        The run (:class:`~spintether_fmu.cosim.results.Result`).
+    name : str
+        ``"<controller>.<command>"`` (:func:`command`).
+    low, high : float, optional
+        Command limits, in the command's unit; None: not checked.
+    max_rate : float, optional
+        The largest ``|Δcommand / Δt|`` between consecutive samples, command unit per FMU
+        time unit; None: not checked.
+    after : float, optional
+        Check only the samples (and the steps ending) at or after this time (FMU time
+        units); default every sample.
+
     Raises
     ------
     ControlAssertionError
         With the sample, value or rate, and how far beyond the limit.
     KeyError
         No such controller command.
+    ValueError
+        No sample at or after ``after``.
+
+    Examples
+    --------
+    >>> from spintether_fmu.cosim.results import ControllerLog, Result
+    >>> from spintether_fmu.cosim.testing import assert_commands_within
+    >>> res = Result([])
+    >>> res.controllers["mod"] = ControllerLog("mod", 1.0, times=[0.0, 1.0, 2.0],
+    ...                                        commands={"eps": [0.0, 0.3, 0.1]})
+    >>> assert_commands_within(res, "mod.eps", low=-0.5, high=0.5, max_rate=0.5)
+    >>> assert_commands_within(res, "mod.eps", max_rate=0.2)
+    Traceback (most recent call last):
+    ...
+    spintether_fmu.cosim.testing.ControlAssertionError: mod.eps slews faster than 0.2 per time unit: 0.3 first at t = 1; ...
     """
     sig = command(result, name)
     if low is not None or high is not None:
