@@ -240,22 +240,20 @@ def hanging_rate(orbit: OrbitSamples, element: str, current: float = 1.0) -> flo
 
     Parameters
     ----------
-    orbit : OrbitSamples
-        One sampled orbit (:func:`sample_orbit`).
-    element : {"a", "i", "raan"}
-        The element changed.
+    orbit, element
+        As for :func:`orbit_plane_rate`.
     current : float
         The current bound ``I1`` [A], all of it along the tether.
 
     Returns
     -------
     float
-        Orbit-averaged best rate [m/s for ``a``, rad/s for ``i``, ``raan``] (>= 0).
+        Orbit-averaged best rate, in the units of :func:`orbit_plane_rate` (>= 0).
 
     Raises
     ------
     ValueError
-        ``element`` is not one of :data:`ELEMENTS`.
+        As for :func:`orbit_plane_rate`.
 
     Examples
     --------
@@ -480,12 +478,8 @@ def neutral_spin_plane(orbit: OrbitSamples, element: str = "a", current: float =
 
     Parameters
     ----------
-    orbit : OrbitSamples
-        One sampled orbit (:func:`sample_orbit`).
-    element : {"a", "i", "raan"}
-        The element changed.
-    current : float
-        First-harmonic amplitude bound ``I1`` [A].
+    orbit, element, current
+        As for :func:`orbit_plane_rate`.
 
     Returns
     -------
@@ -496,7 +490,7 @@ def neutral_spin_plane(orbit: OrbitSamples, element: str = "a", current: float =
     Raises
     ------
     ValueError
-        ``element`` is not one of :data:`ELEMENTS`.
+        As for :func:`orbit_plane_rate`.
     """
     from scipy.optimize import minimize_scalar
 

@@ -284,10 +284,8 @@ class Result:
 
         Parameters
         ----------
-        name : str
-            ``"fmu.variable"`` (or a unique bare ``"variable"``).
-        after, before : float, optional
-            The window ``after <= t <= before`` (FMU time units); default: the whole run.
+        name, after, before
+            As for :meth:`max`.
 
         Returns
         -------
@@ -296,10 +294,8 @@ class Result:
 
         Raises
         ------
-        KeyError
-            ``name`` is not recorded (or ambiguous).
-        ValueError
-            No output point lies in the window.
+        KeyError, ValueError
+            As for :meth:`max`.
         """
         return float(np.min(self._window(name, after, before)))
 
@@ -331,7 +327,7 @@ class Result:
         Parameters
         ----------
         name : str
-            ``"fmu.variable"`` (or a unique bare ``"variable"``).
+            As for :meth:`final`.
         t : float
             The time (FMU time units).
 
@@ -343,7 +339,7 @@ class Result:
         Raises
         ------
         KeyError
-            ``name`` is not recorded (or ambiguous).
+            As for :meth:`final`.
         """
         return float(np.interp(t, self.time, self[name]))
 

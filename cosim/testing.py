@@ -23,6 +23,37 @@ bounds and the violation marked, as ``<test id>.png`` in the report folder (opti
 ``test-results/`` of the folder pytest was started in) and names the file in the report.
 
 Times are FMU time units (the tether models: 2π per orbit); messages add orbits.
+
+A worked example without an FMU run, on a hand-built result: a decaying angle, a damped
+step response and the samples of one controller command.
+
+>>> import numpy as np
+>>> from spintether_fmu.cosim import testing
+>>> from spintether_fmu.cosim.results import ControllerLog, Result
+>>> res = Result(["tether.phi1", "tether.phi2"], units={"tether.phi1": "rad"})
+>>> for t in np.linspace(0.0, 10.0, 101):     # phi1 is below 0.01 from t = ln 20 on
+...     res.record(t, np.array([0.2 * np.exp(-t), 1 - np.exp(-t) * np.cos(2 * t)]))
+>>> res.controllers["mod"] = ControllerLog("mod", 1.0, times=[0.0, 1.0, 2.0],
+...                                        commands={"eps": [0.0, 0.3, 0.1]})
+>>> testing.signal(res, "phi1").unit, testing.command(res, "mod.eps").values
+('rad', array([0. , 0.3, 0.1]))
+>>> testing.settling_time(res, "phi1", target=0.0, tolerance=0.01)
+3.0
+>>> testing.assert_settles(res, "phi1", target=0.0, tolerance=0.01, by=5.0)
+3.0
+>>> testing.assert_within(res, "phi1", low=0.0, high=0.2)
+>>> round(testing.assert_overshoot_below(res, "phi2", target=1.0, limit=0.3,
+...                                      relative=True), 3)   # 23 % of the step
+0.234
+>>> testing.assert_commands_within(res, "mod.eps", low=-0.5, high=0.5, max_rate=0.5)
+>>> testing.assert_within(res, "phi1", high=0.1, after=0.5)
+Traceback (most recent call last):
+...
+spintether_fmu.cosim.testing.ControlAssertionError: tether.phi1 leaves after t = 0.5 [-inf, 0.1 rad (5.73 deg)]: it first leaves at t = 0.5 with 0.1213 rad (6.95 deg), ...; 2 of 96 samples outside, the last at t = 0.6
+>>> testing.assert_commands_within(res, "mod.eps", max_rate=0.2)
+Traceback (most recent call last):
+...
+spintether_fmu.cosim.testing.ControlAssertionError: mod.eps slews faster than 0.2 per time unit: 0.3 first at t = 1; ...
 """
 
 from __future__ import annotations
@@ -98,17 +129,7 @@ def signal(result: Result, which: str | Sequence[float] | np.ndarray,
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spintether_fmu.cosim.results import Result
-    >>> from spintether_fmu.cosim.testing import signal
-    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
-    >>> for t in (0.0, 1.0):
-    ...     res.record(t, np.array([0.1 + t]))
-    >>> sig = signal(res, "phi1")
-    >>> sig.name, sig.unit, sig.values
-    ('tether.phi1', 'rad', array([0.1, 1.1]))
-    >>> signal(res, 2 * sig.values, label="twice phi1").name
-    'twice phi1'
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     if isinstance(which, str):
         name = result.resolve(which)
@@ -144,13 +165,7 @@ def command(result: Result, name: str) -> Signal:
 
     Examples
     --------
-    >>> from spintether_fmu.cosim.results import ControllerLog, Result
-    >>> from spintether_fmu.cosim.testing import command
-    >>> res = Result([])
-    >>> res.controllers["mod"] = ControllerLog("mod", 1.0, times=[0.0, 1.0],
-    ...                                        commands={"eps": [0.0, 0.3]})
-    >>> command(res, "mod.eps").values
-    array([0. , 0.3])
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     controller, _, key = name.partition(".")
     log = result.controllers.get(controller)
@@ -343,21 +358,12 @@ def settling_time(result: Result, which: str | np.ndarray, target: float,
 
     Raises
     ------
-    KeyError
-        No recorded series of that name.
-    ValueError
-        An array whose length is not the number of output points.
+    KeyError, ValueError
+        As for :func:`signal`.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spintether_fmu.cosim.results import Result
-    >>> from spintether_fmu.cosim.testing import settling_time
-    >>> res = Result(["tether.phi1"])
-    >>> for t in np.linspace(0.0, 10.0, 101):
-    ...     res.record(t, np.array([0.2 * np.exp(-t)]))     # below 0.01 from t = ln 20
-    >>> settling_time(res, "phi1", target=0.0, tolerance=0.01)
-    3.0
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     sig = signal(result, which, label)
     outside = np.nonzero(~(np.abs(sig.values - target) <= tolerance))[0]
@@ -401,18 +407,7 @@ def assert_settles(result: Result, which: str | np.ndarray, target: float, toler
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spintether_fmu.cosim.results import Result
-    >>> from spintether_fmu.cosim.testing import assert_settles
-    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
-    >>> for t in np.linspace(0.0, 10.0, 101):
-    ...     res.record(t, np.array([0.2 * np.exp(-t)]))
-    >>> assert_settles(res, "phi1", target=0.0, tolerance=0.01, by=5.0)
-    3.0
-    >>> assert_settles(res, "phi1", target=0.0, tolerance=0.01, by=2.0)
-    Traceback (most recent call last):
-    ...
-    spintether_fmu.cosim.testing.ControlAssertionError: tether.phi1 does not settle by t = 2 within [-0.01 rad (-0.573 deg), 0.01 rad (0.573 deg)]: it first leaves at t = 2 with ...
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     sig = signal(result, which, label, unit)
     _check_bounds(sig, result, target - tolerance, target + tolerance, by, None,
@@ -429,16 +424,14 @@ def assert_within(result: Result, which: str | np.ndarray, low: float | None = N
 
     Parameters
     ----------
-    result : Result
-        The run (:class:`~spintether_fmu.cosim.results.Result`).
-    which : str or array_like
-        A recorded series name, or values at ``result.time`` (then give ``label``).
+    result, which
+        The run and the signal, as for :func:`assert_settles`.
     low, high : float, optional
         The bounds, in the signal's unit.
     after, before : float, optional
         The window (FMU time units); default the whole run.
     label, unit : str, optional
-        Name and unit of an array signal.
+        As for :func:`assert_settles`.
 
     Raises
     ------
@@ -451,17 +444,7 @@ def assert_within(result: Result, which: str | np.ndarray, low: float | None = N
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spintether_fmu.cosim.results import Result
-    >>> from spintether_fmu.cosim.testing import assert_within
-    >>> res = Result(["tether.phi1"], units={"tether.phi1": "rad"})
-    >>> for t in np.linspace(0.0, 10.0, 101):
-    ...     res.record(t, np.array([0.2 * np.exp(-t)]))
-    >>> assert_within(res, "phi1", low=0.0, high=0.2)
-    >>> assert_within(res, "phi1", high=0.1, after=0.5)
-    Traceback (most recent call last):
-    ...
-    spintether_fmu.cosim.testing.ControlAssertionError: tether.phi1 leaves after t = 0.5 [-inf, 0.1 rad (5.73 deg)]: it first leaves at t = 0.5 with 0.1213 rad (6.95 deg), ...; 2 of 96 samples outside, the last at t = 0.6
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     sig = signal(result, which, label, unit)
     window = "" if after is None else f" after {_when(result, after)}"
@@ -478,10 +461,8 @@ def assert_overshoot_below(result: Result, which: str | np.ndarray, target: floa
 
     Parameters
     ----------
-    result : Result
-        The run (:class:`~spintether_fmu.cosim.results.Result`).
-    which : str or array_like
-        A recorded series name, or values at ``result.time`` (then give ``label``).
+    result, which
+        The run and the signal, as for :func:`assert_settles`.
     target : float
         The value the signal moves to, in its unit.
     limit : float
@@ -493,7 +474,7 @@ def assert_overshoot_below(result: Result, which: str | np.ndarray, target: floa
         The step starts at the first output point at or after ``after`` (FMU time
         units); default the start of the run.
     label, unit : str, optional
-        Name and unit of an array signal.
+        As for :func:`assert_settles`.
 
     Returns
     -------
@@ -512,14 +493,7 @@ def assert_overshoot_below(result: Result, which: str | np.ndarray, target: floa
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spintether_fmu.cosim.results import Result
-    >>> from spintether_fmu.cosim.testing import assert_overshoot_below
-    >>> res = Result(["tether.phi1"])
-    >>> for t in np.linspace(0.0, 10.0, 101):          # a damped step response to 1
-    ...     res.record(t, np.array([1 - np.exp(-t) * np.cos(2 * t)]))
-    >>> round(assert_overshoot_below(res, "phi1", target=1.0, limit=0.3, relative=True), 3)
-    0.234
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     sig = signal(result, which, label, unit)
     mask = _window(sig, after, None)
@@ -583,16 +557,7 @@ def assert_commands_within(result: Result, name: str, low: float | None = None,
 
     Examples
     --------
-    >>> from spintether_fmu.cosim.results import ControllerLog, Result
-    >>> from spintether_fmu.cosim.testing import assert_commands_within
-    >>> res = Result([])
-    >>> res.controllers["mod"] = ControllerLog("mod", 1.0, times=[0.0, 1.0, 2.0],
-    ...                                        commands={"eps": [0.0, 0.3, 0.1]})
-    >>> assert_commands_within(res, "mod.eps", low=-0.5, high=0.5, max_rate=0.5)
-    >>> assert_commands_within(res, "mod.eps", max_rate=0.2)
-    Traceback (most recent call last):
-    ...
-    spintether_fmu.cosim.testing.ControlAssertionError: mod.eps slews faster than 0.2 per time unit: 0.3 first at t = 1; ...
+    See the worked example of the module (:mod:`spintether_fmu.cosim.testing`).
     """
     sig = command(result, name)
     if low is not None or high is not None:
