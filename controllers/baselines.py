@@ -15,10 +15,15 @@ class ConstantCommand:
 
     Parameters
     ----------
-    values : mapping
-        ``{command name: value}``.
+    values : mapping of str to float
+        ``{command name: value}`` (units of the FMU inputs they go to).
     period : float
-        Sampling period (only sets when the value is re-applied).
+        Sampling period in FMU time units (only sets when the value is re-applied).
+
+    Raises
+    ------
+    ValueError
+        When a value is not a finite number or ``period <= 0``.
     """
 
     def __init__(self, values: Mapping[str, float], period: float = 1.0):
@@ -26,9 +31,36 @@ class ConstantCommand:
         self.period = number("period", period, positive=True)
 
     def reset(self, t0: float) -> None:
+        """Start a run (the :class:`~spintether_fmu.cosim.controller.Controller` protocol):
+        nothing to reset (the command holds no state).
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units).
+        """
         pass
 
     def step(self, t: float, measurements: Mapping[str, float]) -> dict[str, float]:
+        """The constant commands, whatever the measurements.
+
+        Parameters
+        ----------
+        t : float
+            Sample time (FMU time units; not used).
+        measurements : mapping of str to float
+            Measurements (not used).
+
+        Returns
+        -------
+        dict of str to float
+            A copy of ``values``.
+
+        Examples
+        --------
+        >>> ConstantCommand({"current": 2.0}).step(0.0, {})
+        {'current': 2.0}
+        """
         return dict(self.values)
 
 
@@ -37,15 +69,22 @@ class LinearFeedback:
 
     Parameters
     ----------
-    gains : mapping
-        ``{measurement name: gain}``.
+    gains : mapping of str to float
+        ``{measurement name: gain}`` (command units per measurement unit).
     command : str
         Name of the single command.
     offset : float
+        Command at zero measurements (command units).
     limit : float, optional
-        Saturation ``|command| <= limit``.
+        Saturation ``|command| <= limit`` (command units, > 0); None: no saturation.
     period : float
-        Sampling period.
+        Sampling period in FMU time units.
+
+    Raises
+    ------
+    ValueError
+        When a gain, ``offset``, ``limit`` or ``period`` is not a finite number, ``limit``
+        or ``period`` is not positive, or ``command`` is empty.
     """
 
     def __init__(self, gains: Mapping[str, float], command: str = "u", offset: float = 0.0,
@@ -56,9 +95,42 @@ class LinearFeedback:
         self.period = number("period", period, positive=True)
 
     def reset(self, t0: float) -> None:
+        """Start a run (the :class:`~spintether_fmu.cosim.controller.Controller` protocol):
+        nothing to reset (the feedback holds no state).
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units).
+        """
         pass
 
     def step(self, t: float, measurements: Mapping[str, float]) -> dict[str, float]:
+        """The saturated linear feedback of the measurements.
+
+        Parameters
+        ----------
+        t : float
+            Sample time (FMU time units; not used).
+        measurements : mapping of str to float
+            Measurements, at least those named in ``gains``.
+
+        Returns
+        -------
+        dict of str to float
+            ``{command: offset + Σ gains[k] measurements[k]}``, clipped to ``±limit``.
+
+        Raises
+        ------
+        KeyError
+            When a measurement named in ``gains`` is missing (the message lists them).
+
+        Examples
+        --------
+        >>> law = LinearFeedback({"x": -2.0, "v": -1.0}, command="F", limit=1.0)
+        >>> law.step(0.0, {"x": 0.1, "v": 0.3}), law.step(0.0, {"x": 1.0, "v": 0.0})
+        ({'F': -0.5}, {'F': -1.0})
+        """
         missing = set(self.gains) - set(measurements)
         if missing:
             raise KeyError(f"LinearFeedback needs measurements {sorted(missing)}")
@@ -85,17 +157,24 @@ class EnergyCurrentModulation:
     Parameters
     ----------
     nominal : float
-        Mean current parameter ``ε0`` (e.g. the drag current's ``eps1``).
+        Mean current parameter ``ε0`` (> 0, dimensionless like the model's current
+        parameter, e.g. the drag current's ``eps1``).
     gain : float
-        Relative modulation per unit ``p/p_ref``.
+        Relative modulation per unit ``p/p_ref`` (dimensionless).
     p_ref : float
-        Power scale (per unit ε) that normalizes the gain.
-    low, high : float
+        Power scale (per unit ε, in the model's power units; > 0) that normalizes the gain.
+    low, high : float, optional
         Bounds of the command (default 0 and 2 ε0: a drag current keeps its sign).
     command : str
         Name of the command (default ``"eps1"``); the measurement is ``"power"``.
     period : float
-        Sampling period.
+        Sampling period in FMU time units (ν for the two-bar tether).
+
+    Raises
+    ------
+    ValueError
+        When a number is not finite, ``nominal``, ``p_ref`` or ``period`` is not
+        positive, ``nominal`` is outside ``[low, high]``, or ``command`` is empty.
     """
 
     def __init__(self, nominal: float, gain: float = 1.0, p_ref: float = 1.0,
@@ -113,9 +192,46 @@ class EnergyCurrentModulation:
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:
+        """Start a run (the :class:`~spintether_fmu.cosim.controller.Controller` protocol):
+        no command held yet, so the first sample commands ``ε0``.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units).
+        """
         self._last = None
 
     def step(self, t: float, measurements: Mapping[str, float]) -> dict[str, float]:
+        """The modulated current for the measured electrodynamic power.
+
+        The power measured is that of the command held over the last sample, so
+        ``p = power / ε_last`` (zero at the first sample of a run).
+
+        Parameters
+        ----------
+        t : float
+            Sample time (FMU time units; not used).
+        measurements : mapping of str to float
+            ``"power"``: the electrodynamic power (e.g. ``TwoBarTether``'s
+            ``power_electrodynamic``, model power units).
+
+        Returns
+        -------
+        dict of str to float
+            ``{command: clip(ε0 (1 − gain p/p_ref), low, high)}``.
+
+        Raises
+        ------
+        KeyError
+            When ``"power"`` is not measured.
+
+        Examples
+        --------
+        >>> law = EnergyCurrentModulation(0.5)
+        >>> law.step(0.0, {"power": 0.2}), law.step(0.05, {"power": 0.1})
+        ({'eps1': 0.5}, {'eps1': 0.4})
+        """
         if "power" not in measurements:
             raise KeyError("EnergyCurrentModulation needs the measurement 'power' "
                            "(e.g. TwoBarTether's power_electrodynamic)")

@@ -64,29 +64,55 @@ class SpinAxisLQR(SpinController):
 
     Parameters
     ----------
-    inclination, eccentricity : float
-        The orbit [rad], [-].
-    spin_rate : float
-        Design spin rate Ω (per unit τ), also the reference unless ``spin_rate_ref``.
-    normal or theta_ref, beta_ref :
-        Commanded spin-plane normal (inertial unit vector, or 3-1-3 angles [rad]).
-    nominal_current : float
-        Current program the controller deviates from [A] (e.g. a deorbit current); the
-        cost is on the deviation.
     pointing_scale, spin_rate_scale, current_scale : float
         Bryson weights: ``Q = diag(1/pointing_scale² (k, 3×), 1/spin_rate_scale²)``,
-        ``R = 1/current_scale² I`` (``pointing_scale`` in rad; ``spin_rate_scale = 0``
-        leaves Ω unweighted; default current scale: the limit).
+        ``R = 1/current_scale² I`` (``pointing_scale`` in rad, > 0; ``spin_rate_scale``
+        dimensionless, ``0`` leaves Ω unweighted; ``current_scale`` in A, default the
+        limit).
     charge_scale : float, optional
         Weight ``1/charge_scale²`` [A rad] on the charge deficit ``∫(I0 − I_nom)dν`` (an
         integrator state of the controller): keeps the orbit-mean current at the program's
-        while Ω is regulated.
-    design : "periodic" | "frozen"
+        while Ω is regulated. Needs the input ``current`` and ``design="periodic"``.
+    design : {"periodic", "frozen"}
         Periodic Riccati solution, or ``control.lqr`` of the frozen model at each grid point.
-    inputs : names
-        Which harmonics the controller uses (default all three).
-    parameters : dict
-        Further model parameters (masses, current profile, ...), shared by both FMUs.
+    substeps : int
+        Linearizations per update interval in the periodic design (1 … 64).
+    slew_rate_limit : float, optional
+        Largest change of an amplitude per rad of true anomaly [A/rad]; None: no limit.
+    **options
+        The keywords of :class:`~spintether_fmu.controllers.spin.SpinController`: the
+        orbit (``inclination`` [rad], ``eccentricity``), the design spin rate
+        ``spin_rate`` (per unit τ, also the reference unless ``spin_rate_ref``), the
+        commanded normal (``normal`` or ``theta_ref, beta_ref`` [rad]),
+        ``nominal_current`` [A] (the current program the controller deviates from, e.g. a
+        deorbit current; the cost is on the deviation), ``current_limit`` [A],
+        ``inputs`` (which harmonics it uses, default all three), ``updates_per_orbit``,
+        ``samples_per_spin``, ``plant``, ``parameters`` (further model parameters, shared
+        by both FMUs) and ``period``.
+
+    Attributes
+    ----------
+    gain : PeriodicGain
+        The designed law (:class:`~spintether_fmu.controllers.riccati.PeriodicGain`).
+    Q, R : numpy.ndarray
+        The state and input weights of the design.
+    charge_deficit : float
+        ``∫ (I0 − I_nom) dν`` of the run so far [A rad].
+    rate_cuts : list of float
+        How much the slew bound cut each command of the run [A].
+
+    Raises
+    ------
+    ValueError
+        When an argument is out of range or of the wrong kind (the message names it), or
+        no LQR design exists at the commanded normal (e.g. a normal the currents cannot
+        steer; the message names the normal, spin rate and currents).
+
+    Notes
+    -----
+    No example here: the design builds the ``SpinPlaneAveraged`` FMU and linearizes it at
+    every update of an orbit; ``tests/test_controllers_lqr.py`` and
+    ``examples/controller_in_the_loop.py`` show it in use.
     """
 
     def __init__(self, *, pointing_scale: float = math.radians(1.0),
@@ -139,6 +165,14 @@ class SpinAxisLQR(SpinController):
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:
+        """Start a run: as :meth:`SpinController.reset`, and the charge deficit and the
+        record of slew cuts start from zero.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units; not used).
+        """
         super().reset(t0)
         self.charge_deficit = 0.0          # ∫ (I0 − I_nom) dν so far [A rad]
         self.rate_cuts: list[float] = []   # how much the slew bound cut each command [A]
@@ -187,15 +221,44 @@ class SpinAxisLQR(SpinController):
         return PeriodicGain(K, v, P, s, 0.0, h, np.tile(x0, (N, 1)),
                             np.tile(self.nominal, (N, 1)), sweeps, change, mult)
 
-    def lqr_command(self, nu: float, x) -> np.ndarray:
-        """The unconstrained LQR amplitudes at ``ν`` for the measured ``x = (k, Ω)`` (the
-        charge deficit is the controller's own)."""
+    def lqr_command(self, nu: float, x: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The unconstrained LQR amplitudes at a true anomaly for the measured state (the
+        charge deficit is the controller's own).
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly [rad]; the nearest grid point's gain is used.
+        x : sequence of float
+            Measured ``(k_x, k_y, k_z, spin_rate)``.
+
+        Returns
+        -------
+        numpy.ndarray (m,)
+            Amplitudes [A] of the controlled inputs, before the current and slew bounds.
+        """
         x = np.asarray(x, float)[: self.n_design]
         if self.charge:
             x = np.append(x, self.charge_deficit)
         return self.gain.control(nu, x)
 
     def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        """The amplitudes sent at an update: the LQR command (:meth:`lqr_command`) scaled
+        to the peak-current bound and, with a slew-rate limit, rate-limited; the charge
+        deficit is advanced by the last update's current first.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x : numpy.ndarray (4,)
+            Measured ``(k_x, k_y, k_z, spin_rate)``.
+
+        Returns
+        -------
+        numpy.ndarray (m,)
+            Amplitudes [A] of the controlled inputs.
+        """
         if self.charge and self.updates:
             last_nu, last_u = self.updates[-1]
             self.charge_deficit += (last_u[self.inputs.index("current")]
@@ -229,14 +292,16 @@ class PeriodicOrbitLQR:
 
     Parameters
     ----------
-    model : str
+    model : str or pathlib.Path
         FMU (model identifier or path).
-    parameters : dict
-        Its parameters.
+    parameters : dict, optional
+        Its parameters (FMU units).
     nominal : dict
-        Nominal (mean) values of the controlled inputs, e.g. ``{"eps1": 0.5}``.
+        Nominal (mean) values of the controlled inputs, e.g. ``{"eps1": 0.5}`` (FMU input
+        units).
     bounds : dict
-        ``{input: [low, high]}``.
+        ``{input: [low, high]}`` (FMU input units; infinite bounds need
+        ``input_scales``).
     orbit_period : float
         Forcing period of the FMU, in FMU time (2π: one orbit); the periodic orbit and the
         periodic gains have this period.
@@ -255,6 +320,31 @@ class PeriodicOrbitLQR:
         Linearizations per sample (at substep midpoints along the orbit).
     orbit_step : float, optional
         Fixed internal step of the shooting runs (default: the substep).
+
+    Attributes
+    ----------
+    orbit : PeriodicOrbit
+        The periodic orbit found (:func:`spintether_fmu.cosim.stability.periodic_orbit`,
+        a :class:`~spintether_fmu.cosim.stability.PeriodicOrbit`).
+    x_orbit : numpy.ndarray (samples, n)
+        The orbit's states at the grid points.
+    gain : PeriodicGain
+        The designed law, with its closed-loop multipliers.
+    open_loop_multipliers : numpy.ndarray
+        The orbit's Floquet multipliers without control.
+
+    Raises
+    ------
+    ValueError
+        When an argument is of the wrong kind or out of range (the message names it), the
+        FMU cannot be opened, a nominal input lies outside its bounds, or the periodic
+        orbit is not found.
+
+    Notes
+    -----
+    No example here: the design shoots for the periodic orbit of an FMU and linearizes it
+    ``samples × substeps`` times; ``tests/test_controllers_lqr.py`` shows it on
+    ``TwoBarTether``.
     """
 
     def __init__(self, model: str, parameters: Mapping[str, float] | None = None, *,
@@ -378,9 +468,37 @@ class PeriodicOrbitLQR:
         return np.array(out)
 
     def reset(self, t0: float) -> None:
-        pass
+        """Start a run (the :class:`~spintether_fmu.cosim.controller.Controller` protocol):
+        nothing to reset, the law holds no state.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units).
+        """
 
     def step(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        """The periodic LQR command ``u_nom − K_j (x − x_orbit(t_j))`` clipped to the
+        bounds.
+
+        Parameters
+        ----------
+        t : float
+            Sample time (FMU time units; the grid point nearest to it, modulo
+            ``orbit_period``, sets the gain).
+        y : mapping of str to float
+            Measurements, the FMU's states by name.
+
+        Returns
+        -------
+        dict of str to float
+            The controlled inputs (FMU input units).
+
+        Raises
+        ------
+        KeyError
+            When a state is not measured.
+        """
         x = np.array([y[name] for name in self.states])
         u = np.clip(self.gain.control(t, x), self.low, self.high)
         return {name: float(u[k]) for k, name in enumerate(self.inputs)}
