@@ -165,8 +165,9 @@ class SpinAxisLQR(SpinController):
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:
-        """Start a run: as :meth:`SpinController.reset`, and the charge deficit and the
-        record of slew cuts start from zero.
+        """Start a run: as
+        :meth:`~spintether_fmu.controllers.spin.SpinController.reset`, and the charge
+        deficit and the record of slew cuts start from zero.
 
         Parameters
         ----------

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from ..checks import count, number, optional_number
 from .lqr import SpinAxisLQR
@@ -59,6 +60,35 @@ def current_polytope(inputs: Sequence[str], limit: float, sides: int = 8,
     ``vertex`` of ``(I_c, I_s)``: exact in that direction, conservative by at most
     ``1 − cos(π/sides)`` elsewhere (7.6 % at 8 sides). Fewer sides converge faster in OSQP
     (nearly parallel rows slow ADMM down: 16 sides take about twice the iterations of 8).
+    Without a second harmonic among ``inputs`` the rows are ``±I0 ≤ limit``.
+
+    Parameters
+    ----------
+    inputs : sequence of str
+        The names of the entries of ``u``, from
+        :data:`~spintether_fmu.controllers.spin.SPIN_INPUTS`.
+    limit : float
+        Largest peak current over a spin [A].
+    sides : int
+        Sides of the polygon.
+    vertex : float
+        Angle of ``(I_c, I_s)`` a vertex points at [rad].
+
+    Returns
+    -------
+    G : numpy.ndarray (p, m)
+        Constraint rows, ``p = 2 sides`` with ``current`` among ``inputs`` (else ``sides``).
+    g : numpy.ndarray (p,)
+        Their bounds [A].
+
+    Examples
+    --------
+    >>> G, g = current_polytope(["current"], 2.0)
+    >>> G.ravel(), g
+    (array([ 1., -1.]), array([2., 2.]))
+    >>> G, g = current_polytope(["current", "current_cos2phi", "current_sin2phi"], 2.0)
+    >>> G.shape, round(float(g[0]), 4)
+    ((16, 3), 1.8478)
     """
     names = list(inputs)
     m = len(names)
@@ -85,6 +115,27 @@ def current_polytope(inputs: Sequence[str], limit: float, sides: int = 8,
 
 @dataclass
 class QPSolution:
+    """One solve of :class:`LTVQP`: OSQP's status and the plan.
+
+    Parameters
+    ----------
+    status : str
+        OSQP's status (e.g. ``"solved"``, ``"maximum iterations reached"``); only
+        ``"solved"`` with a finite solution gives a plan.
+    status_val : int
+        OSQP's status code.
+    iterations : int
+        ADMM iterations taken.
+    solve_seconds : float
+        Wall time of OSQP's solve [s].
+    x : numpy.ndarray (N+1, n) or None
+        Predicted states (unscaled), None when not solved.
+    u : numpy.ndarray (N, m) or None
+        Planned inputs (unscaled), None when not solved.
+    objective : float
+        Cost of the plan (unscaled), NaN when not solved.
+    """
+
     status: str
     status_val: int
     iterations: int
@@ -113,6 +164,23 @@ class LTVQP:
         well conditioned for a first-order method; Bryson weights are then identities).
     settings : dict
         OSQP settings (defaults: eps 1e-6, polish, warm start).
+
+    Raises
+    ------
+    ValueError
+        When a dimension is not a whole number in range, a matrix is not numeric, finite
+        and of its shape, or a scale is not positive.
+
+    Examples
+    --------
+    The scalar integrator ``x⁺ = x + u`` from ``x0 = 2`` over two stages, ``|u| ≤ 0.5``:
+
+    >>> import numpy as np
+    >>> qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
+    >>> sol = qp.solve([2.0], np.ones((2, 1, 1)), np.ones((2, 1, 1)), np.zeros((2, 1)),
+    ...                0.0, 0.0, [[1.0]], [0.0], [0.0])
+    >>> sol.status, sol.u.ravel().round(3), sol.x.ravel().round(3)
+    ('solved', array([-0.5, -0.5]), array([2. , 1.5, 1. ]))
     """
 
     def __init__(self, n: int, m: int, N: int, Q, R, G, g, slew=None, x_scale=None,
@@ -155,9 +223,33 @@ class LTVQP:
     # -- index helpers --------------------------------------------------------------------
 
     def xi(self, j: int) -> slice:
+        """Where the state of a stage sits in the variables ``z``.
+
+        Parameters
+        ----------
+        j : int
+            Stage, ``0 … N``.
+
+        Returns
+        -------
+        slice
+            The entries of ``x_j`` in ``z``.
+        """
         return slice(j * self.n, (j + 1) * self.n)
 
     def ui(self, j: int) -> slice:
+        """Where the input of a stage sits in the variables ``z``.
+
+        Parameters
+        ----------
+        j : int
+            Stage, ``0 … N−1``.
+
+        Returns
+        -------
+        slice
+            The entries of ``u_j`` in ``z``.
+        """
         return slice(self.nx + j * self.m, self.nx + (j + 1) * self.m)
 
     # -- the fixed pattern ----------------------------------------------------------------
@@ -227,25 +319,93 @@ class LTVQP:
 
     # -- the numbers of one instance -------------------------------------------------------
 
-    def matrices(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages=None,
-                 first_slew=None):
+    def matrices(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
+                 u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
+                 G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+                 ) -> tuple[sp.csc_matrix, np.ndarray, sp.csc_matrix, np.ndarray, np.ndarray]:
         """``(P, q, A, l, u)`` of OSQP's ``min ½z'Pz + q'z, l ≤ Az ≤ u`` for this instance,
         in the scaled variables ``z = (x/x_scale, u/u_scale)`` (``P`` upper triangular,
         times ``cost_scale``). ``G_stages`` (N, p, m) replaces the polytope matrix stage by
         stage (same rows, other values: the sparsity stays); ``first_slew`` replaces ``Δ``
         for the first move (the time since the last applied input may differ from a
-        stage)."""
+        stage).
+
+        Parameters
+        ----------
+        x0 : array_like (n,)
+            Measured state, ``x_0``.
+        Phi : array_like (N, n, n)
+            State transitions of the stages.
+        Gam : array_like (N, n, m)
+            Input matrices of the stages.
+        d : array_like (N, n)
+            Drifts of the stages.
+        r : array_like (n,) or (N+1, n)
+            Reference state (one for all stages, or per stage).
+        u_ref : array_like (m,) or (N, m)
+            Reference input.
+        P_N : array_like (n, n)
+            Terminal cost matrix (symmetrized).
+        s_N : array_like (n,)
+            Linear terminal cost.
+        u_prev : array_like (m,)
+            The input applied now, ``u_{−1}`` of the first slew constraint (not used
+            without a slew constraint).
+        G_stages : array_like (N, p, m), optional
+            Polytope matrix per stage (the rows of ``G``, other values).
+        first_slew : array_like (m,), optional
+            Largest change of each input at the first move (default ``slew``).
+
+        Returns
+        -------
+        P : scipy.sparse.csc_matrix (nz, nz)
+            Cost matrix, upper triangle.
+        q : numpy.ndarray (nz,)
+            Linear cost.
+        A : scipy.sparse.csc_matrix (rows, nz)
+            Constraint matrix: initial state, dynamics, polytopes, slew.
+        l, u : numpy.ndarray (rows,)
+            Constraint bounds.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
+        >>> P, q, A, l, u = qp.matrices([2.0], np.ones((2, 1, 1)), np.ones((2, 1, 1)),
+        ...                             np.zeros((2, 1)), 0.0, 0.0, [[1.0]], [0.0], [0.0])
+        >>> P.shape, A.shape
+        ((5, 5), (7, 5))
+        """
         Pdata, q, Adata, l, u = self.values(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
                                             G_stages, first_slew)
         Pcsc, Acsc = self._P.copy(), self._A.copy()
         Pcsc.data, Acsc.data = Pdata, Adata
         return Pcsc, q, Acsc, l, u
 
-    def values(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages=None,
-               first_slew=None):
+    def values(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
+               u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
+               G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`matrices`, with the CSC data arrays of ``P`` and ``A`` (fixed
         pattern) instead of the matrices: whole-horizon array operations into templates of
-        the constant entries, no loop over the stages."""
+        the constant entries, no loop over the stages.
+
+        Parameters
+        ----------
+        x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages, first_slew
+            The instance, as in :meth:`matrices`.
+
+        Returns
+        -------
+        Px : numpy.ndarray
+            The data array of ``P`` in its CSC order.
+        q : numpy.ndarray (nz,)
+            Linear cost.
+        Ax : numpy.ndarray
+            The data array of ``A`` in its CSC order.
+        l, u : numpy.ndarray (rows,)
+            Constraint bounds.
+        """
         n, m, N = self.n, self.m, self.N
         c = self._const
         sx, su = self.x_scale, self.u_scale
@@ -313,12 +473,31 @@ class LTVQP:
                 "phi_scale": -np.outer(1 / sx, sx), "gam_scale": -np.outer(1 / sx, su),
                 "Q2": -2 * self.cost_scale * Qs, "R2": -2 * self.cost_scale * Rs}
 
-    def solve(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, warm=None,
-              G_stages=None, first_slew=None) -> QPSolution:
+    def solve(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
+              u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
+              warm: tuple[np.ndarray, np.ndarray] | None = None,
+              G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+              ) -> QPSolution:
         """Solve one instance (set up OSQP at the first call, ``update()`` afterwards).
 
-        ``warm``: ``(z, y)`` to warm-start from; default: the previous solution shifted by
-        one stage."""
+        Parameters
+        ----------
+        x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages, first_slew
+            The instance, as in :meth:`matrices`.
+        warm : tuple of numpy.ndarray, optional
+            ``(z, y)`` (scaled primal and dual vectors) to warm-start from; default: the
+            previous solution shifted by one stage (:meth:`shifted`).
+
+        Returns
+        -------
+        QPSolution
+            OSQP's status and, when solved, the predicted states and planned inputs. A
+            failed solve is reported in the status, not raised.
+
+        Examples
+        --------
+        See :class:`LTVQP`.
+        """
         import osqp
 
         if self._solver is None:
@@ -350,8 +529,29 @@ class LTVQP:
         return QPSolution(status, int(res.info.status_val), int(res.info.iter), seconds, xs,
                           us, obj)
 
-    def shifted(self, z, y):
-        """Primal and dual vectors moved one stage ahead (last stage repeated)."""
+    def shifted(self, z: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Primal and dual vectors moved one stage ahead (last stage repeated): the warm
+        start of the next update.
+
+        Parameters
+        ----------
+        z : numpy.ndarray (nz,)
+            Primal vector ``(x_0 … x_N, u_0 … u_{N−1})``.
+        y : numpy.ndarray (rows,)
+            Dual vector, one entry per constraint row.
+
+        Returns
+        -------
+        zs, ys : numpy.ndarray
+            The shifted copies (the initial-state duals are kept).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
+        >>> qp.shifted(np.arange(5.0), np.zeros(qp.n_rows))[0]
+        array([1., 2., 2., 4., 4.])
+        """
         n, m, N = self.n, self.m, self.N
         zs = z.copy()
         xs = z[: self.nx].reshape(N + 1, n)
@@ -371,9 +571,6 @@ class LTVQP:
 
 class CurrentMPC(SpinController):
     """Spin-plane MPC of the spinning tether's current (see the module docstring).
-
-    Takes the keyword parameters of :class:`spintether_fmu.controllers.spin.SpinController`
-    too.
 
     Parameters
     ----------
@@ -397,6 +594,36 @@ class CurrentMPC(SpinController):
         factorization per solve and changes the commands by less than 1% of the limit;
         1e-3 would take a third of the ADMM iterations with the same pointing on the slew
         of bench_mpc, but meets the slew and magnitude bounds only to that tolerance).
+    **options
+        The keywords of :class:`~spintether_fmu.controllers.spin.SpinController` (orbit,
+        commanded normal and spin rate, ``nominal_current`` and ``current_limit`` [A],
+        ``inputs``, ``updates_per_orbit``, ``plant``, ...), shared with the terminal
+        :class:`~spintether_fmu.controllers.lqr.SpinAxisLQR`.
+
+    Attributes
+    ----------
+    lqr : SpinAxisLQR
+        The LQR of the terminal cost and of the fallback.
+    qp : LTVQP
+        The QP solved at every update.
+    history : list of dict
+        Per update: ``nu``, OSQP ``status``, ``iterations``, ``solve_seconds``,
+        ``update_seconds``, the ``source`` of the command (``"qp"``, ``"previous plan"``,
+        ``"saturated LQR"``) and how much the bounds ``clipped`` it [A].
+    linearizations : int
+        Stage linearizations of the FMU in this run.
+
+    Raises
+    ------
+    ValueError
+        When an argument is out of range or of the wrong kind (the message names it), or
+        the terminal LQR has no design.
+
+    Notes
+    -----
+    No example here: the design builds and linearizes the ``SpinPlaneAveraged`` FMU and
+    every update solves a QP; ``tests/test_controllers_mpc.py`` shows it in closed loop.
+    Call :meth:`close` when done (it holds the FMU open).
 
     Real time: the matrices are a few times ten; a multithreaded BLAS only adds wake-up
     latency to them (OPENBLAS_NUM_THREADS=1 took scipy's 8x8 expm from milliseconds to
@@ -438,6 +665,15 @@ class CurrentMPC(SpinController):
         self._plan = None
 
     def reset(self, t0: float) -> None:
+        """Start a run: as
+        :meth:`~spintether_fmu.controllers.spin.SpinController.reset`; the history, the
+        plan, the kept stage models and the QP's warm start are cleared.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units; not used).
+        """
         super().reset(t0)
         self.history = []
         self._plan = None          # (ν of the plan, predicted x, planned u)
@@ -448,10 +684,28 @@ class CurrentMPC(SpinController):
 
     # -- the prediction model -------------------------------------------------------------
 
-    def prediction_model(self, nu: float, x_bar, u_bar):
-        """``(Φ_j, Γ_j, d_j)`` over the horizon from ``ν``, linearized at the midpoints of the
-        trajectory ``x_bar`` (N+1, n) with the inputs ``u_bar`` (N, m) (see
-        :meth:`stage_models`)."""
+    def prediction_model(self, nu: float, x_bar: np.ndarray, u_bar: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The prediction model ``(Φ_j, Γ_j, d_j)`` over the horizon from ``ν``, linearized
+        at the midpoints of a predicted trajectory (see :meth:`stage_models`).
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x_bar : numpy.ndarray (N+1, 4)
+            Predicted states ``(k_x, k_y, k_z, spin_rate)``.
+        u_bar : numpy.ndarray (N, m)
+            Planned amplitudes of the controlled inputs [A].
+
+        Returns
+        -------
+        Phi : numpy.ndarray (N, 4, 4)
+        Gam : numpy.ndarray (N, 4, m)
+            Columns of the controlled inputs.
+        d : numpy.ndarray (N, 4)
+            Drifts, with the inputs not controlled (a fixed program current) in them.
+        """
         xm = 0.5 * (x_bar[:-1] + x_bar[1:])
         xm[:, :3] /= np.linalg.norm(xm[:, :3], axis=1, keepdims=True)
         u_full = np.array([self.full_input(u) for u in u_bar])
@@ -461,7 +715,8 @@ class CurrentMPC(SpinController):
         d = c + np.einsum("jik,jk->ji", G, u_full) - np.einsum("jik,jk->ji", Gam, u_bar)
         return F, Gam, d
 
-    def stage_models(self, nu: float, xm, u_full):
+    def stage_models(self, nu: float, xm: np.ndarray, u_full: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(F_j, G_j, c_j)``: each stage ``[(k + j) h, (k + j + 1) h]`` (``k h`` the point
         of the update grid nearest to ``ν``) as
         ``x⁺ = F x + G u + c`` (all three inputs), the model linearized at the stage's
@@ -472,7 +727,23 @@ class CurrentMPC(SpinController):
         moved less than ``relinearize`` (in the QP's scales: pointing_scale, the current
         limit): the plan shifts by one stage per update, so typically only the new last
         stage is linearized (exact Jacobians from the FMU) and the rest reused; the
-        matrix exponentials of the new stages are taken together."""
+        matrix exponentials of the new stages are taken together.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        xm : numpy.ndarray (N, 4)
+            States at the stages' midpoints.
+        u_full : numpy.ndarray (N, 3)
+            All three harmonics [A] of each stage.
+
+        Returns
+        -------
+        F : numpy.ndarray (N, 4, 4)
+        G : numpy.ndarray (N, 4, 3)
+        c : numpy.ndarray (N, 4)
+        """
         N, h, n = self.horizon, self.h, 4
         x_scale, u_scale = self.qp.x_scale, self.current_limit
         # stages on the grid of the updates (nu = k h): an update a little off the grid
@@ -504,9 +775,21 @@ class CurrentMPC(SpinController):
         self._stages = {k: v for k, v in self._stages.items() if k >= grid}
         return tuple(np.array([mdl[k] for mdl in models]) for k in range(3))
 
-    def polygons(self, u_bar) -> np.ndarray | None:
+    def polygons(self, u_bar: np.ndarray) -> np.ndarray | None:
         """Each stage's current polygon, a vertex turned toward the planned direction of
-        ``(I_c, I_s)`` (the bound is then exact where the plan goes)."""
+        ``(I_c, I_s)`` (the bound is then exact where the plan goes).
+
+        Parameters
+        ----------
+        u_bar : numpy.ndarray (N, m)
+            Planned amplitudes of the controlled inputs [A].
+
+        Returns
+        -------
+        numpy.ndarray (N, p, m) or None
+            The rows ``G`` of :func:`current_polytope` per stage; None unless both second
+            harmonics are controlled (the polygon then has no direction to turn).
+        """
         names = self.inputs
         if "current_cos2phi" not in names or "current_sin2phi" not in names:
             return None
@@ -527,9 +810,32 @@ class CurrentMPC(SpinController):
         P[:nd, :nd], s[:nd] = self.lqr.gain.P[j], self.lqr.gain.s[j]
         return P, s
 
-    def plan(self, nu: float, x0, u_prev, iterations: int = 1, first_slew=None):
-        """Solve the QP at ``ν`` from ``x0`` (``iterations`` re-linearizations along the
-        new prediction); returns the last :class:`QPSolution`."""
+    def plan(self, nu: float, x0: np.ndarray, u_prev: np.ndarray, iterations: int = 1,
+             first_slew: ArrayLike | None = None) -> QPSolution:
+        """Solve the QP at a true anomaly from a measured state, linearized along the
+        previous plan shifted to now (or, without one, the state and input held), then
+        re-linearized along each new prediction.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x0 : numpy.ndarray (4,)
+            Measured ``(k_x, k_y, k_z, spin_rate)``.
+        u_prev : numpy.ndarray (m,)
+            Amplitudes applied now [A] (the first slew constraint's start).
+        iterations : int
+            QP solves, each linearized along the previous one's prediction (at least one;
+            stops at the first that fails).
+        first_slew : array_like (m,), optional
+            Largest change of each amplitude at the first move [A] (default: the slew
+            bound of one update interval).
+
+        Returns
+        -------
+        QPSolution
+            The last solve.
+        """
         N = self.horizon
         if self._plan is not None:
             nu_plan, xp, up = self._plan
@@ -558,6 +864,22 @@ class CurrentMPC(SpinController):
         return bound_command(u, self._u, self.current_limit, self.slew_step(nu), self.inputs)
 
     def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        """The amplitudes sent at an update: the first input of the QP plan
+        (:meth:`plan`), else the previous plan's next input, else the saturated LQR;
+        projected onto the magnitude and slew bounds, and recorded in ``history``.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x : numpy.ndarray (4,)
+            Measured ``(k_x, k_y, k_z, spin_rate)``.
+
+        Returns
+        -------
+        numpy.ndarray (m,)
+            Amplitudes [A] of the controlled inputs.
+        """
         t0 = time.perf_counter()
         iterations = self.first_iterations if self._plan is None else 1
         sol = self.plan(nu, x, self._u, iterations, self.slew_step(nu))
@@ -579,20 +901,38 @@ class CurrentMPC(SpinController):
 
     def set_current_limit(self, limit: float) -> None:
         """Change the peak-current bound during a run (e.g. a power cut); the QP's polygon
-        follows at the next update."""
+        follows at the next update.
+
+        Parameters
+        ----------
+        limit : float
+            New largest peak current over a spin [A].
+
+        Raises
+        ------
+        ValueError
+            When ``limit`` is not > 0.
+        """
         if not limit > 0:
             raise ValueError(f"current limit {limit!r} A must be > 0")
         self.current_limit = float(limit)
         self.qp.g = current_polytope(self.inputs, self.current_limit, self.polygon_sides)[1]
 
     def statuses(self) -> dict[str, int]:
-        """How many updates ended with each OSQP status."""
+        """How many updates of the run ended with each OSQP status.
+
+        Returns
+        -------
+        dict of str to int
+            ``{status: count}``.
+        """
         out: dict[str, int] = {}
         for h in self.history:
             out[h["status"]] = out.get(h["status"], 0) + 1
         return out
 
     def close(self) -> None:
+        """Close the prediction model's FMU instance (the controller cannot update after)."""
         self.model.close()
 
     def __repr__(self) -> str:
