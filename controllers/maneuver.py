@@ -27,7 +27,7 @@ are the same in both frames.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -54,8 +54,31 @@ COMMANDS = ["current", "current_c_x", "current_c_y", "current_c_z", "current_cos
 
 def harmonic_peak(I0: float, A: float, B: float, C: float, D: float,
                   samples: int = 96) -> float:
-    """``max_φ |I0 + A cos φ + B sin φ + C cos 2φ + D sin 2φ|`` [A]: the best of ``samples``
-    phases refined by three Newton steps on the derivative (exact to rounding)."""
+    """The peak over a spin of a current with first and second harmonics,
+    ``max_φ |I0 + A cos φ + B sin φ + C cos 2φ + D sin 2φ|``: the best of ``samples``
+    phases refined by three Newton steps on the derivative (exact to rounding).
+
+    Parameters
+    ----------
+    I0 : float
+        Constant part [A].
+    A, B : float
+        Amplitudes of ``cos φ`` and ``sin φ`` [A] (the thrust harmonic).
+    C, D : float
+        Amplitudes of ``cos 2φ`` and ``sin 2φ`` [A] (the attitude harmonics).
+    samples : int
+        Phases sampled before the Newton refinement.
+
+    Returns
+    -------
+    float
+        The peak current [A].
+
+    Examples
+    --------
+    >>> harmonic_peak(0.0, 1.0, 0.0, 0.5, 0.0)     # cos φ + cos 2φ / 2, at φ = 0
+    1.5
+    """
     phi = TWO_PI * np.arange(samples) / samples
     f = I0 + A * np.cos(phi) + B * np.sin(phi) + C * np.cos(2 * phi) + D * np.sin(2 * phi)
     p = float(phi[int(np.argmax(np.abs(f)))])
@@ -72,9 +95,36 @@ def harmonic_peak(I0: float, A: float, B: float, C: float, D: float,
 
 def largest_thrust(I0: float, C: float, D: float, psi: float, limit: float,
                    wanted: float) -> float:
-    """The largest ``s ∈ [0, wanted]`` with ``max_φ |I0 + s cos(φ − ψ) + C cos 2φ + D sin 2φ|
-    ≤ limit`` (bisection; 0 when the attitude harmonics alone reach the bound; without a
-    second harmonic the peak is ``|I0| + s``)."""
+    """The largest thrust amplitude the peak bound leaves: the largest ``s ∈ [0, wanted]``
+    with ``max_φ |I0 + s cos(φ − ψ) + C cos 2φ + D sin 2φ| ≤ limit`` (bisection; 0 when the
+    attitude harmonics alone reach the bound; without a second harmonic the peak is
+    ``|I0| + s``).
+
+    Parameters
+    ----------
+    I0 : float
+        Constant part of the current [A].
+    C, D : float
+        Amplitudes of ``cos 2φ`` and ``sin 2φ`` [A].
+    psi : float
+        Phase ``ψ`` of the thrust direction in the spin plane, from its node [rad].
+    limit : float
+        Peak-current bound ``I_max`` [A].
+    wanted : float
+        The thrust amplitude asked for [A] (the upper end of the search).
+
+    Returns
+    -------
+    float
+        ``s`` [A].
+
+    Examples
+    --------
+    >>> largest_thrust(0.2, 0.0, 0.0, 0.0, 1.0, 1.0)   # |I0| + s <= 1
+    0.8
+    >>> round(largest_thrust(0.0, 0.5, 0.0, 0.0, 1.0, 1.0), 6)
+    0.5
+    """
     if C == 0.0 and D == 0.0:
         return float(min(wanted, max(0.0, limit - abs(I0))))
 
@@ -145,21 +195,41 @@ class _DesignOrbit:
 class ManeuverMPC(CurrentMPC):
     """:class:`~spintether_fmu.controllers.mpc.CurrentMPC` that also plans the thrust
     amplitude ``s`` and allocates the peak bound between it and the attitude harmonics
-    (module docstring). The parameters below come in addition to those of ``CurrentMPC``.
+    (module docstring). The inputs are the controlled harmonics followed by ``s``; all
+    three harmonics of :data:`~spintether_fmu.controllers.spin.SPIN_INPUTS` must be among
+    ``inputs``.
 
     Parameters
     ----------
     thrust_orbit : callable
-        ``ν ↦ w = B × g_q`` on the design orbit (inertial, design frame).
+        ``ν ↦ w = B × g_q`` on the design orbit (inertial, design frame; the unit of ``w``
+        does not matter, only its direction).
     thrust_sign : {+1, -1}
         Raise or lower the element.
-    thrust_scale : float
-        Bryson scale [A] of the pull ``(s − I_max)²/thrust_scale²`` toward full thrust.
+    thrust_scale : float, optional
+        Bryson scale [A] of the pull ``(s − I_max)²/thrust_scale²`` toward full thrust
+        (default the current limit).
     phases : int
-        Spin phases at which the peak bound is imposed (2 rows each).
+        Spin phases at which the peak bound is imposed (2 rows each; 3 … 720).
+    **options
+        The keywords of :class:`~spintether_fmu.controllers.mpc.CurrentMPC` (and so of
+        :class:`~spintether_fmu.controllers.spin.SpinController`).
+
+    Raises
+    ------
+    TypeError
+        When ``thrust_orbit`` is not callable.
+    ValueError
+        When ``thrust_sign`` is 0 or another argument is out of range (the message names
+        it), or the attitude design fails.
+
+    Notes
+    -----
+    No example here: the design builds and linearizes the ``SpinPlaneAveraged`` FMU;
+    :class:`SpinningManeuver` with ``hold="mpc"`` builds one (``tests/test_orbit_maneuvering.py``).
     """
 
-    def __init__(self, *, thrust_orbit, thrust_sign: float = -1.0,
+    def __init__(self, *, thrust_orbit: Callable[[float], np.ndarray], thrust_sign: float = -1.0,
                  thrust_scale: float | None = None, phases: int = 12, **options):
         if not callable(thrust_orbit):
             raise TypeError(f"thrust_orbit = {describe_value(thrust_orbit)} must be a callable "
@@ -190,25 +260,93 @@ class ManeuverMPC(CurrentMPC):
         self.lqr.lqr_command = lambda nu, x: np.r_[lqr_command(nu, x), 0.0]
 
     def reset(self, t0: float) -> None:
+        """Start a run: as :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.reset`, with
+        no thrust held before the first update.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run (FMU time units; not used).
+        """
         super().reset(t0)
         self._u = np.r_[self.nominal, 0.0]
 
-    def full_input(self, u) -> np.ndarray:
+    def full_input(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The averaged model's three inputs for the planned inputs (the thrust ``s``
+        dropped: it has no mean torque).
+
+        Parameters
+        ----------
+        u : sequence of float
+            Controlled harmonics then ``s`` [A] (or the harmonics alone).
+
+        Returns
+        -------
+        numpy.ndarray (3,)
+            ``(I0, I_c, I_s)`` [A].
+        """
         return super().full_input(np.asarray(u)[: len(self.inputs)])
 
     def thrust_phase(self, nu: float, k: np.ndarray) -> float:
-        """Phase ψ of the thrust direction ``±P⊥w`` in the spin plane of ``k``, from its node."""
+        """The phase ψ of the thrust direction ``±P⊥w`` in the spin plane of ``k``, from
+        the plane's node.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly on the design orbit [rad] (where ``w`` is taken).
+        k : numpy.ndarray (3,)
+            Unit spin-plane normal (design frame).
+
+        Returns
+        -------
+        float
+            ψ in ``(−π, π]`` [rad].
+        """
         d = self.thrust_sign * _thrust_direction(self.thrust_orbit(nu), k)
         e1, e2 = _node_frame(k)
         return math.atan2(d @ e2, d @ e1)
 
-    def prediction_model(self, nu: float, x_bar, u_bar):
+    def prediction_model(self, nu: float, x_bar: np.ndarray, u_bar: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.prediction_model`, with a
+        zero column for ``s`` (no mean torque); the trajectory is kept for
+        :meth:`polygons`.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x_bar : numpy.ndarray (N+1, 4)
+            Predicted states ``(k_x, k_y, k_z, spin_rate)``.
+        u_bar : numpy.ndarray (N, m+1)
+            Planned harmonics and thrust [A].
+
+        Returns
+        -------
+        Phi : numpy.ndarray (N, 4, 4)
+        Gam : numpy.ndarray (N, 4, m+1)
+        d : numpy.ndarray (N, 4)
+        """
         Phi, Gam, d = super().prediction_model(nu, x_bar, np.asarray(u_bar)[:, :-1])
         self._context = (nu, np.asarray(x_bar))
         return Phi, np.concatenate([Gam, np.zeros((len(Gam), 4, 1))], axis=2), d
 
-    def polygons(self, u_bar) -> np.ndarray:
-        """Stage by stage: ``±(I0 + s cos(φ_k − ψ_j) + I_c cos 2φ_k + I_s sin 2φ_k) ≤ I_max``."""
+    def polygons(self, u_bar: np.ndarray) -> np.ndarray:
+        """The exact peak bound at the sampled spin phases, stage by stage:
+        ``±(I0 + s cos(φ_k − ψ_j) + I_c cos 2φ_k + I_s sin 2φ_k) ≤ I_max``, with ``ψ_j``
+        from the trajectory of the last :meth:`prediction_model`.
+
+        Parameters
+        ----------
+        u_bar : numpy.ndarray (N, m+1)
+            Planned inputs (not used: the rows depend on the predicted attitude only).
+
+        Returns
+        -------
+        numpy.ndarray (N, 2 phases, m+1)
+            The constraint rows per stage (bound ``I_max``).
+        """
         nu, x_bar = self._context
         ic, js = self.inputs.index("current_cos2phi"), self.inputs.index("current_sin2phi")
         i0 = self.inputs.index("current")
@@ -225,7 +363,29 @@ class ManeuverMPC(CurrentMPC):
             out[j] = np.vstack([row, -row])
         return out
 
-    def plan(self, nu: float, x0, u_prev, iterations: int = 1, first_slew=None):
+    def plan(self, nu: float, x0: np.ndarray, u_prev: np.ndarray, iterations: int = 1,
+             first_slew: Sequence[float] | np.ndarray | None = None):
+        """As :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.plan`, with full thrust
+        ``s = I_max`` as the input reference of the QP.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x0 : numpy.ndarray (4,)
+            Measured ``(k_x, k_y, k_z, spin_rate)`` (design frame).
+        u_prev : numpy.ndarray (m+1,)
+            Inputs applied now [A].
+        iterations : int
+            QP solves along successive predictions.
+        first_slew : array_like, optional
+            Largest change of each input at the first move [A].
+
+        Returns
+        -------
+        QPSolution
+            The last solve (:class:`~spintether_fmu.controllers.mpc.QPSolution`).
+        """
         nominal = self.nominal
         self.nominal = self.u_ref          # the QP's input reference: full thrust
         try:
@@ -250,6 +410,23 @@ class ManeuverMPC(CurrentMPC):
         return u
 
     def update(self, nu: float, x: np.ndarray) -> np.ndarray:
+        """The inputs sent at an update: as
+        :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.update`, then the attitude
+        harmonics clipped to the bound alone and the thrust cut to what the bound leaves
+        (:func:`largest_thrust`) at the measured plane.
+
+        Parameters
+        ----------
+        nu : float
+            True anomaly of the update [rad].
+        x : numpy.ndarray (4,)
+            Measured ``(k_x, k_y, k_z, spin_rate)`` (design frame).
+
+        Returns
+        -------
+        numpy.ndarray (m+1,)
+            Controlled harmonics and ``s`` [A].
+        """
         self._measured_k = np.asarray(x[:3], float) / np.linalg.norm(x[:3])
         return super().update(nu, x)
 
@@ -285,6 +462,9 @@ class SpinningManeuver:
         bound); the thrust takes what the peak bound leaves. (The MPC allocates itself.)
     attitude : dict
         Further options of the attitude controller (weights, horizon, updates per orbit).
+    samples : int
+        Samples of the design orbit (:func:`~spintether_fmu.cosim.maneuvering.sample_orbit`,
+        at least 16).
 
     Attributes
     ----------
@@ -293,6 +473,27 @@ class SpinningManeuver:
         rates of the element [unit/s] on the actual trajectory: the law's own
         ``s (L/2m)|k_B × w|``, the optimal plane's ``I_max (L/2m)|k* × w|`` and the hanging
         tether's ``I_max (L/m)|(u_r × B)·g_q|``.
+    optimum : SpinPlaneOptimum
+        The optimal spin plane of the design orbit
+        (:func:`~spintether_fmu.cosim.maneuvering.optimal_spin_plane`, a
+        :class:`~spintether_fmu.cosim.maneuvering.SpinPlaneOptimum`).
+    attitude : SpinAxisLQR or ManeuverMPC or None
+        The attitude controller (None with a free plane).
+
+    Raises
+    ------
+    ValueError
+        When an argument is out of range or not one of its options (the message names
+        it), ``sign``, ``spin_rate`` or ``normal`` is zero, or the design orbit or the
+        attitude design fails.
+    TypeError
+        When ``attitude`` is not a mapping.
+
+    Notes
+    -----
+    No example here: the design runs ``SpinningTetherOrbit`` over one orbit (and, with a
+    held plane, designs on ``SpinPlaneAveraged``), seconds on a first build;
+    ``tests/test_orbit_maneuvering.py`` and ``spintether maneuver`` use it.
     """
 
     def __init__(self, *, element: str = "a", sign: float = -1.0, current_limit: float = 1.0,
@@ -355,6 +556,14 @@ class SpinningManeuver:
         self.reset(0.0)
 
     def reset(self, t0: float) -> None:
+        """Start a run: the log and the unwrapped latitude are cleared, and the attitude
+        controller is reset.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time of the run [τ].
+        """
         self._nu = None
         self.log: list[dict] = []
         if self.attitude is not None:
@@ -369,6 +578,28 @@ class SpinningManeuver:
         return self._nu
 
     def step(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        """One sample of the law: the attitude harmonics (of the attitude controller, in
+        the design frame), then the largest thrust along ``±P⊥(B × g_q)`` the peak bound
+        leaves; the sample is appended to ``log``.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [τ].
+        y : mapping of str to float
+            The FMU outputs of :data:`MEASUREMENTS`.
+
+        Returns
+        -------
+        dict of str to float
+            The inputs of :data:`COMMANDS` [A] (the thrust as ``current_c_x/y/z``, the
+            first harmonic's inertial vector).
+
+        Raises
+        ------
+        KeyError
+            When a measurement is missing.
+        """
         B = np.array([y[f"field_{a}"] for a in _XYZ])
         g = np.array([y[f"gauss_{self.element}_{a}"] for a in _XYZ])
         k = np.array([y[f"kB_{a}"] for a in _XYZ])
@@ -404,11 +635,32 @@ class SpinningManeuver:
                 "current_c_z": float(c[2]), "current_cos2phi": C, "current_sin2phi": D}
 
     def wiring(self, fmu: str) -> tuple[dict[str, str], dict[str, str]]:
-        """``(measurements, commands)`` for ``Master.add_controller`` of the FMU ``fmu``."""
+        """How to connect the law to its ``SpinningTetherOrbit`` in the master.
+
+        Parameters
+        ----------
+        fmu : str
+            The name of the FMU in the master.
+
+        Returns
+        -------
+        measurements : dict of str to str
+            :data:`MEASUREMENTS` -> ``"<fmu>.<name>"``.
+        commands : dict of str to str
+            :data:`COMMANDS` -> ``"<fmu>.<name>"``; the pair goes to
+            :meth:`spintether_fmu.cosim.master.Master.add_controller`.
+        """
         return ({n: f"{fmu}.{n}" for n in MEASUREMENTS}, {n: f"{fmu}.{n}" for n in COMMANDS})
 
     def thrust_use(self) -> dict[str, float]:
-        """Mean thrust amplitude and peak current over the run, as fractions of ``I_max``."""
+        """The mean thrust amplitude and the largest peak current of the run, as fractions
+        of ``I_max``.
+
+        Returns
+        -------
+        dict of str to float
+            ``"mean_thrust"`` and ``"max_peak"`` (NaN before the first sample).
+        """
         s = np.array([e["thrust"] for e in self.log])
         p = np.array([e["peak"] for e in self.log])
         return {"mean_thrust": float(s.mean() / self.current_limit) if len(s) else math.nan,
@@ -418,7 +670,14 @@ class SpinningManeuver:
         """The element's change over the run predicted on the actual trajectory (the rates of
         ``log`` integrated over the samples): ``"law"`` (the law with the measured spin
         plane), ``"optimal"`` (the plane held at ``k*``), ``"hanging"`` (the hanging tether
-        at the same peak current) [m or rad]."""
+        at the same peak current).
+
+        Returns
+        -------
+        dict of str to float
+            The three changes [m for ``a``, rad for ``i`` and ``raan``] (0 before the
+            first sample).
+        """
         dt = self.period * self._seconds_per_tau
         return {key: float(sum(e[name] for e in self.log) * dt)
                 for key, name in (("law", "rate"), ("optimal", "rate_optimal"),
