@@ -77,9 +77,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def find_benchmarks(checkout: str | None = None) -> Path | None:
-    """``bench/run_all.py`` of a source checkout: ``checkout`` if given, else the current
-    folder or one of its parents, else the checkout this package runs from (editable
-    install)."""
+    """The benchmark runner ``bench/run_all.py`` of a source checkout: ``checkout`` if
+    given, else the current folder or one of its parents, else the checkout this package
+    runs from (editable install). A checkout is a folder with ``pyproject.toml`` and
+    ``bench/run_all.py``.
+
+    Parameters
+    ----------
+    checkout : str, optional
+        The checkout's folder (``spintether bench --checkout``); only it is tried.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The script, or None when no checkout is found (the benchmarks are not installed
+        with the package).
+
+    Examples
+    --------
+    >>> find_benchmarks("no/such/folder") is None
+    True
+    """
     if checkout is not None:
         candidates = [Path(checkout)]
     else:
@@ -106,8 +124,21 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def run_benchmarks(script: Path, argv: list[str]) -> int:
-    """Run bench/run_all.py in a process of its own (it pins the BLAS threads before numpy
-    loads); its exit code."""
+    """Run the benchmark runner in a Python process of its own (it pins the BLAS threads
+    before numpy loads), its output going to this process's.
+
+    Parameters
+    ----------
+    script : pathlib.Path
+        ``bench/run_all.py`` (:func:`find_benchmarks`).
+    argv : list of str
+        Its arguments (e.g. ``["--quick"]``).
+
+    Returns
+    -------
+    int
+        Its exit code.
+    """
     import subprocess
 
     return subprocess.run([sys.executable, str(script), *argv]).returncode
@@ -125,6 +156,22 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``spintether`` command, with every subcommand
+    (``list``, ``build``, ``run``, ``bench``, ``demo`` and those of
+    :func:`spintether_fmu.app.commands.add_commands` and
+    :func:`spintether_fmu.app.maneuver.add_command`); each sets ``func``, the function
+    that runs it.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["bench", "--quick"])
+    >>> args.command, args.quick
+    ('bench', True)
+    """
     from .. import __version__
 
     parser = argparse.ArgumentParser(
@@ -209,8 +256,33 @@ def _seconds_or_off(text: str) -> float:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``spintether`` command: exit status 0 (done), 1 (a run or analysis failed),
-    2 (a usage error, named in one line), 130 (interrupted)."""
+    """The ``spintether`` command: parse the arguments and run the subcommand, reporting
+    a failure as one line on stderr.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 (done; also when the reader of the output went away), 1 (a run or
+        analysis failed: a ``KeyError``, ``ValueError``, ``RuntimeError`` or ``OSError``),
+        2 (a usage error, :class:`~spintether_fmu.app.commands.UsageError`), 130
+        (interrupted).
+
+    Raises
+    ------
+    SystemExit
+        From argparse: status 2 for arguments it refuses, 0 after ``--help``.
+
+    Examples
+    --------
+    >>> main(["list"])                                  # doctest: +ELLIPSIS
+    OneBarTether ...
+    0
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

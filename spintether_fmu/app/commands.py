@@ -42,10 +42,32 @@ def parse_value(text: str, unit: str | None = None, name: str = "value") -> floa
     """A number, optionally with a unit suffix (``"45deg"``, ``"45 deg"``), in ``unit``
     (default: SI base units, so ``deg`` becomes rad).
 
+    Parameters
+    ----------
+    text : str
+        The number as typed, e.g. ``"45deg"`` or ``"0.5"``.
+    unit : str, optional
+        The unit to convert to (e.g. ``"deg"``, a variable's declared unit); default the
+        SI base unit of the suffix.
+    name : str
+        How the error message names the value (e.g. the variable).
+
+    Returns
+    -------
+    float
+        The value in ``unit``.
+
     Raises
     ------
-    UsageError
+    spintether_fmu.app.commands.UsageError
         Not a finite number, or a unit that does not convert (the accepted ones listed).
+
+    Examples
+    --------
+    >>> parse_value("45 deg", "deg"), parse_value("2")
+    (45.0, 2.0)
+    >>> round(parse_value("45deg"), 6)
+    0.785398
     """
     try:
         return parse_quantity(text, unit, name)
@@ -247,7 +269,34 @@ def _formation(args, values: dict) -> int:
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    """``spintether stability``: every argument is checked before any work starts."""
+    """Run ``spintether stability``: periodic orbits and Floquet multipliers
+    (``TwoBarTether``, ``OneBarTether``, with ``--sweep``), fixed points of the orbit map
+    (``SpinPlaneAveraged``), the spinning formation's multipliers (``TetheredFormation``)
+    or the eigenvalues of the linearization (other models), printed or written as JSON.
+    Every argument is checked before any work starts.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of the ``stability`` parser (:func:`add_commands`).
+
+    Returns
+    -------
+    int
+        Exit status 0 (the analysis errors propagate, for
+        :func:`spintether_fmu.app.cli.main` to report).
+
+    Raises
+    ------
+    spintether_fmu.app.commands.UsageError
+        An unknown model or variable, a bad value or sweep, ``--along`` not swept, or an
+        ``--out`` file that cannot be written.
+
+    Notes
+    -----
+    No example here: every path runs an FMU analysis (shooting, linearization); the
+    module docstring shows the command lines.
+    """
     from ..registry import models
 
     model = args.model
@@ -280,7 +329,24 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    """``spintether reproduce``: write the reproduction report; 2 for unknown sections."""
+    """Run ``spintether reproduce``: write the reproduction report
+    (:func:`spintether_fmu.app.report.reproduce`) and print where.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of the ``reproduce`` parser: ``out``, ``full``,
+        ``sections``, ``no_progress``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 (written), 2 (an unknown section, named on stderr).
+
+    Notes
+    -----
+    No example here: the report runs the published studies (minutes).
+    """
     from .report import check_sections, reproduce
 
     try:
@@ -315,8 +381,27 @@ def _counting(minimum: int):
 _positive_seconds = _type(lambda x: number("the value", x, positive=True), "float")
 
 
-def add_commands(subparsers, formatter=argparse.ArgumentDefaultsHelpFormatter) -> None:
-    """Add ``stability`` and ``reproduce`` to the ``spintether`` command's subparsers."""
+def add_commands(subparsers: argparse._SubParsersAction,
+                 formatter: type[argparse.HelpFormatter] = argparse.ArgumentDefaultsHelpFormatter
+                 ) -> None:
+    """Add ``stability`` and ``reproduce`` to the ``spintether`` command's subparsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What ``ArgumentParser.add_subparsers`` returned.
+    formatter : type of argparse.HelpFormatter
+        The help formatter of the new parsers.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="spintether")
+    >>> add_commands(parser.add_subparsers(dest="command"))
+    >>> args = parser.parse_args(["stability", "TwoBarTether", "--set", "eps1=0.5"])
+    >>> args.func is cmd_stability, args.set
+    (True, ['eps1=0.5'])
+    """
     p = subparsers.add_parser(
         "stability", formatter_class=formatter,
         help="periodic orbits, Floquet multipliers, fixed points of a model",
