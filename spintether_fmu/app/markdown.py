@@ -140,5 +140,20 @@ class MarkdownDocument:
         self.add(f"![{caption}]({path.name})\n\n*{caption}*\n")
 
     def text(self) -> str:
-        """The document so far."""
+        """The document so far, its blocks separated by blank lines.
+
+        Returns
+        -------
+        str
+            Markdown.
+
+        Examples
+        --------
+        >>> from pathlib import Path
+        >>> doc = MarkdownDocument(Path("."))
+        >>> doc.heading(1, "Report")
+        >>> doc.paragraph("One.", None, "Two.")
+        >>> doc.text()
+        '# Report\n\nOne. Two.\n'
+        """
         return "\n".join(self.parts)

@@ -37,7 +37,15 @@ __all__ = ["SectionWriter", "Section", "SECTIONS", "section_names", "check_secti
 
 class SectionWriter(Protocol):
     """What writes a section: runs its analysis and appends its tables, figures and
-    findings to the document (``report_two_bar.write_free_oscillations`` and the like)."""
+    findings to the document (``report_two_bar.write_free_oscillations`` and the like).
+
+    Parameters
+    ----------
+    *args, **kwargs
+        None taken: a protocol says what a writer is and is not instantiated (the
+        signature is that of ``typing.Protocol``); a writer is called as
+        :meth:`__call__` says.
+    """
 
     def __call__(self, doc: MarkdownDocument, full: bool, progress: Progress
                  ) -> dict[str, float]:
@@ -63,13 +71,30 @@ class SectionWriter(Protocol):
 class Section:
     """A section of the report: its name (for ``--sections``), what it reproduces, and
     its :class:`SectionWriter` as ``module:function`` of this package, imported when the
-    section runs (empty: the wall-time section, written here)."""
+    section runs (empty: the wall-time section, written here).
+
+    Parameters
+    ----------
+    name : str
+        The section's name, as ``spintether reproduce --sections`` takes it.
+    summary : str
+        What it reproduces (paper, figures), one line.
+    writer : str
+        ``"module:function"`` of ``spintether_fmu.app``, or ``""``.
+
+    Examples
+    --------
+    >>> SECTIONS[0].name, SECTIONS[0].writer
+    ('frequencies', 'report_two_bar:write_free_oscillations')
+    """
 
     name: str
     summary: str
     writer: str
 
 
+#: the sections of the report, in report order (section 8, ``timings``, is written last
+#: from the wall times of the others)
 SECTIONS = [
     Section("frequencies", "two-bar free oscillations and Λ* (paper Fig. 2)",
             "report_two_bar:write_free_oscillations"),
@@ -94,7 +119,18 @@ SECTIONS = [
 
 
 def section_names() -> list[str]:
-    """The section names, in report order."""
+    """The section names, in report order.
+
+    Returns
+    -------
+    list of str
+        The names of :data:`SECTIONS`.
+
+    Examples
+    --------
+    >>> section_names()[:3]
+    ['frequencies', 'periodic-solutions', 'two-bar-multipliers']
+    """
     return [s.name for s in SECTIONS]
 
 

@@ -27,6 +27,25 @@ def write_spin_plane(doc: MarkdownDocument, full: bool, progress: Progress
     three cases and how far the full model follows the averaged one.
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the timed sub-steps, by description: none here (empty).
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     from ..cosim.spin_plane_equilibria import spin_plane_study
 

@@ -33,6 +33,25 @@ def write_free_oscillations(doc: MarkdownDocument, full: bool, progress: Progres
     """Section 1: free frequencies and the critical length ratio (paper Fig. 2).
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the timed sub-steps, by description: none here (empty).
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
@@ -115,6 +134,25 @@ def write_periodic_solutions(doc: MarkdownDocument, full: bool, progress: Progre
     """Section 2: the printed ProSEDS coefficients, the Appendix, Figs. 4 and 7.
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the study's timed sub-steps, by description.
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     from ..cosim import periodic_solutions as ps
 
@@ -164,6 +202,25 @@ def write_proseds_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
     """Section 3: ProSEDS multipliers (paper Figs. 5, 6).
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        The wall time [s] of the multiplier sweep, by its description.
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
@@ -243,6 +300,25 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
     """Section 3, uniform conductive tether (paper Figs. 8-10).
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        The wall time [s] of the uniform-tether sweeps, by their description.
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
@@ -313,6 +389,25 @@ def write_one_bar(doc: MarkdownDocument, full: bool, progress: Progress) -> dict
     """Section 4: the one-bar tether's σ against (π/9) cos i sin²i.
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the timed sub-steps, by description: none here (empty).
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     from ..cosim.tether_floquet import one_bar_sigmas
 
@@ -333,6 +428,25 @@ def write_extensions(doc: MarkdownDocument, full: bool, progress: Progress
     """Section 5: hinge damping and a current modulated at 2ν.
 
     A :class:`~spintether_fmu.app.report.SectionWriter`.
+
+    Parameters
+    ----------
+    doc : MarkdownDocument
+        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
+        section's tables, figures and findings are appended.
+    full : bool
+        The papers' grids (else the reduced grid of CI).
+    progress : callable
+        Receives a description of each sub-step as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the timed sub-steps, by description: none here (empty).
+
+    Notes
+    -----
+    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
