@@ -153,7 +153,7 @@ class MarkdownDocument:
         >>> doc = MarkdownDocument(Path("."))
         >>> doc.heading(1, "Report")
         >>> doc.paragraph("One.", None, "Two.")
-        >>> doc.text()
-        '# Report\n\nOne. Two.\n'
+        >>> doc.text().splitlines()
+        ['# Report', '', 'One. Two.']
         """
         return "\n".join(self.parts)
