@@ -250,15 +250,13 @@ class SpinAxisLQR(SpinController):
 
         Parameters
         ----------
-        nu : float
-            True anomaly of the update [rad].
-        x : numpy.ndarray (4,)
-            Measured ``(k_x, k_y, k_z, spin_rate)``.
+        nu, x
+            As in :meth:`~spintether_fmu.controllers.spin.SpinController.update`.
 
         Returns
         -------
         numpy.ndarray (m,)
-            Amplitudes [A] of the controlled inputs.
+            The bounded LQR amplitudes [A].
         """
         if self.charge and self.updates:
             last_nu, last_u = self.updates[-1]

@@ -72,7 +72,7 @@ def harmonic_peak(I0: float, A: float, B: float, C: float, D: float,
     Returns
     -------
     float
-        The peak current [A].
+        ``max_φ |I(φ)|`` [A].
 
     Examples
     --------
@@ -315,10 +315,8 @@ class ManeuverMPC(CurrentMPC):
 
         Parameters
         ----------
-        nu : float
-            True anomaly of the update [rad].
-        x_bar : numpy.ndarray (N+1, 4)
-            Predicted states ``(k_x, k_y, k_z, spin_rate)``.
+        nu, x_bar
+            As in :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.prediction_model`.
         u_bar : numpy.ndarray (N, m+1)
             Planned harmonics and thrust [A].
 
@@ -370,16 +368,10 @@ class ManeuverMPC(CurrentMPC):
 
         Parameters
         ----------
-        nu : float
-            True anomaly of the update [rad].
-        x0 : numpy.ndarray (4,)
-            Measured ``(k_x, k_y, k_z, spin_rate)`` (design frame).
+        nu, x0, iterations, first_slew
+            As in :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.plan` (``x0`` in the design frame).
         u_prev : numpy.ndarray (m+1,)
-            Inputs applied now [A].
-        iterations : int
-            QP solves along successive predictions.
-        first_slew : array_like, optional
-            Largest change of each input at the first move [A].
+            Harmonics and thrust applied now [A].
 
         Returns
         -------
@@ -417,10 +409,8 @@ class ManeuverMPC(CurrentMPC):
 
         Parameters
         ----------
-        nu : float
-            True anomaly of the update [rad].
-        x : numpy.ndarray (4,)
-            Measured ``(k_x, k_y, k_z, spin_rate)`` (design frame).
+        nu, x
+            As in :meth:`~spintether_fmu.controllers.mpc.CurrentMPC.update` (``x`` in the design frame).
 
         Returns
         -------

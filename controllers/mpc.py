@@ -871,14 +871,14 @@ class CurrentMPC(SpinController):
         Parameters
         ----------
         nu : float
-            True anomaly of the update [rad].
+            True anomaly [rad].
         x : numpy.ndarray (4,)
-            Measured ``(k_x, k_y, k_z, spin_rate)``.
+            The measured state, as for :meth:`plan`.
 
         Returns
         -------
         numpy.ndarray (m,)
-            Amplitudes [A] of the controlled inputs.
+            The command [A] of the QP plan or of its fallback, within the bounds.
         """
         t0 = time.perf_counter()
         iterations = self.first_iterations if self._plan is None else 1

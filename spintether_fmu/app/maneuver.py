@@ -146,6 +146,8 @@ def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]
     >>> header, cells = closed_loop_cells([row])
     >>> cells[0][:6]
     ['maneuver_deorbit (edt)', '60', 'a', 'free', '-2.000 km', '-2.010 km']
+    >>> format_closed_loop([row]).splitlines()[2][:40]
+    '| maneuver_deorbit (edt) | 60 | a | free'
     """
     header = ["scenario", "i [deg]", "element", "spin plane", "Δq per orbit (FMU)",
               "law's prediction", "k* held (R_q(k*) on the trajectory)", "achieved / k*",
@@ -178,12 +180,7 @@ def format_closed_loop(rows: Sequence[dict]) -> str:
 
     Examples
     --------
-    >>> row = dict(scenario="maneuver_deorbit", fmu="edt", element="a", hold="free",
-    ...            inclination_deg=60.0, achieved=-2000.0, law=-2010.0, optimal=-2100.0,
-    ...            hanging=-1500.0, mean_thrust=0.9, max_peak=1.0, fmu_peak=0.9999,
-    ...            plane_error_deg=3.2)
-    >>> format_closed_loop([row]).splitlines()[2][:40]
-    '| maneuver_deorbit (edt) | 60 | a | free'
+    See :func:`closed_loop_cells`.
     """
     from ..cosim.maneuvering import markdown_table
 
@@ -250,16 +247,14 @@ def add_command(subparsers: argparse._SubParsersAction,
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        What ``ArgumentParser.add_subparsers`` returned.
+        The subcommands of the ``spintether`` parser (from ``add_subparsers``).
     formatter : type of argparse.HelpFormatter
-        The help formatter of the new parsers.
+        Formats the help of ``maneuver`` and its three subcommands.
 
     Examples
     --------
-    >>> import argparse
-    >>> parser = argparse.ArgumentParser(prog="spintether")
-    >>> add_command(parser.add_subparsers(dest="command"))
-    >>> parser.parse_args(["maneuver", "closed-loop", "--orbits", "5"]).orbits
+    >>> from spintether_fmu.app.cli import build_parser     # which calls add_command
+    >>> build_parser().parse_args(["maneuver", "closed-loop", "--orbits", "5"]).orbits
     5.0
     """
     from .commands import _type

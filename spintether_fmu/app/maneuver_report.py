@@ -23,27 +23,21 @@ def write_maneuvering(doc: MarkdownDocument, full: bool, progress: Progress
     """The orbital-maneuvering section: the optimal spin plane's rate map, the spec's
     performance table and the closed-loop maneuvers against their predictions.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        Every closed-loop scenario for the files' 50 orbits (else the free-plane
-        scenarios for a few orbits).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: every closed-loop scenario for the files' 50 orbits (else the
+        free-plane scenarios for 2 orbits); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
         Wall times [s] of the performance table and of the closed-loop scenarios.
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     from ..cosim.maneuvering import (optimal_spin_plane, performance_cells, performance_table,
                                      plot_performance, plot_rate_map)

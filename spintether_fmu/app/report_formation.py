@@ -42,26 +42,21 @@ def write_formation(doc: MarkdownDocument, full: bool, progress: Progress
                     ) -> dict[str, float]:
     """Section 7: half-cone angles, five-body Floquet multipliers, stability map.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: 360 exponential steps, a 36 × 19 stability map and all four
+        thesis cases (else 180 steps and a 15 × 10 map); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
-        Wall times [s] of the timed sub-steps, by description: none here (empty).
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
+        Empty: no sub-step of section 7 is timed.
     """
     from ..cosim.formation_stability import formation_study
 

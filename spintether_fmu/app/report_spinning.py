@@ -26,26 +26,20 @@ def write_spin_plane(doc: MarkdownDocument, full: bool, progress: Progress
     """Section 6: orbit-normal equilibria, the one-orbit map's fixed points, the slides'
     three cases and how far the full model follows the averaged one.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: Newton from 60 points on the sphere (else 30); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
-        Wall times [s] of the timed sub-steps, by description: none here (empty).
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
+        Empty: no sub-step of section 6 is timed.
     """
     from ..cosim.spin_plane_equilibria import spin_plane_study
 

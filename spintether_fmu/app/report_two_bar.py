@@ -32,26 +32,20 @@ def write_free_oscillations(doc: MarkdownDocument, full: bool, progress: Progres
                             ) -> dict[str, float]:
     """Section 1: free frequencies and the critical length ratio (paper Fig. 2).
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: 43 values of Λ and 40 of δ (else 22 and 16); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
-        Wall times [s] of the timed sub-steps, by description: none here (empty).
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
+        Empty: no sub-step of section 1 is timed.
     """
     import matplotlib.pyplot as plt
 
@@ -133,26 +127,21 @@ def write_periodic_solutions(doc: MarkdownDocument, full: bool, progress: Progre
                              ) -> dict[str, float]:
     """Section 2: the printed ProSEDS coefficients, the Appendix, Figs. 4 and 7.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: inclinations 15°, 30°, … 75° and ε1 = 0.1, 0.3, 0.5, 0.7
+        (else 15°, 45°, 75° and 0.1, 0.5); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
         Wall times [s] of the study's timed sub-steps, by description.
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     from ..cosim import periodic_solutions as ps
 
@@ -201,26 +190,20 @@ def write_proseds_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
                               ) -> dict[str, float]:
     """Section 3: ProSEDS multipliers (paper Figs. 5, 6).
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: Fig. 5's grid, 8 inclinations × 61 values of ε (else 5 × 7); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
         The wall time [s] of the multiplier sweep, by its description.
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
@@ -299,26 +282,21 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
                               ) -> dict[str, float]:
     """Section 3, uniform conductive tether (paper Figs. 8-10).
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: 61 values of ε, two Fig. 8 cases, five of Fig. 9 and of Fig. 10
+        (else 7 values; 1, 2, 2 cases); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
         The wall time [s] of the uniform-tether sweeps, by their description.
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
     """
     import matplotlib.pyplot as plt
 
@@ -388,26 +366,20 @@ def write_uniform_multipliers(doc: MarkdownDocument, full: bool, progress: Progr
 def write_one_bar(doc: MarkdownDocument, full: bool, progress: Progress) -> dict[str, float]:
     """Section 4: the one-bar tether's σ against (π/9) cos i sin²i.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: not used (the one-bar sweep is the same in both); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
-        Wall times [s] of the timed sub-steps, by description: none here (empty).
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
+        Empty: no sub-step of section 4 is timed.
     """
     from ..cosim.tether_floquet import one_bar_sigmas
 
@@ -427,26 +399,20 @@ def write_extensions(doc: MarkdownDocument, full: bool, progress: Progress
                      ) -> dict[str, float]:
     """Section 5: hinge damping and a current modulated at 2ν.
 
-    A :class:`~spintether_fmu.app.report.SectionWriter`.
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
 
     Parameters
     ----------
-    doc : MarkdownDocument
-        The report (:class:`~spintether_fmu.app.markdown.MarkdownDocument`); the
-        section's tables, figures and findings are appended.
-    full : bool
-        The papers' grids (else the reduced grid of CI).
-    progress : callable
-        Receives a description of each sub-step as it starts.
+    doc, full, progress
+        ``full``: 31 values of ε per curve (else 7); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
 
     Returns
     -------
     dict of str to float
-        Wall times [s] of the timed sub-steps, by description: none here (empty).
-
-    Notes
-    -----
-    No example here: the section runs its study (FMU runs, seconds to minutes).
+        Empty: no sub-step of section 5 is timed.
     """
     import matplotlib.pyplot as plt
 
