@@ -38,13 +38,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-from numpy.typing import ArrayLike
 
 from ..checks import count, number, optional_number
 from .lqr import SpinAxisLQR
 from .spin import SPIN_INPUTS, SpinController, bound_command
 
 __all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
+
+# an array argument: an array or (nested) sequences of numbers, as numpy.asarray takes
+_Array = np.ndarray | Sequence
 
 #: OSQP statuses whose solution is used
 _ACCEPTED = ("solved",)
@@ -319,9 +321,9 @@ class LTVQP:
 
     # -- the numbers of one instance -------------------------------------------------------
 
-    def matrices(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
-                 u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
-                 G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+    def matrices(self, x0: _Array, Phi: _Array, Gam: _Array, d: _Array, r: _Array,
+                 u_ref: _Array, P_N: _Array, s_N: _Array, u_prev: _Array,
+                 G_stages: _Array | None = None, first_slew: _Array | None = None
                  ) -> tuple[sp.csc_matrix, np.ndarray, sp.csc_matrix, np.ndarray, np.ndarray]:
         """``(P, q, A, l, u)`` of OSQP's ``min ½z'Pz + q'z, l ≤ Az ≤ u`` for this instance,
         in the scaled variables ``z = (x/x_scale, u/u_scale)`` (``P`` upper triangular,
@@ -382,9 +384,9 @@ class LTVQP:
         Pcsc.data, Acsc.data = Pdata, Adata
         return Pcsc, q, Acsc, l, u
 
-    def values(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
-               u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
-               G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+    def values(self, x0: _Array, Phi: _Array, Gam: _Array, d: _Array, r: _Array,
+               u_ref: _Array, P_N: _Array, s_N: _Array, u_prev: _Array,
+               G_stages: _Array | None = None, first_slew: _Array | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`matrices`, with the CSC data arrays of ``P`` and ``A`` (fixed
         pattern) instead of the matrices: whole-horizon array operations into templates of
@@ -473,10 +475,10 @@ class LTVQP:
                 "phi_scale": -np.outer(1 / sx, sx), "gam_scale": -np.outer(1 / sx, su),
                 "Q2": -2 * self.cost_scale * Qs, "R2": -2 * self.cost_scale * Rs}
 
-    def solve(self, x0: ArrayLike, Phi: ArrayLike, Gam: ArrayLike, d: ArrayLike, r: ArrayLike,
-              u_ref: ArrayLike, P_N: ArrayLike, s_N: ArrayLike, u_prev: ArrayLike,
+    def solve(self, x0: _Array, Phi: _Array, Gam: _Array, d: _Array, r: _Array,
+              u_ref: _Array, P_N: _Array, s_N: _Array, u_prev: _Array,
               warm: tuple[np.ndarray, np.ndarray] | None = None,
-              G_stages: ArrayLike | None = None, first_slew: ArrayLike | None = None
+              G_stages: _Array | None = None, first_slew: _Array | None = None
               ) -> QPSolution:
         """Solve one instance (set up OSQP at the first call, ``update()`` afterwards).
 
@@ -811,7 +813,7 @@ class CurrentMPC(SpinController):
         return P, s
 
     def plan(self, nu: float, x0: np.ndarray, u_prev: np.ndarray, iterations: int = 1,
-             first_slew: ArrayLike | None = None) -> QPSolution:
+             first_slew: _Array | None = None) -> QPSolution:
         """Solve the QP at a true anomaly from a measured state, linearized along the
         previous plan shifted to now (or, without one, the state and input held), then
         re-linearized along each new prediction.

@@ -16,19 +16,22 @@ zero-order-hold discretization, and the periodic discrete Riccati recursion.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import ArrayLike
 
 from ..cosim.stability import ModelView
 
 __all__ = ["lqr_gain", "discretize", "compose", "sampled_model", "PeriodicGain",
            "periodic_lqr", "closed_loop_multipliers"]
 
+# an array argument: an array or (nested) sequences of numbers, as numpy.asarray takes
+_Array = np.ndarray | Sequence
 
-def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike
+
+def lqr_gain(A: _Array, B: _Array, Q: _Array, R: _Array
              ) -> tuple[np.ndarray, np.ndarray]:
     """Continuous-time LQR gain: ``u = -K x`` for ``x' = A x + B u``, minimizing
     ``∫ x'Qx + u'Ru dt`` (a frozen-time design), from ``control.lqr``.
@@ -73,7 +76,7 @@ def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike
     return np.asarray(K), np.asarray(X)
 
 
-def discretize(A: ArrayLike, B: ArrayLike, c: ArrayLike, h: float
+def discretize(A: _Array, B: _Array, c: _Array, h: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretization of the frozen affine model
     ``x' = A x + B u + c`` over one sample ``h``: ``x(h) = Φ x(0) + Γ u + d``.
@@ -229,7 +232,7 @@ class PeriodicGain:
         """
         return int(math.floor((t - self.t0) / self.h + 0.5)) % self.N
 
-    def control(self, t: float, x: ArrayLike) -> np.ndarray:
+    def control(self, t: float, x: _Array) -> np.ndarray:
         """The input the law commands at a time and state.
 
         Parameters
@@ -254,8 +257,8 @@ class PeriodicGain:
         return bool(np.all(np.abs(self.closed_loop_multipliers) < 1.0))
 
 
-def periodic_lqr(Phi: ArrayLike, Gam: ArrayLike, Q: ArrayLike, R: ArrayLike,
-                 d: ArrayLike | None = None, *, tol: float = 1e-10, max_sweeps: int = 500
+def periodic_lqr(Phi: _Array, Gam: _Array, Q: _Array, R: _Array,
+                 d: _Array | None = None, *, tol: float = 1e-10, max_sweeps: int = 500
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, float]:
     """The periodic discrete LQR of ``δx_{j+1} = Φ_j δx_j + Γ_j δu_j + d_j`` (period ``N``),
     cost ``Σ δx'Qδx + δu'Rδu``.

@@ -15,7 +15,6 @@ import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from ..checks import choice, count, name_list, number, numbers_by_name, vector
 
@@ -23,6 +22,9 @@ from ..cosim.stability import ModelView
 
 __all__ = ["SPIN_INPUTS", "SPIN_STATES", "spin_plane_normal", "project_current",
            "bound_command", "peak_current", "SpinController"]
+
+# an array argument: an array or (nested) sequences of numbers, as numpy.asarray takes
+_Array = np.ndarray | Sequence
 
 TWO_PI = 2.0 * math.pi
 #: the averaged model's inputs: constant current and its cos 2φ, sin 2φ harmonics [A]
@@ -58,7 +60,7 @@ def spin_plane_normal(theta: float, beta: float) -> np.ndarray:
                      math.cos(beta)])
 
 
-def project_current(u: ArrayLike, limit: float, inputs: Sequence[str] = SPIN_INPUTS
+def project_current(u: _Array, limit: float, inputs: Sequence[str] = SPIN_INPUTS
                     ) -> np.ndarray:
     """The current harmonics scaled to a peak-current bound: ``u`` times
     ``limit / peak`` when the peak current over a spin, ``|I0| + sqrt(I_c² + I_s²)``,
@@ -91,7 +93,7 @@ def project_current(u: ArrayLike, limit: float, inputs: Sequence[str] = SPIN_INP
     return u * (limit / peak) if peak > limit else u.copy()
 
 
-def bound_command(u: ArrayLike, u_prev: ArrayLike | None, limit: float, step: float | None,
+def bound_command(u: _Array, u_prev: _Array | None, limit: float, step: float | None,
                   inputs: Sequence[str] = SPIN_INPUTS) -> np.ndarray:
     """The command sent: ``u`` scaled to the peak-current bound, then, with a slew bound
     ``step`` (largest change of each amplitude per update) and the previous amplitudes
