@@ -20,7 +20,25 @@ REDUCED_SCENARIOS = ("maneuver_deorbit", "maneuver_reboost", "maneuver_inclinati
 
 def write_maneuvering(doc: MarkdownDocument, full: bool, progress: Progress
                       ) -> dict[str, float]:
-    """The maneuvering section. A :class:`~spintether_fmu.app.report.SectionWriter`."""
+    """The orbital-maneuvering section: the optimal spin plane's rate map, the spec's
+    performance table and the closed-loop maneuvers against their predictions.
+
+    A :class:`~spintether_fmu.app.report.SectionWriter` (no example: it runs the section's
+    study, FMU runs of seconds to minutes).
+
+    Parameters
+    ----------
+    doc, full, progress
+        ``full``: every closed-loop scenario for the files' 50 orbits (else the
+        free-plane scenarios for 2 orbits); the rest as
+        :meth:`SectionWriter.__call__ <spintether_fmu.app.report.SectionWriter.__call__>`
+        says.
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s] of the performance table and of the closed-loop scenarios.
+    """
     from ..cosim.maneuvering import (optimal_spin_plane, performance_cells, performance_table,
                                      plot_performance, plot_rate_map)
     from ..spinning_orbit import spinning_orbit_parameters
