@@ -23,6 +23,11 @@ static uint64_t model_hash(void);
 /* values_valid bits: what is up to date with the current time, inputs and states. */
 enum { VALID_DERIVATIVES = 1, VALID_OUTPUTS = 2 };
 
+/* Right-hand sides one Co-Simulation step in fixed steps may cost (as many as the step
+ * budget's DOPRI5 steps): fixed GBS steps cost 1 + k^2 each, so the step count alone let a
+ * call run for minutes; a step that needs more is discarded up front, the state kept. */
+#define RHS_BUDGET 6000000L
+
 /* Directional derivatives by complex step (exact to rounding). */
 static const double COMPLEX_STEP = 1e-30;
 
@@ -1024,7 +1029,10 @@ Status instance_do_step(Instance *inst, const char *fn, double t, double h, doub
     set.columns = 0;
 #endif
     set.h_min = 1e-14 * fmax(1.0, fabs(t1));
-    set.max_steps = 1000000L;     /* bounds the work of one call (seconds, not hours) */
+    /* bound the work of one call (seconds, not hours): steps, and the right-hand sides of
+     * fixed steps */
+    set.max_steps = 1000000L;
+    set.rhs_limit = inst->s.ode.n_rhs + RHS_BUDGET;
     if (inst->before_step) memcpy(inst->before_step, &inst->s, sizeof inst->s);
     const char *kept = inst->before_step ? "the start of the step," : "the last accepted time";
     if (!(set.h_fixed > 0) && set.h_max > 0 && h / set.h_max > (double)set.max_steps) {

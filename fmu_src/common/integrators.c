@@ -494,14 +494,24 @@ static int taylor(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
  * 5th-order solution; GBS: the extrapolated value T_kk of `columns` columns (order 2k,
  * 1 + k^2 right-hand sides per step); Taylor: the series of the order for cs_tolerance. */
 
-/* The number of equal steps of at most h_fixed over [t0, t1]. */
-static int fixed_step_count(const OdeSettings *set, double t0, double t1, long *steps,
-                            char *message, size_t message_size)
+/* The number of equal steps of at most h_fixed over [t0, t1], each costing rhs_per_step
+ * right-hand sides: refused up front beyond the step budget or the right-hand-side budget
+ * (rhs_limit) of the call. */
+static int fixed_step_count(const OdeSettings *set, const OdeStats *stats, double rhs_per_step,
+                            double t0, double t1, long *steps, char *message,
+                            size_t message_size)
 {
     const double count = ceil((t1 - t0) / set->h_fixed * (1.0 - 1e-12));
     if (!(count <= (double)set->max_steps)) {
         snprintf(message, message_size, "fixed steps of %g need more than %ld steps in one "
                  "call", set->h_fixed, set->max_steps);
+        return ODE_DISCARD;
+    }
+    if (set->rhs_limit > 0 &&
+        !(count * rhs_per_step <= (double)(set->rhs_limit - stats->n_rhs))) {
+        snprintf(message, message_size, "%.0f fixed steps of %g cost %.3g right-hand sides, "
+                 "more than the integrator's budget for one call (%ld)", count, set->h_fixed,
+                 count * rhs_per_step, set->rhs_limit - stats->n_rhs);
         return ODE_DISCARD;
     }
     *steps = count < 1.0 ? 1 : (long)count;
@@ -517,7 +527,7 @@ static int taylor_fixed(const OdeSystem *sys, const OdeSettings *set, OdeStats *
 {
     const int n = sys->n, order = ode_taylor_order(set->rtol);
     long steps;
-    if (fixed_step_count(set, t0, t1, &steps, message, message_size) != ODE_OK)
+    if (fixed_step_count(set, stats, order, t0, t1, &steps, message, message_size) != ODE_OK)
         return ODE_DISCARD;
     const double H = (t1 - t0) / (double)steps;
     double *jet = work, *jet_next = jet + n * ODE_TAYLOR_STRIDE;
@@ -564,7 +574,8 @@ static int fixed_steps(const OdeSystem *sys, const OdeSettings *set, OdeStats *s
         return ODE_ERROR;
     }
     long steps;
-    if (fixed_step_count(set, t0, t1, &steps, message, message_size) != ODE_OK)
+    if (fixed_step_count(set, stats, gbs_method ? 1.0 + k * k : 6.0, t0, t1, &steps, message,
+                         message_size) != ODE_OK)
         return ODE_DISCARD;
     const double H = (t1 - t0) / (double)steps;
     double *T = work, *f0 = T + GBS_KMAX * n, *zp = f0 + n, *zc = zp + n, *fz = zc + n,
@@ -684,7 +695,7 @@ static int splitting(const OdeSystem *sys, const OdeSettings *set, OdeStats *sta
         if (set->h_max > 0 && fixed.h_fixed > set->h_max) fixed.h_fixed = set->h_max;
     }
     long steps;
-    if (fixed_step_count(&fixed, t0, t1, &steps, message, message_size) != ODE_OK)
+    if (fixed_step_count(&fixed, stats, 6.0, t0, t1, &steps, message, message_size) != ODE_OK)
         return ODE_DISCARD;
     const double H = (t1 - t0) / (double)steps;
     /* x, c: the state and its compensation at the last step; y, cy: the step's trial */

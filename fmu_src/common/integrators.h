@@ -53,6 +53,8 @@ typedef struct OdeSettings {
     double h_max;              /* 0: no limit */
     double h_min;              /* below this the step fails */
     long max_steps;            /* per call */
+    long rhs_limit;            /* > 0: fixed steps whose right-hand sides would take
+                                  OdeStats.n_rhs past it are refused up front */
     double h_fixed;            /* > 0: equal steps of at most h_fixed that divide [t0, t1],
                                   no error control (rtol, h_max unused) */
     int columns;               /* GBS with fixed steps: extrapolation columns (order 2k) */
