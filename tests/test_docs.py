@@ -7,6 +7,7 @@ The build runs the tutorials (sphinx-gallery), so their code and figures are che
 
 from __future__ import annotations
 
+import html as html_text
 import os
 import re
 import time
@@ -20,18 +21,55 @@ from spintether_fmu.app.cli import build_parser
 from spintether_fmu.app.model_reference import KIND_TITLES, model_reference
 
 TUTORIALS = sorted(p.stem for p in (docs.docs_source() / "tutorials").glob("tutorial_*.py"))
+#: the tutorials the site promises (issue 19 asked for the last two)
+PROMISED_TUTORIALS = ("tutorial_01_models_in_fmpy", "tutorial_02_controller_and_test",
+                      "tutorial_03_two_bar_floquet", "tutorial_04_spin_plane",
+                      "tutorial_05_formation", "tutorial_06_closed_loops",
+                      "tutorial_07_other_tools", "tutorial_08_orbital_maneuvering")
+
+
+def _script_output(site, name: str) -> str:
+    """The printed output of a tutorial's run, as text."""
+    page = (site / "auto_tutorials" / f"{name}.html").read_text(encoding="utf-8")
+    blocks = re.findall(r'class="sphx-glr-script-out[^"]*">.*?<pre>(.*?)</pre>', page,
+                        flags=re.DOTALL)
+    return html_text.unescape(re.sub(r"<[^>]+>", "", "\n".join(blocks)))
 
 
 def _check_tutorials(site):
-    """Each tutorial's page exists, holds the output of its run, and shows at least one
-    figure that the run drew."""
-    assert len(TUTORIALS) >= 6
+    """Each promised tutorial's page exists, holds the output of its run, and shows at
+    least one figure that the run drew."""
+    assert set(PROMISED_TUTORIALS) <= set(TUTORIALS)
     for name in TUTORIALS:
         html = (site / "auto_tutorials" / f"{name}.html").read_text(encoding="utf-8")
         assert "sphx-glr-script-out" in html, f"{name}: no output of the run"
         figures = re.findall(rf'src="\.\./(_images/sphx_glr_{name}_\d+\.png)"', html)
         assert figures, f"{name}: no figure"
         assert all((site / f).stat().st_size > 5000 for f in figures)
+
+
+def _check_tutorial_claims(site):
+    """What the new tutorials' text says their runs show, their printed output shows:
+    libcosim and Ecos equal FMPy bit for bit (FMI 2.0; Ecos and FMPy also with the FMI 3.0
+    FMU); the plugin's fixtures and assertions pass the damper's claim and fail the too
+    strong one under pytest, with the plot saved; the closed-loop deorbit achieves its
+    optimal-plane prediction within 2 %."""
+    tools = _script_output(site, "tutorial_07_other_tools")
+    for engine in ("libcosim", "Ecos    "):
+        assert (f"{engine}: largest |difference| from FMPy: time 0.0e+00, theta1 0.0e+00, "
+                "phi1 0.0e+00 rad") in tools, engine
+    for engine in ("FMPy", "Ecos"):
+        assert f"FMI 3.0 in {engine}: largest |d theta1| from the FMI 2.0 FMU in FMPy = " \
+               "0.0e+00 rad" in tools, engine
+    tests = _script_output(site, "tutorial_02_controller_and_test")
+    assert "test_damper_settles_the_libration_by_orbit_4: PASSED" in tests
+    assert "test_damper_settles_the_libration_by_orbit_2: FAILED" in tests
+    assert "ControlAssertionError: tether.theta1 does not settle by" in tests
+    assert "plot of the offending signal: <project>/plots/" in tests
+    maneuver = _script_output(site, "tutorial_08_orbital_maneuvering")
+    found = re.search(r"achieved / optimal-plane prediction = ([0-9.]+)", maneuver)
+    assert found, "tutorial_08 prints no achieved / predicted ratio"
+    assert abs(float(found.group(1)) - 1.0) < 0.02, found.group(1)
 
 
 def _check_model_pages(site):
@@ -66,6 +104,7 @@ def test_site_builds_strict_with_every_promised_page(tmp_path):
                  "models/index.html", "api/index.html", "genindex.html", "search.html"):
         assert (site / page).is_file(), page
     _check_tutorials(site)
+    _check_tutorial_claims(site)
     _check_model_pages(site)
     _check_api_pages(site)
 

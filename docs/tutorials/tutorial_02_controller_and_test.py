@@ -150,8 +150,8 @@ def test_damper_settles_the_libration_by_orbit_2(make_master):
     assert_settles(closed_loop, "tether.theta1", target=centre, tolerance=BAND, by=2 * ORBIT)
 
 
-print(f"the damper settles within 0.2 deg at orbit "
-      f"{settling_time(closed_loop, 'tether.theta1', libration_centre(open_loop), BAND) / ORBIT:.2f}")
+settled = settling_time(closed_loop, "tether.theta1", libration_centre(open_loop), BAND)
+print(f"the damper settles within 0.2 deg at orbit {settled / ORBIT:.2f}")
 
 # %%
 # Running it
@@ -200,12 +200,12 @@ print(f"pytest exit status {int(status)} (1: a test failed)")
 
 # %%
 # The failure says when the signal left the band and by how much; the plugin saved this
-# plot of it (the band shaded, the checked window grey, the first violation marked):
+# plot of it (the band shaded, the checked window grey, the first violation marked),
+# shown here pixel for pixel:
 saved = sorted((project / "plots").glob("*.png"))
-fig, ax = plt.subplots(figsize=(9, 3.8))
-ax.imshow(plt.imread(saved[0]))
-ax.set_axis_off()
-fig.tight_layout(pad=0)
+image = plt.imread(saved[0])
+fig = plt.figure(figsize=(image.shape[1] / 100, image.shape[0] / 100), dpi=100)
+fig.figimage(image)
 shutil.rmtree(project)
 for module in ("damper_tests", "test_libration_damper"):
     sys.modules.pop(module, None)

@@ -52,7 +52,7 @@ Markdown(tool_notes_markdown(decl, fmi_version=2))
 # communication points). Four radians of orbit, a constant current ``eps1`` and the
 # tether started off its equilibrium; ``cs_tolerance`` is the FMU's own integrator
 # tolerance in Co-Simulation (see the last section for why it is set here).
-print(f"FMU time: {decl.time_description}; unit {decl.time_unit!r}")
+print(f"FMU time: {decl.time_description}\nunit: {decl.time_unit!r}")
 fmu = spintether_fmu.fmu_path("TwoBarTether")
 step, n_steps = 1.0 / 16.0, 64
 start = {"inclination": 0.35, "eps1": 0.3, "theta1": 0.1, "phi1": 0.05,
@@ -117,7 +117,8 @@ def run_ecos(start_values: dict[str, float], path=fmu) -> np.ndarray:
             sim.init(parameter_set="start")
             for _ in range(n_steps):
                 sim.step()
-                rows.append([sim.get_time(), *(sim.get_real(f"tether::{v}") for v in outputs)])
+                values = [sim.get_real(f"tether::{v}") for v in outputs]
+                rows.append([sim.get_time(), *values])
             sim.terminate()
     return np.array(rows)
 
@@ -162,21 +163,22 @@ print(f"default experiment tolerance {decl.default_experiment['tolerance']:g}, "
 print(f"without cs_tolerance, libcosim vs FMPy: largest |d theta1| = "
       f"{np.max(np.abs(untold[:, 1] - fmpy_default[:, 1])):.1e} rad")
 
-fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
 ax1.plot(reference[:, 0], np.degrees(reference[:, 1]), "k-", lw=2.5, label="FMPy",
          alpha=0.4)
-ax1.plot(libcosim[:, 0], np.degrees(libcosim[:, 1]), "o", ms=3, label="libcosim")
+ax1.plot(libcosim[:, 0], np.degrees(libcosim[:, 1]), "o", ms=6, mfc="none",
+         label="libcosim")
 ax1.plot(ecos[:, 0], np.degrees(ecos[:, 1]), "x", ms=4, label="Ecos")
 ax1.set_ylabel("θ1 [deg]")
-ax1.legend(loc="upper right")
+ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
 ax1.set_title("TwoBarTether, step 1/16 rad, cs_tolerance = 1e-12", fontsize=10)
 ax2.semilogy(untold[:, 0], np.abs(untold[:, 1] - fmpy_default[:, 1]) + 1e-20,
-             label="libcosim without cs_tolerance vs FMPy")
+             label="libcosim without\ncs_tolerance vs FMPy")
 ax2.semilogy(libcosim[:, 0], np.abs(libcosim[:, 1] - reference[:, 1]) + 1e-20,
-             label="with cs_tolerance = 1e-12 (equal: drawn at 1e-20)")
+             label="with cs_tolerance = 1e-12\n(equal: drawn at 1e-20)")
 ax2.set_ylabel("|Δθ1| [rad]")
 ax2.set_xlabel("FMU time ν [rad]")
-ax2.legend(loc="center right", fontsize=8)
+ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
 fig.tight_layout()
 
 # %%

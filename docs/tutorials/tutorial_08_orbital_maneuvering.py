@@ -84,18 +84,20 @@ with Master() as m:
 a = result["edt.semi_major_axis"]
 achieved = (a[-1] - a[0]) / orbits
 predicted = law.predicted_changes()
-print(f"achieved da per orbit {achieved / 1e3:.3f} km; on the flown trajectory the law "
-      f"predicts {predicted['law'] / orbits / 1e3:.3f} km, the plane held at k* "
-      f"{predicted['optimal'] / orbits / 1e3:.3f} km, the hanging tether "
-      f"{predicted['hanging'] / orbits / 1e3:.3f} km")
-print(f"achieved / optimal-plane prediction = {achieved * orbits / predicted['optimal']:.4f}; "
-      f"peak current at most {result.max('edt.current_peak'):.6f} A (bound 1 A); mean "
+print(f"da per orbit: achieved {achieved / 1e3:.3f} km; predicted on the flown trajectory")
+for key, label in (("law", "the law (measured spin plane)"), ("optimal", "plane held at k*"),
+                   ("hanging", "hanging tether")):
+    print(f"  {label:30s} {predicted[key] / orbits / 1e3:.3f} km")
+ratio = achieved * orbits / predicted["optimal"]
+print(f"achieved / optimal-plane prediction = {ratio:.4f}")
+print(f"peak current at most {result.max('edt.current_peak'):.6f} A (bound 1 A); mean "
       f"thrust amplitude {law.thrust_use()['mean_thrust']:.3f} of the bound")
 
 # %%
-# The semi-major axis against the predictions accumulated along the run (the osculating
-# ``a`` oscillates about its mean through the orbit: the field and the thrust direction
-# change with the latitude):
+# The semi-major axis against the predictions accumulated along the run. The rate of
+# ``a`` varies along the orbit (the field ``B`` and the Gauss vector ``g_a`` turn with
+# the latitude), so the curves are wavy; the one of the plane held at ``k*`` lies on the
+# FMU's:
 tau = np.array([e["tau"] for e in law.log])
 seconds_per_sample = law.period * orbit.period / (2 * math.pi)
 fig, ax = plt.subplots(figsize=(8, 3.6))
