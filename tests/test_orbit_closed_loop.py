@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from spintether_fmu.app.maneuver import closed_loop, format_closed_loop, scenario_folder
+from spintether_fmu.app.maneuver import closed_loop, format_closed_loop, scenario_path
 from spintether_fmu.controllers.maneuver import harmonic_peak, largest_thrust
 from spintether_fmu.cosim.maneuvering import optimal_spin_plane
 from spintether_fmu.cosim.scenario import load_scenario
@@ -49,7 +49,7 @@ def test_the_scenarios_start_at_the_optimal_spin_plane(name):
     containing the orbit normal, neutral_spin_plane), within 0.05 deg; every FMU is the
     spec's example (L = 5 km, not the FMU's default 1 km) and its controller designs on
     the same orbit and tether."""
-    scenario = load_scenario(scenario_folder() / f"{name}.toml")
+    scenario = load_scenario(scenario_path(name))
     try:
         for slot in scenario.master.slots:
             node = scenario.master.nodes[slot.name]

@@ -120,6 +120,21 @@ def test_the_wheel_carries_the_scenarios_and_the_derivation_scripts(wheel_site):
     assert hold.startswith(str(site))
 
 
+def test_the_installed_maneuver_command_finds_its_scenarios(wheel_site):
+    """``spintether maneuver closed-loop`` and reproduce's orbital-maneuvering section take
+    the maneuver scenarios from the installed wheel, outside any checkout (the wheel walk
+    of issue 15: they looked for scenarios/ of a checkout and failed)."""
+    _, site = wheel_site
+    env = dict(os.environ, PYTHONPATH=str(site))
+    code = ("from spintether_fmu.app.maneuver import MANEUVER_SCENARIOS, scenario_path; "
+            "print('\\n'.join(str(scenario_path(n)) for n in MANEUVER_SCENARIOS))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=site.parent, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    paths = [Path(line) for line in out.stdout.splitlines()]
+    assert len(paths) == 4 and all(p.is_file() and p.is_relative_to(site) for p in paths)
+
+
 # ---- the sdist and the dependency floors ---------------------------------------------------
 
 def floors() -> list[str]:

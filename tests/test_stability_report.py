@@ -240,6 +240,26 @@ def test_reproduce_refuses_unknown_sections_before_running(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
+def test_reproduce_exits_1_and_names_a_failed_section(tmp_path, capsys, monkeypatch):
+    """A section that raises is written into the report as failed and the others still
+    run, but ``spintether reproduce`` then exits 1 and names the section on stderr (the
+    wheel walk of issue 15 found a failed section behind exit status 0)."""
+    from spintether_fmu.app import report
+    from spintether_fmu.app.cli import main
+
+    def broken(doc, full, step):
+        raise FileNotFoundError("no scenario here")
+
+    monkeypatch.setattr(report, "_writer", lambda section: broken)
+    code = main(["reproduce", "--out", str(tmp_path / "r"), "--sections", "one-bar",
+                 "--no-progress"])
+    captured = capsys.readouterr()
+    assert code == 1
+    assert "reproduce: one-bar failed: FileNotFoundError: no scenario here" in captured.out
+    assert "1 section(s) failed: one-bar" in captured.err
+    assert "Section 'one-bar' failed" in (tmp_path / "r" / "report.md").read_text()
+
+
 def test_reproduce_help_lists_sections_defaults_and_an_example(capsys):
     from spintether_fmu.app.report import SECTIONS
 

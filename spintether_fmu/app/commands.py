@@ -288,9 +288,21 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"spintether reproduce: {exc}", file=sys.stderr)
         return 2
+    failed = []
+
+    def log(line: str) -> None:
+        print(line)
+        words = line.split(" ", 3)             # "reproduce: NAME failed: error"
+        if len(words) == 4 and words[2] == "failed:":
+            failed.append(words[1])
+
     path = reproduce(args.out, full=args.full, sections=args.sections,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, log=log)
     print(f"report written to {path}")
+    if failed:
+        print(f"spintether reproduce: {len(failed)} section(s) failed: {', '.join(failed)} "
+              f"(the errors are in {path})", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -20,21 +20,43 @@ import numpy as np
 
 from ..checks import number
 
-__all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "closed_loop_cells",
+__all__ = ["MANEUVER_SCENARIOS", "scenario_path", "closed_loop", "closed_loop_cells",
            "format_closed_loop",
            "add_command"]
 
-#: the closed-loop scenario files (scenarios/ of a source checkout)
+#: the closed-loop scenario files (shipped with the package; scenarios/ of a checkout)
 MANEUVER_SCENARIOS = ("maneuver_deorbit", "maneuver_deorbit_held", "maneuver_reboost",
                       "maneuver_inclination")
 
 
-def scenario_folder() -> Path:
-    """``scenarios/`` of the source checkout."""
-    folder = Path(__file__).resolve().parents[2] / "scenarios"
-    if not folder.is_dir():
-        raise FileNotFoundError("the scenario files (scenarios/) come with a source checkout")
-    return folder
+def scenario_path(name: str | Path) -> Path:
+    """The file of a maneuver scenario.
+
+    Parameters
+    ----------
+    name : str or pathlib.Path
+        A path ending in ``.toml``, or the name of a scenario shipped with the package
+        (``maneuver_deorbit``; ``scenarios/`` of a checkout).
+
+    Returns
+    -------
+    pathlib.Path
+        The path as given, or the shipped file.
+
+    Raises
+    ------
+    FileNotFoundError
+        No shipped scenario has that name (the message lists the shipped ones).
+    """
+    from ..cosim.scenario import shipped_scenarios
+
+    if str(name).endswith(".toml"):
+        return Path(name)
+    shipped = shipped_scenarios()
+    if str(name) not in shipped:
+        raise FileNotFoundError(f"no shipped scenario {str(name)!r}; shipped: "
+                                f"{', '.join(shipped) or 'none'}")
+    return shipped[str(name)]
 
 
 def _change_text(element: str, value: float) -> str:
@@ -67,7 +89,7 @@ def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None 
 
     rows = []
     for name in names:
-        path = Path(name) if str(name).endswith(".toml") else scenario_folder() / f"{name}.toml"
+        path = scenario_path(name)
         scenario = load_scenario(path)
         try:
             options = dict(scenario.run_options)

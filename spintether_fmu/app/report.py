@@ -213,6 +213,7 @@ def reproduce(out_dir: str | Path = "out/reproduce", full: bool = False,
                 else:
                     _write_timings(doc, full, step, timings)
             except Exception as exc:                # report it, keep the other sections
+                log(f"reproduce: {section.name} failed: {type(exc).__name__}: {exc}")
                 doc.add(f"**Section '{section.name}' failed:** `{type(exc).__name__}: "
                         f"{exc}`\n\n```\n{traceback.format_exc(limit=4)}```\n")
         timings[f"section: {section.name}"] = time.perf_counter() - t
