@@ -202,7 +202,7 @@ class ExtractedFMU:
         if _folder is not None:                 # a copy: the owner's folder, not owned
             self.unzipdir = Path(_folder)
         elif self.path.is_dir():
-            self.unzipdir = self.path
+            self.unzipdir = self.path.resolve()     # FMPy's resource URI needs it absolute
         elif not self.path.exists():
             raise FileNotFoundError(f"no FMU at {self.path}")
         else:

@@ -57,6 +57,20 @@ def test_a_copy_whose_folder_is_gone_extracts_its_own(tmp_path):
     assert not folder.exists()
 
 
+def test_a_folder_given_relative_to_the_working_folder_runs(tmp_path, monkeypatch):
+    """ExtractedFMU("folder") relative to the working folder instantiates: FMPy makes the
+    resource location URI of the folder, which must be absolute. The FMU build traces its
+    dependencies that way, so `spintether build --out fmus` failed (the wheel walk of
+    issue 15)."""
+    import zipfile
+
+    with zipfile.ZipFile(spintether_fmu.fmu_path(MODEL)) as zf:
+        zf.extractall(tmp_path / "extracted")
+    monkeypatch.chdir(tmp_path)
+    fmu = ExtractedFMU("extracted")
+    assert fmu.unzipdir == tmp_path / "extracted" and _runs(fmu)
+
+
 def test_the_owner_deletes_its_folder_when_collected_not_before():
     """weakref.finalize: the folder is removed when the owner is garbage-collected, and not
     while an instance of it is alive (the instance holds the FMU)."""
