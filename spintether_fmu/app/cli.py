@@ -43,9 +43,10 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from .commands import _check_out_folder
     from .demo import run_demo
 
-    run_demo(Path(args.out))
+    run_demo(_check_out_folder(args.out))
     return 0
 
 
@@ -133,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n"
                "  spintether list -v\n"
                "  spintether build TwoBarTether\n"
-               "  spintether run scenarios/spin_hold.toml --plot\n"
+               "  spintether run spin_hold --plot\n"
                "  spintether stability TwoBarTether --set inclination=45deg "
                "--sweep eps1=0:0.8:9\n"
                "  spintether demo\n"
@@ -159,12 +160,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("run", help="run a scenario file (TOML)", formatter_class=_Formatter,
-                       epilog="examples:\n  spintether run scenarios/spin_hold.toml --plot\n"
+                       epilog="examples:\n  spintether run spin_hold --plot\n"
                               "  spintether run my.toml --out results/my "
                               "--controller-timeout 0\n"
                               "A failed or interrupted (Ctrl-C) run writes its partial "
                               "result.")
-    p.add_argument("scenario", help="scenario file")
+    from ..cosim.scenario import shipped_scenarios
+
+    p.add_argument("scenario", help="scenario file (TOML), or the name of one shipped with "
+                   f"the package: {', '.join(shipped_scenarios())}")
     p.add_argument("--out", default=None, help="output folder (default: out/<scenario name>)")
     p.add_argument("--plot", action="store_true", help="also write a PNG plot")
     p.add_argument("--controller-timeout", type=_seconds_or_off, default=60.0,

@@ -127,20 +127,34 @@ def show(name: str, value: float, variables: dict) -> str:
     return f"{name} = {value:.6g}"
 
 
-def _check_out_file(out: str | None) -> None:
+def _check_out_file(out: str | None, option: str = "--out",
+                    example: str = "results.json") -> None:
     """Refuse an ``--out`` file that cannot be written, before any work."""
     if out is None:
         return
     path = Path(out)
     if path.is_dir():
-        raise UsageError(f"--out {out}: is a folder; give a file name (e.g. results.json)")
+        raise UsageError(f"{option} {out}: is a folder; give a file name (e.g. {example})")
+    blocking = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise UsageError(f"{option} {out}: {blocking} is a file, not a folder")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         probe = path.parent / f".{path.name}.write-test"
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise UsageError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+        raise UsageError(f"{option} {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _check_out_folder(out: str | Path, option: str = "--out") -> Path:
+    """Refuse an output folder that cannot be written, before any work; the folder."""
+    from ..cosim.scenario import ScenarioError, prepare_output
+
+    try:
+        return prepare_output(out)
+    except ScenarioError as exc:
+        raise UsageError(f"{option} {out}: {exc}") from None
 
 
 def _print_json(data, out: str | None) -> None:
@@ -288,6 +302,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"spintether reproduce: {exc}", file=sys.stderr)
         return 2
+    _check_out_folder(args.out)
     failed = []
 
     def log(line: str) -> None:

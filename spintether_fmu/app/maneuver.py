@@ -161,7 +161,9 @@ def format_closed_loop(rows: Sequence[dict]) -> str:
 def _cmd_optimal(args) -> int:
     from ..cosim.maneuvering import optimal_spin_plane, plot_rate_map, sample_orbit
     from ..spinning_orbit import spinning_orbit_parameters
+    from .commands import _check_out_file
 
+    _check_out_file(args.plot, "--plot", "map.png")
     orbit = sample_orbit(spinning_orbit_parameters(altitude_km=args.altitude,
                                                    inclination_deg=args.inclination,
                                                    length_km=args.length))
@@ -189,7 +191,9 @@ def _cmd_optimal(args) -> int:
 
 def _cmd_table(args) -> int:
     from ..cosim.maneuvering import format_performance, performance_table, plot_performance
+    from .commands import _check_out_file
 
+    _check_out_file(args.plot, "--plot", "table.png")
     rows = performance_table(args.inclinations, args.elements, args.current,
                              altitude_km=args.altitude, length_km=args.length)
     print(format_performance(rows))
