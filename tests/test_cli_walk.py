@@ -60,3 +60,12 @@ def test_the_help_runs_scenarios_that_an_installed_package_has(argv, capsys):
     assert "spintether run spin_hold --plot" in text and "scenarios/" not in text
     if argv[0] == "run":
         assert all(name in " ".join(text.split()) for name in shipped_scenarios())
+
+
+@pytest.mark.long
+def test_a_single_stability_point_is_counted_in_the_singular(capsys):
+    """`spintether stability OneBarTether --set eps=0.1` computes one point: the summary
+    says "1 point in ... (in-process, 1 worker)" (it said "1 points")."""
+    assert main(["stability", "OneBarTether", "--set", "eps=0.1", "--workers", "0"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "; 1 point in " in first and first.endswith("(in-process, 1 worker)")

@@ -127,6 +127,10 @@ def show(name: str, value: float, variables: dict) -> str:
     return f"{name} = {value:.6g}"
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _check_out_file(out: str | None, option: str = "--out",
                     example: str = "results.json") -> None:
     """Refuse an ``--out`` file that cannot be written, before any work."""
@@ -203,8 +207,8 @@ def _periodic(args, model: str, values: dict, axes: dict, variables: dict) -> in
     at = ", ".join(show(k, v, variables) for k, v in fixed.items())
     print(f"{model}{' at ' + at if at else ''}: periodic orbit (half-period shooting) and "
           "Floquet multipliers; "
-          f"{len(result.points)} points in {result.wall_seconds:.2f} s ({result.backend}, "
-          f"{result.workers} workers)")
+          f"{_count(len(result.points), 'point')} in {result.wall_seconds:.2f} s "
+          f"({result.backend}, {_count(result.workers, 'worker')})")
     for p, r in zip(result.points, result.records):
         where = ", ".join(show(k, v, variables) for k, v in p.items() if k in axes)
         where = f"[{where}] " if where else ""
