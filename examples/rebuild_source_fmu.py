@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     parser.add_argument("--work", default="out/rebuild")
     args = parser.parse_args(argv)
 
-    work = Path(args.work)
+    work = Path(args.work).resolve()      # CMake runs in its build folder
     shutil.rmtree(work, ignore_errors=True)
     unzipdir = work / args.model
     fmpy.extract(str(spintether_fmu.fmu_path(args.model)), unzipdir=str(unzipdir))

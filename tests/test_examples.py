@@ -12,8 +12,8 @@ import pytest
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-def _run(script: str, *args: str) -> str:
-    out = subprocess.run([sys.executable, str(EXAMPLES / script), *args],
+def _run(script: str, *args: str, cwd: Path | None = None) -> str:
+    out = subprocess.run([sys.executable, str(EXAMPLES / script), *args], cwd=cwd,
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout
@@ -39,7 +39,9 @@ def test_controller_in_the_loop(tmp_path):
 @pytest.mark.long
 def test_rebuild_source_fmu(tmp_path):
     """Another tool's build of sources/ gives the same results as our binary."""
-    text = _run("rebuild_source_fmu.py", "OneBarTether", "--work", str(tmp_path / "w"))
+    # --work relative to the working folder, as the usage line gives it (CMake runs in
+    # its build folder, so a relative source path failed there)
+    text = _run("rebuild_source_fmu.py", "OneBarTether", "--work", "w", cwd=tmp_path)
     assert "max difference to our binary" in text
 
 
