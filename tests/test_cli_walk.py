@@ -69,3 +69,18 @@ def test_a_single_stability_point_is_counted_in_the_singular(capsys):
     assert main(["stability", "OneBarTether", "--set", "eps=0.1", "--workers", "0"]) == 0
     first = capsys.readouterr().out.splitlines()[0]
     assert "; 1 point in " in first and first.endswith("(in-process, 1 worker)")
+
+
+def test_the_readme_says_how_to_get_pytest_for_the_plugin():
+    """The README's pytest section tells a user of the wheel to install pytest while it is
+    not a dependency (the walk found `python -m pytest`: No module named pytest)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    deps = tomllib.loads((root / "pyproject.toml").read_text())["project"]["dependencies"]
+    section = (root / "README.md").read_text(encoding="utf-8").split(
+        "### Controller-in-the-loop tests with pytest")[1].split("\n### ")[0]
+    if not any(re.match(r"pytest\b", d) for d in deps):
+        assert "`pip install pytest`" in section
