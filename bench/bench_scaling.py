@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from spintether_fmu.app.report import PROSEDS
+from spintether_fmu.cosim.tether_stability import PROSEDS
 from spintether_fmu.cosim.sweep import sweep
 from spintether_fmu.cosim.tether_stability import two_bar_problem
 

@@ -4,7 +4,11 @@ and the table's notes summarize what the benchmarks printed (issue: packaging, p
 from __future__ import annotations
 
 import importlib.util
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 from spintether_fmu.app import cli
 
@@ -41,3 +45,15 @@ def test_notes_count_the_distinct_lines(monkeypatch):
     assert notes == ['bench_x: Warning: missing input for variable "eps2" (3x)',
                      "bench_x: [ERROR][rank 0][cvode.c:1478][CVode] At t = 1.07, mxstep steps "
                      "taken (2x)"]
+
+
+@pytest.mark.long
+def test_every_benchmark_module_imports():
+    """Each bench/bench_*.py imports against the current package (the wheel walk of issue
+    15 found `spintether bench` failing on bench_scaling's import of a name that moved)."""
+    code = ("import importlib, pathlib, sys; sys.path.insert(0, 'bench'); "
+            "[importlib.import_module(p.stem) for p in sorted(pathlib.Path('bench')"
+            ".glob('bench_*.py'))]")
+    out = subprocess.run([sys.executable, "-c", code], cwd=CHECKOUT, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
