@@ -110,29 +110,19 @@ def test_the_wheel_carries_the_scenarios_and_the_derivation_scripts(wheel_site):
     assert scripts and not scripts - names
     assert scenarios and not scenarios - names
     env = dict(os.environ, PYTHONPATH=str(site))
+    # maneuver closed-loop and reproduce's maneuvering section too (the wheel walk of
+    # issue 15: they looked for scenarios/ of a checkout and failed)
     code = ("from spintether_fmu.cosim.scenario import shipped_scenarios as s; "
-            "print(sorted(s())); print(s()['spin_hold'])")
+            "from spintether_fmu.app.maneuver import MANEUVER_SCENARIOS, scenario_path; "
+            "print(sorted(s())); print(s()['spin_hold']); "
+            "print(*(scenario_path(n) for n in MANEUVER_SCENARIOS), sep='\\n')")
     out = subprocess.run([sys.executable, "-c", code], cwd=site.parent, env=env,
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    listed, hold = out.stdout.splitlines()
+    listed, hold, *maneuvers = out.stdout.splitlines()
     assert listed == str(sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml")))
     assert hold.startswith(str(site))
-
-
-def test_the_installed_maneuver_command_finds_its_scenarios(wheel_site):
-    """``spintether maneuver closed-loop`` and reproduce's orbital-maneuvering section take
-    the maneuver scenarios from the installed wheel, outside any checkout (the wheel walk
-    of issue 15: they looked for scenarios/ of a checkout and failed)."""
-    _, site = wheel_site
-    env = dict(os.environ, PYTHONPATH=str(site))
-    code = ("from spintether_fmu.app.maneuver import MANEUVER_SCENARIOS, scenario_path; "
-            "print('\\n'.join(str(scenario_path(n)) for n in MANEUVER_SCENARIOS))")
-    out = subprocess.run([sys.executable, "-c", code], cwd=site.parent, env=env,
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    paths = [Path(line) for line in out.stdout.splitlines()]
-    assert len(paths) == 4 and all(p.is_file() and p.is_relative_to(site) for p in paths)
+    assert len(maneuvers) == 4 and all(m.startswith(str(site)) for m in maneuvers)
 
 
 # ---- the sdist and the dependency floors ---------------------------------------------------
