@@ -149,20 +149,38 @@ def show(name: str, value: float, variables: dict) -> str:
     return f"{name} = {value:.6g}"
 
 
-def _check_out_file(out: str | None) -> None:
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _check_out_file(out: str | None, option: str = "--out",
+                    example: str = "results.json") -> None:
     """Refuse an ``--out`` file that cannot be written, before any work."""
     if out is None:
         return
     path = Path(out)
     if path.is_dir():
-        raise UsageError(f"--out {out}: is a folder; give a file name (e.g. results.json)")
+        raise UsageError(f"{option} {out}: is a folder; give a file name (e.g. {example})")
+    blocking = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise UsageError(f"{option} {out}: {blocking} is a file, not a folder")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         probe = path.parent / f".{path.name}.write-test"
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise UsageError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+        raise UsageError(f"{option} {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _check_out_folder(out: str | Path, option: str = "--out") -> Path:
+    """Refuse an output folder that cannot be written, before any work; the folder."""
+    from ..cosim.scenario import ScenarioError, prepare_output
+
+    try:
+        return prepare_output(out)
+    except ScenarioError as exc:
+        raise UsageError(f"{option} {out}: {exc}") from None
 
 
 def _print_json(data, out: str | None) -> None:
@@ -211,8 +229,8 @@ def _periodic(args, model: str, values: dict, axes: dict, variables: dict) -> in
     at = ", ".join(show(k, v, variables) for k, v in fixed.items())
     print(f"{model}{' at ' + at if at else ''}: periodic orbit (half-period shooting) and "
           "Floquet multipliers; "
-          f"{len(result.points)} points in {result.wall_seconds:.2f} s ({result.backend}, "
-          f"{result.workers} workers)")
+          f"{_count(len(result.points), 'point')} in {result.wall_seconds:.2f} s "
+          f"({result.backend}, {_count(result.workers, 'worker')})")
     for p, r in zip(result.points, result.records):
         where = ", ".join(show(k, v, variables) for k, v in p.items() if k in axes)
         where = f"[{where}] " if where else ""
@@ -354,9 +372,22 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"spintether reproduce: {exc}", file=sys.stderr)
         return 2
+    _check_out_folder(args.out)
+    failed = []
+
+    def log(line: str) -> None:
+        print(line)
+        words = line.split(" ", 3)             # "reproduce: NAME failed: error"
+        if len(words) == 4 and words[2] == "failed:":
+            failed.append(words[1])
+
     path = reproduce(args.out, full=args.full, sections=args.sections,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, log=log)
     print(f"report written to {path}")
+    if failed:
+        print(f"spintether reproduce: {len(failed)} section(s) failed: {', '.join(failed)} "
+              f"(the errors are in {path})", file=sys.stderr)
+        return 1
     return 0
 
 

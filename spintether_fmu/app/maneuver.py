@@ -20,33 +20,43 @@ import numpy as np
 
 from ..checks import number
 
-__all__ = ["MANEUVER_SCENARIOS", "scenario_folder", "closed_loop", "closed_loop_cells",
+__all__ = ["MANEUVER_SCENARIOS", "scenario_path", "closed_loop", "closed_loop_cells",
            "format_closed_loop",
            "add_command"]
 
-#: the closed-loop scenario files (scenarios/ of a source checkout)
+#: the closed-loop scenario files (shipped with the package; scenarios/ of a checkout)
 MANEUVER_SCENARIOS = ("maneuver_deorbit", "maneuver_deorbit_held", "maneuver_reboost",
                       "maneuver_inclination")
 
 
-def scenario_folder() -> Path:
-    """The folder ``scenarios/`` of the source checkout, where the maneuver scenarios are.
+def scenario_path(name: str | Path) -> Path:
+    """The file of a maneuver scenario.
+
+    Parameters
+    ----------
+    name : str or pathlib.Path
+        A path ending in ``.toml``, or the name of a scenario shipped with the package
+        (``maneuver_deorbit``; ``scenarios/`` of a checkout).
 
     Returns
     -------
     pathlib.Path
-        The folder.
+        The path as given, or the shipped file.
 
     Raises
     ------
     FileNotFoundError
-        When the package is not run from a source checkout (the scenarios are not
-        installed with it).
+        No shipped scenario has that name (the message lists the shipped ones).
     """
-    folder = Path(__file__).resolve().parents[2] / "scenarios"
-    if not folder.is_dir():
-        raise FileNotFoundError("the scenario files (scenarios/) come with a source checkout")
-    return folder
+    from ..cosim.scenario import shipped_scenarios
+
+    if str(name).endswith(".toml"):
+        return Path(name)
+    shipped = shipped_scenarios()
+    if str(name) not in shipped:
+        raise FileNotFoundError(f"no shipped scenario {str(name)!r}; shipped: "
+                                f"{', '.join(shipped) or 'none'}")
+    return shipped[str(name)]
 
 
 def _change_text(element: str, value: float) -> str:
@@ -79,7 +89,7 @@ def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None 
 
     rows = []
     for name in names:
-        path = Path(name) if str(name).endswith(".toml") else scenario_folder() / f"{name}.toml"
+        path = scenario_path(name)
         scenario = load_scenario(path)
         try:
             options = dict(scenario.run_options)
@@ -122,33 +132,7 @@ def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None 
 
 
 def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
-    """The header and cells of the closed-loop table (a row per controlled FMU): changes in
-    km (semi-major axis) or degrees (inclination, RAAN) per orbit, thrust and peak current
-    as fractions of ``I_max``.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        The rows of :func:`closed_loop` (changes per orbit in m or rad).
-
-    Returns
-    -------
-    header : list of str
-    cells : list of list of str
-        One list per row, formatted.
-
-    Examples
-    --------
-    >>> row = dict(scenario="maneuver_deorbit", fmu="edt", element="a", hold="free",
-    ...            inclination_deg=60.0, achieved=-2000.0, law=-2010.0, optimal=-2100.0,
-    ...            hanging=-1500.0, mean_thrust=0.9, max_peak=1.0, fmu_peak=0.9999,
-    ...            plane_error_deg=3.2)
-    >>> header, cells = closed_loop_cells([row])
-    >>> cells[0][:6]
-    ['maneuver_deorbit (edt)', '60', 'a', 'free', '-2.000 km', '-2.010 km']
-    >>> format_closed_loop([row]).splitlines()[2][:40]
-    '| maneuver_deorbit (edt) | 60 | a | free'
-    """
+    """Header and cells of the closed-loop table."""
     header = ["scenario", "i [deg]", "element", "spin plane", "Δq per orbit (FMU)",
               "law's prediction", "k* held (R_q(k*) on the trajectory)", "achieved / k*",
               "hanging EDT", "mean thrust / I_max", "peak / I_max",
@@ -166,22 +150,7 @@ def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]
 
 
 def format_closed_loop(rows: Sequence[dict]) -> str:
-    """The closed-loop table (:func:`closed_loop_cells`) as Markdown.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        The rows of :func:`closed_loop`.
-
-    Returns
-    -------
-    str
-        A Markdown table, one line per row after the header and its rule.
-
-    Examples
-    --------
-    See :func:`closed_loop_cells`.
-    """
+    """The closed-loop table as Markdown."""
     from ..cosim.maneuvering import markdown_table
 
     return markdown_table(*closed_loop_cells(rows))
@@ -192,7 +161,9 @@ def format_closed_loop(rows: Sequence[dict]) -> str:
 def _cmd_optimal(args) -> int:
     from ..cosim.maneuvering import optimal_spin_plane, plot_rate_map, sample_orbit
     from ..spinning_orbit import spinning_orbit_parameters
+    from .commands import _check_out_file
 
+    _check_out_file(args.plot, "--plot", "map.png")
     orbit = sample_orbit(spinning_orbit_parameters(altitude_km=args.altitude,
                                                    inclination_deg=args.inclination,
                                                    length_km=args.length))
@@ -220,7 +191,9 @@ def _cmd_optimal(args) -> int:
 
 def _cmd_table(args) -> int:
     from ..cosim.maneuvering import format_performance, performance_table, plot_performance
+    from .commands import _check_out_file
 
+    _check_out_file(args.plot, "--plot", "table.png")
     rows = performance_table(args.inclinations, args.elements, args.current,
                              altitude_km=args.altitude, length_km=args.length)
     print(format_performance(rows))
@@ -238,25 +211,9 @@ def _cmd_closed_loop(args) -> int:
     return 0
 
 
-def add_command(subparsers: argparse._SubParsersAction,
-                formatter: type[argparse.HelpFormatter] = argparse.ArgumentDefaultsHelpFormatter
-                ) -> None:
+def add_command(subparsers, formatter=argparse.ArgumentDefaultsHelpFormatter) -> None:
     """Add ``maneuver`` (``optimal``, ``table``, ``closed-loop``) to the ``spintether``
-    command's subparsers; every number is checked when the arguments are parsed.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        The subcommands of the ``spintether`` parser (from ``add_subparsers``).
-    formatter : type of argparse.HelpFormatter
-        Formats the help of ``maneuver`` and its three subcommands.
-
-    Examples
-    --------
-    >>> from spintether_fmu.app.cli import build_parser     # which calls add_command
-    >>> build_parser().parse_args(["maneuver", "closed-loop", "--orbits", "5"]).orbits
-    5.0
-    """
+    command's subparsers; every number is checked when the arguments are parsed."""
     from .commands import _type
 
     angle = _type(lambda x: number("the value", x, low=0.0, high=180.0), "float")
