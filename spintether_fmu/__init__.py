@@ -1,8 +1,8 @@
 """spintether-fmu: space-tether models as FMI 2.0 FMUs, and the tools to study them.
 
 >>> import spintether_fmu
->>> spintether_fmu.models()            # doctest: +SKIP
-['OneBarTether', 'TwoBarTether', ...]
+>>> spintether_fmu.models()            # doctest: +ELLIPSIS
+['OneBarTether', ..., 'TwoBarTether']
 >>> path = spintether_fmu.fmu_path("TwoBarTether")   # built on first use
 """
 

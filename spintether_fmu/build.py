@@ -58,7 +58,32 @@ class BuildError(RuntimeError):
 
 
 def check_fmi_version(fmi_version: int) -> int:
-    """``fmi_version`` if it is one of :data:`FMI_VERSIONS`, else a ValueError naming it."""
+    """The FMI version checked: one of the versions in :data:`FMI_VERSIONS` (2 or 3).
+
+    Parameters
+    ----------
+    fmi_version : int
+        The requested FMI version (an ``int`` or numpy integer; ``bool`` is refused).
+
+    Returns
+    -------
+    int
+        ``fmi_version`` itself.
+
+    Raises
+    ------
+    ValueError
+        ``fmi_version`` is not one of :data:`FMI_VERSIONS` (the message names it).
+
+    Examples
+    --------
+    >>> check_fmi_version(3)
+    3
+    >>> check_fmi_version(1)
+    Traceback (most recent call last):
+    ...
+    ValueError: fmi_version = 1: the FMUs are built for FMI 2 or 3
+    """
     if (not isinstance(fmi_version, (int, np.integer)) or isinstance(fmi_version, bool)
             or fmi_version not in FMI_VERSIONS):
         raise ValueError(f"fmi_version = {fmi_version!r}: the FMUs are built for FMI "
@@ -67,12 +92,46 @@ def check_fmi_version(fmi_version: int) -> int:
 
 
 def common_dir(src_root: Path) -> Path:
+    """The folder of the C code every model shares (instance, FMI layers, integrators).
+
+    Parameters
+    ----------
+    src_root : pathlib.Path
+        The root of the FMU sources (:func:`spintether_fmu.registry.source_root`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``src_root / "common"`` (not checked to exist).
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import source_root
+    >>> (common_dir(source_root()) / "fmu_instance.c").is_file()
+    True
+    """
     return src_root / "common"
 
 
 def fmi_headers_dir() -> Path:
-    """The FMI 2.0 and 3.0 headers, as shipped by FMPy (the standard's own files, not
-    copied here)."""
+    """The folder of the FMI 2.0 and 3.0 C headers, as shipped by FMPy (the standard's own
+    files, not copied here).
+
+    Returns
+    -------
+    pathlib.Path
+        FMPy's ``c-code`` folder, holding ``fmi2Functions.h`` and ``fmi3Functions.h``.
+
+    Raises
+    ------
+    BuildError
+        One of the two headers is missing from the installed FMPy.
+
+    Examples
+    --------
+    >>> (fmi_headers_dir() / "fmi2Functions.h").is_file()
+    True
+    """
     import fmpy
 
     path = Path(fmpy.__file__).parent / "c-code"
@@ -83,7 +142,19 @@ def fmi_headers_dir() -> Path:
 
 
 def compiler() -> str:
-    """The C compiler: ``$CC`` or the first of cc, gcc, clang on the PATH."""
+    """The C compiler the FMUs are built with: ``$CC``, else the first of cc, gcc, clang on
+    the PATH.
+
+    Returns
+    -------
+    str
+        The full path of the compiler executable.
+
+    Raises
+    ------
+    BuildError
+        No such compiler is found (``$CC``, when set, is the only candidate).
+    """
     cc = os.environ.get("CC")
     candidates = [cc] if cc else ["cc", "gcc", "clang"]
     for name in candidates:
@@ -113,9 +184,45 @@ def _source_files(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) 
 
 
 def source_digest(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) -> str:
-    """SHA-256 over the FMI version, the declaration (with its included fragments and the
-    constants), the C sources (with the shared modules' headers), the build's own code and
-    format."""
+    """The SHA-256 digest of everything that goes into one model's FMU.
+
+    It covers the build format, the FMI version, the compiler flags, the declaration (with
+    its included fragments and the constants), the C sources (common layer with the FMI
+    layer of ``fmi_version``, shared modules, the model's folder), the dependency-trace
+    sources, the Python code that generates the FMU's files, and the model's README.
+
+    Parameters
+    ----------
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration.
+    src_root : pathlib.Path
+        The root of the FMU sources (the folder holding ``common/``).
+    fmi_version : int, optional
+        2 or 3 (default 2).
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+
+    Raises
+    ------
+    ValueError
+        ``fmi_version`` is not 2 or 3.
+    BuildError
+        A C file of a source folder is a symbolic link.
+    OSError
+        A source file cannot be read.
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe, source_root
+    >>> decl = describe("TwoBarTether")
+    >>> len(source_digest(decl, source_root()))
+    64
+    >>> source_digest(decl, source_root(), 2) != source_digest(decl, source_root(), 3)
+    True
+    """
     h = hashlib.sha256()
     h.update(_BUILD_FORMAT.encode())
     h.update(f"fmi{check_fmi_version(fmi_version)}".encode())
@@ -136,12 +243,68 @@ def source_digest(decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) 
 
 
 def fmu_guid(digest: str) -> str:
+    """The GUID (FMI 2.0) or instantiation token (FMI 3.0) of an FMU built from sources with
+    this digest.
+
+    Parameters
+    ----------
+    digest : str
+        A hexadecimal digest of at least 32 digits (:func:`source_digest`).
+
+    Returns
+    -------
+    str
+        Its first 128 bits as a braced UUID, ``{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}``.
+
+    Raises
+    ------
+    ValueError
+        The first 32 characters of ``digest`` are not hexadecimal digits.
+
+    Examples
+    --------
+    >>> fmu_guid("0123456789abcdef" * 4)
+    '{01234567-89ab-cdef-0123-456789abcdef}'
+    """
     return "{" + str(uuid.UUID(hex=digest[:32])) + "}"
 
 
 def is_stale(fmu: Path, decl: ModelDeclaration, src_root: Path, fmi_version: int = 2) -> bool:
-    """True when ``fmu`` is missing or was built from other sources (or for another FMI
-    version)."""
+    """Whether an FMU file needs (re)building: missing, unreadable, or built from other
+    sources or for another FMI version.
+
+    The FMU is current when its ``modelDescription.xml`` carries the token
+    (:func:`fmu_guid` of :func:`source_digest`) of the present sources.
+
+    Parameters
+    ----------
+    fmu : pathlib.Path
+        The ``.fmu`` file.
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration.
+    src_root : pathlib.Path
+        The root of the FMU sources.
+    fmi_version : int, optional
+        2 or 3 (default 2).
+
+    Returns
+    -------
+    bool
+        True when ``fmu`` is missing, not a readable zip with a ``modelDescription.xml``,
+        or carries another token.
+
+    Raises
+    ------
+    ValueError
+        ``fmi_version`` is not 2 or 3 (when ``fmu`` exists).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from spintether_fmu.registry import describe, source_root
+    >>> is_stale(Path("no_such.fmu"), describe("TwoBarTether"), source_root())
+    True
+    """
     if not fmu.is_file():
         return True
     try:
@@ -167,8 +330,19 @@ def _compile(cc: str, sources: Sequence[Path], include_dirs: Iterable[Path], out
 # -- ModelStructure dependencies: which states/inputs each output and derivative uses ------
 
 def cxx_compiler() -> str:
-    """The C++ compiler of the dependency analysis: ``$CXX`` or the first of c++, g++,
-    clang++ on the PATH."""
+    """The C++ compiler of the dependency analysis: ``$CXX``, else the first of c++, g++,
+    clang++ on the PATH.
+
+    Returns
+    -------
+    str
+        The full path of the compiler executable.
+
+    Raises
+    ------
+    BuildError
+        No such compiler is found (``$CXX``, when set, is the only candidate).
+    """
     cxx = os.environ.get("CXX")
     for name in [cxx] if cxx else ["c++", "g++", "clang++"]:
         found = shutil.which(name)
@@ -194,6 +368,34 @@ def trace_dependencies(decl: ModelDeclaration, root: Path, guid: str, tracer: Pa
     FMU just built (``root``: its unpacked folder): start values, initialization,
     calculated parameters and states. Integer outputs, which change through comparisons
     only, depend on every known that a comparison saw while the outputs were computed.
+
+    Parameters
+    ----------
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration.
+    root : pathlib.Path
+        The unpacked folder of the FMI 2.0 FMU just built (without dependencies in its
+        ``modelDescription.xml`` yet).
+    guid : str
+        The GUID of that build; the FMU in ``root`` must carry it.
+    tracer : pathlib.Path
+        The shared library of the C++ dependency trace of this model.
+
+    Returns
+    -------
+    dict of str to list of str
+        For each derivative and output (by name), the states and inputs it depends on, in
+        declaration order. Empty lists when the model has no states and inputs.
+
+    Raises
+    ------
+    BuildError
+        ``root`` holds another build, a dependency point cannot be initialized, or the
+        trace fails at a point.
+
+    Notes
+    -----
+    No example: it needs a freshly compiled FMU and tracer; :func:`build_fmu` calls it.
     """
     import numpy as np
 

@@ -26,7 +26,24 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 def source_root() -> Path:
-    """The folder holding ``common/`` and one folder per model."""
+    """The root of the FMU C sources: the folder holding ``common/`` and one folder per model.
+
+    Returns
+    -------
+    pathlib.Path
+        ``fmu_src/`` of a source checkout if present, else the copy packaged as
+        ``spintether_fmu/_fmu_src``.
+
+    Raises
+    ------
+    FileNotFoundError
+        Neither folder holds ``common/`` (the sources were not installed).
+
+    Examples
+    --------
+    >>> (source_root() / "common").is_dir()
+    True
+    """
     checkout = _PACKAGE.parent / "fmu_src"
     if (checkout / "common").is_dir():
         return checkout
@@ -58,12 +75,46 @@ def _declarations() -> dict[str, ModelDeclaration]:
 
 
 def models() -> list[str]:
-    """The model identifiers, sorted (e.g. ``['OneBarTether', 'TwoBarTether', ...]``)."""
+    """The identifiers of the tether models whose sources are installed, sorted.
+
+    A model is a folder of :func:`source_root` with a ``variables.toml`` and a ``model.c``.
+
+    Returns
+    -------
+    list of str
+        The ``modelIdentifier`` of each model (e.g. ``'TwoBarTether'``).
+
+    Examples
+    --------
+    >>> "TwoBarTether" in models()
+    True
+    """
     return sorted(_declarations())
 
 
 def model_folder(name: str) -> Path:
-    """The source folder of model ``name``."""
+    """The source folder of one model (its ``variables.toml``, ``model.c``, ``README.md``).
+
+    Parameters
+    ----------
+    name : str
+        A model identifier from :func:`models`.
+
+    Returns
+    -------
+    pathlib.Path
+        The model's folder under :func:`source_root`.
+
+    Raises
+    ------
+    KeyError
+        No model is named ``name`` (the message lists the models).
+
+    Examples
+    --------
+    >>> model_folder("TwoBarTether").name
+    'two_bar'
+    """
     decls = _declarations()
     if name not in decls:
         raise KeyError(f"no model named {name!r}; the models are {', '.join(sorted(decls))}")
@@ -71,12 +122,43 @@ def model_folder(name: str) -> Path:
 
 
 def describe(name: str) -> ModelDeclaration:
-    """The declaration of model ``name``: its variables with units, ranges, descriptions."""
+    """The declaration of one model: its variables with units, ranges and descriptions.
+
+    Parameters
+    ----------
+    name : str
+        A model identifier from :func:`models`.
+
+    Returns
+    -------
+    spintether_fmu.declaration.ModelDeclaration
+        Read afresh from the model's ``variables.toml``.
+
+    Raises
+    ------
+    KeyError
+        No model is named ``name``.
+    spintether_fmu.declaration.DeclarationError
+        The declaration is malformed.
+
+    Examples
+    --------
+    >>> describe("TwoBarTether").name
+    'TwoBarTether'
+    """
     return read_declaration(model_folder(name))
 
 
 def fmu_dir() -> Path:
-    """Where built FMUs are kept."""
+    """The folder where built FMUs are kept (FMI 3.0 FMUs in its ``fmi3/``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``$SPINTETHER_FMU_DIR`` if set, else ``build/fmus`` of a source checkout, else
+        ``spintether-fmu/<version>`` of the user cache (``$XDG_CACHE_HOME``, else
+        ``~/.cache``). The folder need not exist yet.
+    """
     env = os.environ.get("SPINTETHER_FMU_DIR")
     if env:
         return Path(env)
