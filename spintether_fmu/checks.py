@@ -22,7 +22,27 @@ __all__ = ["number", "optional_number", "count", "numbers_by_name", "name_list",
 
 
 def describe_value(value: Any) -> str:
-    """``value`` for a message: its repr, shortened, with its type when that helps."""
+    """A value as an error message shows it: its repr, shortened, with its type when that
+    helps.
+
+    Parameters
+    ----------
+    value : object
+        Anything.
+
+    Returns
+    -------
+    str
+        ``repr(value)`` cut to 60 characters (ending ``...``), followed by the type name in
+        parentheses unless ``value`` is a string, bytes, bool, ``None`` or a number.
+
+    Examples
+    --------
+    >>> describe_value(2.5)
+    '2.5'
+    >>> describe_value([1, 2])
+    '[1, 2] (list)'
+    """
     text = repr(value)
     if len(text) > 60:
         text = text[:57] + "..."
@@ -93,8 +113,41 @@ def number(name: str, value: Any, *, positive: bool = False, nonnegative: bool =
 
 def count(name: str, value: Any, *, minimum: int = 1, maximum: int | None = None,
           error: type[Exception] = ValueError) -> int:
-    """``value`` as an int (a whole number: int, numpy integer, or an integral float), at
-    least ``minimum`` (and at most ``maximum``), or ``error`` naming ``name``."""
+    """A whole number given by the user (a count: samples, orbits, harmonics), checked.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input (e.g. ``"n_orbits"``).
+    value : object
+        An int, numpy integer or integral float (Python or numpy scalar, or a 0-d array).
+    minimum : int, optional
+        The least value accepted (default 1).
+    maximum : int, optional
+        The largest value accepted (default: no bound).
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+
+    Returns
+    -------
+    int
+        ``value`` as a Python int.
+
+    Raises
+    ------
+    error
+        ``value`` is not a real number, not whole (or not finite), below ``minimum`` or
+        above ``maximum``; the message names ``name`` and the value.
+
+    Examples
+    --------
+    >>> count("n_orbits", 3.0)
+    3
+    >>> count("n_orbits", 0)
+    Traceback (most recent call last):
+    ...
+    ValueError: n_orbits = 0 must be >= 1
+    """
     value = _scalar(name, value, error)
     try:
         n = operator.index(value)
@@ -111,13 +164,74 @@ def count(name: str, value: Any, *, minimum: int = 1, maximum: int | None = None
 
 
 def optional_number(name: str, value: Any, **checks) -> float | None:
-    """``None``, or :func:`number` of ``value``."""
+    """A number the user may leave out: ``None`` stays ``None``, anything else is checked by
+    :func:`number`.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input.
+    value : object
+        ``None`` or a real number.
+    **checks
+        Keyword arguments of :func:`number` (``positive``, ``nonnegative``, ``finite``,
+        ``low``, ``high``, ``error``).
+
+    Returns
+    -------
+    float or None
+        ``None``, or ``value`` as a float.
+
+    Raises
+    ------
+    error
+        What :func:`number` raises (``ValueError`` unless ``error`` is given).
+
+    Examples
+    --------
+    >>> optional_number("timeout", None) is None
+    True
+    >>> optional_number("timeout", 5, positive=True)
+    5.0
+    """
     return None if value is None else number(name, value, **checks)
 
 
 def numbers_by_name(name: str, value: Any, *, empty: bool = True,
                     error: type[Exception] = ValueError, **checks) -> dict[str, float]:
-    """A mapping ``{non-empty str: number}`` (each value checked by :func:`number`)."""
+    """A mapping of names to numbers (e.g. FMU parameters ``{name: value}``), each value
+    checked by :func:`number`.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input; an item is named ``name['key']``.
+    value : object
+        A mapping with non-empty string keys and real-number values.
+    empty : bool, optional
+        Whether an empty mapping is accepted (default True).
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+    **checks
+        Keyword arguments of :func:`number` applied to every value (``positive``, ``low``,
+        ...).
+
+    Returns
+    -------
+    dict of str to float
+        A new dict, in the order of ``value``.
+
+    Raises
+    ------
+    error
+        ``value`` is not a mapping, is empty when ``empty`` is False, has a key that is not
+        a non-empty string, or a value :func:`number` refuses.
+
+    Examples
+    --------
+    >>> numbers_by_name("parameters", {"eps": 1})
+    {'eps': 1.0}
+    """
     if not isinstance(value, Mapping):
         raise error(f"{name} = {describe_value(value)} must be a mapping {{name: number}}")
     if not empty and not value:
@@ -131,7 +245,34 @@ def numbers_by_name(name: str, value: Any, *, empty: bool = True,
 
 
 def name_list(name: str, value: Any, error: type[Exception] = ValueError) -> list[str]:
-    """A non-empty list of non-empty strings (a bare string is refused, not split)."""
+    """A non-empty list of non-empty strings (e.g. variable names); a bare string is refused,
+    not split into characters.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input.
+    value : object
+        A sequence of non-empty strings.
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+
+    Returns
+    -------
+    list of str
+        A new list of the items of ``value``.
+
+    Raises
+    ------
+    error
+        ``value`` is a string or bytes, not a sequence, empty, or has an item that is not a
+        non-empty string.
+
+    Examples
+    --------
+    >>> name_list("outputs", ("theta", "phi"))
+    ['theta', 'phi']
+    """
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not value:
         raise error(f"{name} = {describe_value(value)} must be a non-empty list of names")
     for item in value:
@@ -141,7 +282,32 @@ def name_list(name: str, value: Any, error: type[Exception] = ValueError) -> lis
 
 
 def text(name: str, value: Any, error: type[Exception] = ValueError) -> str:
-    """A non-empty string."""
+    """A non-empty string given by the user, checked.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input.
+    value : object
+        The value given.
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    error
+        ``value`` is not a string, or is empty.
+
+    Examples
+    --------
+    >>> text("model", "TwoBarTether")
+    'TwoBarTether'
+    """
     if not isinstance(value, str) or not value:
         raise error(f"{name} = {describe_value(value)} must be a non-empty string")
     return value
@@ -182,7 +348,39 @@ def choice(name: str, value: Any, options: Sequence[str],
 
 def vector(name: str, value: Any, size: int | None = None, *, shape: tuple | None = None,
            error: type[Exception] = ValueError) -> np.ndarray:
-    """A finite float array (1-d of ``size``, or of ``shape``), a copy."""
+    """A finite array of floats given by the user (a state, a gain vector, a matrix), checked
+    and copied.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the input.
+    value : object
+        Anything :func:`numpy.array` converts to floats (not a string, bytes, mapping or
+        ``None``).
+    size : int, optional
+        The required length of a 1-d array.
+    shape : tuple of int, optional
+        The required shape (overrides ``size``). With neither, any 1-d array is accepted.
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float array.
+
+    Raises
+    ------
+    error
+        ``value`` is not convertible to a float array, has another shape (or is not 1-d),
+        or has a NaN or infinite entry.
+
+    Examples
+    --------
+    >>> vector("x0", [0, 1.5], 2)
+    array([0. , 1.5])
+    """
     if isinstance(value, (str, bytes, Mapping)) or value is None:
         raise error(f"{name} = {describe_value(value)} must be an array of numbers")
     try:

@@ -37,13 +37,49 @@ _CAPABILITIES = {"needsExecutionTool": "false", "canBeInstantiatedOnlyOncePerPro
 
 
 def time_value_reference(decl: ModelDeclaration) -> int:
-    """The value reference of the independent variable ``time`` (one past the declared
-    variables)."""
+    """The value reference of the independent variable ``time`` in an FMI 3.0 FMU (one past
+    the declared variables).
+
+    Parameters
+    ----------
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration.
+
+    Returns
+    -------
+    int
+        ``len(decl.variables)``.
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe
+    >>> decl = describe("TwoBarTether")
+    >>> time_value_reference(decl) == len(decl.variables)
+    True
+    """
     return len(decl.variables)
 
 
 def event_indicator_names(decl: ModelDeclaration) -> list[str]:
-    """The names of the event-indicator variables, value references ``N_VARS + 1 + k``."""
+    """The names of the event-indicator variables of an FMI 3.0 FMU, whose value references
+    are ``N_VARS + 1 + k`` (after ``time``).
+
+    Parameters
+    ----------
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration.
+
+    Returns
+    -------
+    list of str
+        ``event_indicator_1`` ... ``event_indicator_<n>``, one per declared event indicator.
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe
+    >>> event_indicator_names(describe("SpinningTetherOrbit"))
+    ['event_indicator_1']
+    """
     return [f"event_indicator_{k + 1}" for k in range(decl.n_event_indicators)]
 
 
@@ -137,8 +173,28 @@ def model_description_xml_fmi3(decl: ModelDeclaration, token: str) -> bytes:
 
 
 def build_description_xml(decl: ModelDeclaration, source_files: Sequence[str]) -> bytes:
-    """``sources/buildDescription.xml``: how an importer compiles the shipped sources (C11,
-    the C files of ``sources/``, the math library)."""
+    """The FMI 3.0 ``sources/buildDescription.xml``: how an importer compiles the shipped
+    sources (C11, the C files of ``sources/``, the math library).
+
+    Parameters
+    ----------
+    decl : spintether_fmu.declaration.ModelDeclaration
+        The model's declaration (its name is the ``modelIdentifier``).
+    source_files : sequence of str
+        The C files of ``sources/``, by file name.
+
+    Returns
+    -------
+    bytes
+        The UTF-8 XML document, with its declaration.
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe
+    >>> xml = build_description_xml(describe("TwoBarTether"), ["model.c"])
+    >>> b'<SourceFile name="model.c" />' in xml
+    True
+    """
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
     config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=decl.name)
     files = ET.SubElement(config, "SourceFileSet", language="C11")

@@ -35,6 +35,25 @@ class ConstantsError(ValueError):
 
 @dataclass(frozen=True)
 class Constant:
+    """One physical constant of ``common/constants.toml``.
+
+    Parameters
+    ----------
+    name : str
+        Its name, a C macro name (upper case, digits, underscores), e.g. ``"MU_EARTH"``.
+    value : float
+        Its value, in ``unit``.
+    unit : str
+        Its unit, in the FMI unit syntax of the declarations (e.g. ``"m3/s2"``).
+    description : str
+        What it is.
+
+    Examples
+    --------
+    >>> from spintether_fmu.constants import CONSTANTS
+    >>> CONSTANTS["EARTH_RADIUS"].unit
+    'm'
+    """
     name: str
     value: float
     unit: str
@@ -42,7 +61,33 @@ class Constant:
 
 
 def read_constants(src_root: str | Path) -> dict[str, Constant]:
-    """The constants declared in ``<src_root>/common/constants.toml``, by name."""
+    """The physical constants declared in ``<src_root>/common/constants.toml``, checked.
+
+    Parameters
+    ----------
+    src_root : str or pathlib.Path
+        The root of the FMU sources (the folder holding ``common/``).
+
+    Returns
+    -------
+    dict of str to Constant
+        The constants by name, in the file's order.
+
+    Raises
+    ------
+    ConstantsError
+        The file is not valid TOML, a table is not named like a C macro, lacks or adds a
+        key besides ``value``, ``unit`` and ``description``, or its value is not a finite
+        number.
+    OSError
+        The file cannot be read.
+
+    Examples
+    --------
+    >>> from spintether_fmu.registry import source_root
+    >>> read_constants(source_root())["MU_EARTH"].value
+    398600441800000.0
+    """
     path = Path(src_root) / CONSTANTS_FILE
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -66,8 +111,26 @@ def read_constants(src_root: str | Path) -> dict[str, Constant]:
 
 
 def format_number(x: float) -> str:
-    """The shortest text that reads back as ``x`` exactly, in C and Python syntax
-    (``2.5e+14``, ``1234567.0``)."""
+    """The shortest text that reads back as ``x`` exactly, in both C and Python syntax.
+
+    Parameters
+    ----------
+    x : float
+        A finite number.
+
+    Returns
+    -------
+    str
+        ``repr(x)`` when ``1e-4 <= |x| < 1e7`` or ``x == 0``, else the shortest exact
+        exponent form.
+
+    Examples
+    --------
+    >>> format_number(3.986004418e14)
+    '3.986004418e+14'
+    >>> format_number(1234567.0)
+    '1234567.0'
+    """
     if 1e-4 <= abs(x) < 1e7 or x == 0.0:
         return repr(x)
     for digits in range(17):
@@ -78,7 +141,34 @@ def format_number(x: float) -> str:
 
 
 def substitute(text: str, constants: dict[str, Constant], where: str) -> str:
-    """``text`` with every ``${NAME}`` replaced by the value of constant ``NAME``."""
+    """A text with every ``${NAME}`` replaced by the value of the constant ``NAME``
+    (:func:`format_number`).
+
+    Parameters
+    ----------
+    text : str
+        A description or README that may refer to constants.
+    constants : dict of str to Constant
+        The constants, by name.
+    where : str
+        Where ``text`` comes from, for the error message (e.g. a file name).
+
+    Returns
+    -------
+    str
+        ``text`` with the references replaced.
+
+    Raises
+    ------
+    ConstantsError
+        ``text`` refers to a name that is not in ``constants``.
+
+    Examples
+    --------
+    >>> from spintether_fmu.constants import CONSTANTS
+    >>> substitute("R = ${EARTH_RADIUS} m", CONSTANTS, "example")
+    'R = 6378137.0 m'
+    """
     def value(match: re.Match) -> str:
         name = match.group(1)
         if name not in constants:
@@ -92,6 +182,21 @@ def substitute(text: str, constants: dict[str, Constant], where: str) -> str:
 _VALUES = {"MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE", "EARTH_RADIUS",
            "J2_EARTH"}
 _installed: dict[str, Constant] = {}
+
+# The names below are read on first use (module __getattr__); the annotations only
+# document them.
+#: every constant of the installed sources, by name (a new dict at each access)
+CONSTANTS: dict[str, Constant]
+#: Earth's gravitational parameter mu [m^3/s^2]
+MU_EARTH: float
+#: strength mu_m of the geomagnetic dipole [T m^3]
+DIPOLE_MOMENT_EARTH: float
+#: Earth's sidereal rotation rate [rad/s]
+EARTH_ROTATION_RATE: float
+#: Earth's equatorial radius [m]
+EARTH_RADIUS: float
+#: Earth's oblateness coefficient J2 [1]
+J2_EARTH: float
 
 
 def __getattr__(name: str):
