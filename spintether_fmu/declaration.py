@@ -105,25 +105,51 @@ class DeclarationError(ValueError):
 
 @dataclass(frozen=True)
 class Variable:
-    """One FMI scalar variable of a model."""
+    """One FMI scalar variable of a model, as declared in ``variables.toml``.
 
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe
+    >>> var = describe("TwoBarTether").variable("der(theta1)")
+    >>> var.kind, var.causality, var.derivative_of
+    ('derivative', 'local', 'theta1')
+    """
+
+    #: the FMI name (a C identifier; ``der(x)`` for the derivative of state ``x``)
     name: str
+    #: the FMI value reference (numbered in declaration order, from 0)
     value_reference: int
-    kind: str                 # parameter, calculated_parameter, input, state, derivative, output, local
+    #: the declaration table: parameter, calculated_parameter, input, state, derivative,
+    #: output or local
+    kind: str
+    #: the FMI causality: parameter, calculatedParameter, input, output or local
     causality: str
+    #: the FMI variability: fixed, continuous, or discrete (Integer outputs)
     variability: str
+    #: the FMI ``initial`` attribute (exact, approx, calculated), None for inputs
     initial: str | None
+    #: the unit, in the FMI unit syntax of :mod:`spintether_fmu.units` (``"1"``: none)
     unit: str
+    #: what the variable is, with its physics (constants' ``${NAME}`` substituted)
     description: str
-    type: str = "Real"        # Real or Integer
+    #: the FMI type: Real or Integer (only outputs may be Integer)
+    type: str = "Real"
+    #: the start value, in ``unit`` (parameters, inputs and exact states have one)
     start: float | None = None
+    #: the nominal magnitude, in ``unit`` (every state has one; error scaling)
     nominal: float | None = None
+    #: the lower bound of the allowed range, in ``unit`` (None: unbounded)
     min: float | None = None
+    #: the upper bound of the allowed range, in ``unit`` (None: unbounded)
     max: float | None = None
+    #: whether ``min`` itself is outside the range
     min_exclusive: bool = False
+    #: whether ``max`` itself is outside the range
     max_exclusive: bool = False
-    multiple_of: float | None = None   # the value must be an integer multiple of this
-    derivative_of: str | None = None   # for der(x): the state x
+    #: a parameter's value must be an integer multiple of this (e.g. 1.0: a whole number)
+    multiple_of: float | None = None
+    #: for ``der(x)``: the state ``x``
+    derivative_of: str | None = None
 
     @property
     def c_name(self) -> str:
@@ -133,7 +159,20 @@ class Variable:
         return self.name
 
     def range_text(self) -> str:
-        """The allowed range in interval notation, e.g. ``(0, 1)``."""
+        """The allowed range in interval notation, e.g. ``(0, 1]``.
+
+        Returns
+        -------
+        str
+            ``[min, max]`` with round brackets on an exclusive or missing bound (``-inf``,
+            ``inf``), the bounds in ``%g`` format.
+
+        Examples
+        --------
+        >>> Variable("mass_ratio", 0, "parameter", "parameter", "fixed", "exact", "1", "m",
+        ...          min=0.0, min_exclusive=True).range_text()
+        '(0, inf)'
+        """
         lo = "-inf" if self.min is None else f"{self.min:g}"
         hi = "inf" if self.max is None else f"{self.max:g}"
         left = "(" if self.min is None or self.min_exclusive else "["
@@ -145,7 +184,16 @@ class Variable:
 class DependencyPoint:
     """A point at which the build evaluates the model's dependencies (``[[dependency_point]]``
     of variables.toml): the start point with ``parameters`` set before initialization, in
-    a branch region of the model that the default start point does not reach."""
+    a branch region of the model that the default start point does not reach.
+
+    Parameters
+    ----------
+    why : str
+        The region the point reaches, as the declaration says it (for error messages).
+    parameters : dict of str to float
+        Values set before initialization (parameters, inputs, exact states), in their
+        declared units.
+    """
 
     why: str
     parameters: dict[str, float]
@@ -153,19 +201,40 @@ class DependencyPoint:
 
 @dataclass
 class ModelDeclaration:
-    """A model as declared in its folder under ``fmu_src/``."""
+    """A model as declared in its folder under ``fmu_src/`` (:func:`read_declaration`).
 
+    Examples
+    --------
+    >>> from spintether_fmu.registry import describe
+    >>> decl = describe("TwoBarTether")
+    >>> decl.cs_integrator, [v.name for v in decl.states][:2]
+    ('gbs', ['theta1', 'phi1'])
+    """
+
+    #: the FMI ``modelIdentifier`` (``[model] name``)
     name: str
+    #: the model's source folder
     folder: Path
+    #: one paragraph on the model, the ``description`` of modelDescription.xml
     description: str
+    #: what the FMU's independent variable is (e.g. a dimensionless orbital time)
     time_description: str
+    #: the unit of the FMU's time (``"1"`` when dimensionless)
     time_unit: str
-    cs_integrator: str          # the default Co-Simulation integrator
+    #: the default Co-Simulation integrator (a name of :data:`CS_INTEGRATORS`)
+    cs_integrator: str
+    #: the number of event indicators (zero-crossing functions) of Model Exchange
     n_event_indicators: int
+    #: the ``DefaultExperiment`` (``start``, ``stop``, ``tolerance``, ``step``), in FMU time
     default_experiment: dict[str, float]
-    cs_integrators: list[str] = field(default_factory=list)   # all of them, default first
+    #: the Co-Simulation integrators the FMU has, the default first
+    cs_integrators: list[str] = field(default_factory=list)
+    #: the generic tests of every FMU stop at it if it is before the DefaultExperiment's
+    #: stop, in FMU time (None: they run to that stop)
     test_stop_time: float | None = None
+    #: parameter values the generic tests set, by name, in declared units
     test_parameters: dict[str, float] = field(default_factory=dict)
+    #: every variable, in value-reference order
     variables: list[Variable] = field(default_factory=list)
     #: the folder holding ``common/`` and ``shared/`` (``fmu_src/``)
     src_root: Path | None = None
@@ -174,22 +243,67 @@ class ModelDeclaration:
     #: every file the declaration was read from: variables.toml, the included fragments,
     #: constants.toml
     files: list[Path] = field(default_factory=list)
+    #: the physical constants of ``common/constants.toml``, by name
     constants: dict[str, Constant] = field(default_factory=dict)
     #: where the dependency analysis evaluates the model, besides the start point
     dependency_points: list[DependencyPoint] = field(default_factory=list)
 
     def by_kind(self, *kinds: str) -> list[Variable]:
+        """The variables of the given declaration tables, in value-reference order.
+
+        Parameters
+        ----------
+        *kinds : str
+            Kinds of :attr:`Variable.kind` (parameter, calculated_parameter, input, state,
+            derivative, output, local).
+
+        Returns
+        -------
+        list of Variable
+            The variables whose kind is one of ``kinds`` (empty for an unknown kind).
+
+        Examples
+        --------
+        >>> from spintether_fmu.registry import describe
+        >>> [v.name for v in describe("TwoBarTether").by_kind("input")]
+        ['current']
+        """
         return [v for v in self.variables if v.kind in kinds]
 
     @property
     def states(self) -> list[Variable]:
+        """The continuous states, in value-reference order (``by_kind("state")``)."""
         return self.by_kind("state")
 
     @property
     def derivatives(self) -> list[Variable]:
+        """The ``der(x)`` variables, one per state in the states' order (``by_kind("derivative")``)."""
         return self.by_kind("derivative")
 
     def variable(self, name: str) -> Variable:
+        """The variable named ``name``.
+
+        Parameters
+        ----------
+        name : str
+            An FMI variable name, e.g. ``"theta1"`` or ``"der(theta1)"``.
+
+        Returns
+        -------
+        Variable
+            The declared variable.
+
+        Raises
+        ------
+        KeyError
+            The model has no variable of that name (the message lists its variables).
+
+        Examples
+        --------
+        >>> from spintether_fmu.registry import describe
+        >>> describe("TwoBarTether").variable("theta1").kind
+        'state'
+        """
         for v in self.variables:
             if v.name == name:
                 return v
