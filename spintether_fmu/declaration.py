@@ -266,7 +266,7 @@ class ModelDeclaration:
         --------
         >>> from spintether_fmu.registry import describe
         >>> [v.name for v in describe("TwoBarTether").by_kind("input")]
-        ['current']
+        ['eps1', 'eps2']
         """
         return [v for v in self.variables if v.kind in kinds]
 
