@@ -20,7 +20,21 @@ __all__ = ["atomic_write", "file_mode", "remove_litter", "temporary_name_prefix"
 
 
 def file_mode() -> int:
-    """The mode of a new file under this process's umask (0o666 & ~umask)."""
+    """The permission bits a new file gets under this process's umask (``0o666 & ~umask``).
+
+    On Linux the umask is read from ``/proc/self/status`` without changing it; elsewhere it
+    is queried with :func:`os.umask` and set back at once.
+
+    Returns
+    -------
+    int
+        The mode, e.g. ``0o644`` under umask 022.
+
+    Examples
+    --------
+    >>> file_mode() & 0o600      # the owner reads and writes under any usual umask
+    384
+    """
     try:
         with open("/proc/self/status") as handle:      # Linux: read without changing it
             for line in handle:
@@ -34,7 +48,26 @@ def file_mode() -> int:
 
 
 def temporary_name_prefix(name: str) -> str:
-    """``.<name>.<pid>.``: the prefix of this process's temporary files for ``name``."""
+    """The prefix of this process's temporary files for the file ``name``:
+    ``.<name>.<pid>.`` (hidden, and carrying the writer's process id for
+    :func:`remove_litter`).
+
+    Parameters
+    ----------
+    name : str
+        The name of the file (or folder) being written.
+
+    Returns
+    -------
+    str
+        The prefix.
+
+    Examples
+    --------
+    >>> import os
+    >>> temporary_name_prefix("TwoBarTether.fmu") == f".TwoBarTether.fmu.{os.getpid()}."
+    True
+    """
     return f".{name}.{os.getpid()}."
 
 
@@ -49,8 +82,31 @@ def _alive(pid: int) -> bool:
 
 
 def remove_litter(folder: str | Path, name: str) -> list[Path]:
-    """Remove temporary files and folders for ``name`` in ``folder`` whose writer process
-    is gone (killed mid-write); returns what was removed."""
+    """Remove the temporary files and folders for ``name`` in ``folder`` whose writer process
+    is gone (killed mid-write).
+
+    They are the entries ``.<name>.<pid>.*.part``; those of a live process are kept, and an
+    entry that cannot be removed is left silently.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The folder of the file being written (a missing folder has no litter).
+    name : str
+        The name of the file (or folder) being written.
+
+    Returns
+    -------
+    list of pathlib.Path
+        What was removed.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> _ = Path(".result.csv.999999999.x.part").write_text("partial")  # no such process
+    >>> [p.name for p in remove_litter(".", "result.csv")]
+    ['.result.csv.999999999.x.part']
+    """
     import shutil
 
     removed = []
