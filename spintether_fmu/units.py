@@ -10,6 +10,7 @@ import re
 __all__ = ["UnitError", "parse_unit", "parse_quantity", "units_like", "per_time",
            "display_unit", "BASE_UNITS"]
 
+#: the base units of FMI ``BaseUnit`` elements (SI, with rad), in their order there
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 # atom -> (factor, {base unit: exponent})
@@ -30,10 +31,33 @@ class UnitError(ValueError):
 
 
 def parse_unit(unit: str) -> tuple[float, dict[str, int]]:
-    """Factor and base-unit exponents of a unit string such as ``"kg.km2/s"``.
+    """The factor and SI base-unit exponents of a unit string such as ``"kg.km2/s"``.
 
     Numerator and denominator are separated by one ``/``; factors by ``.``; an integer
-    after an atom is its exponent (``m2``, ``s-2``).
+    after an atom is its exponent (``m2``, ``s-2``). The atoms are 1, kg, g, m, km, s, A,
+    K, rad, deg, N, J and T.
+
+    Parameters
+    ----------
+    unit : str
+        The unit string (``"1"``: dimensionless).
+
+    Returns
+    -------
+    factor : float
+        The value in base units of one ``unit`` (e.g. 1e6 for ``km2``).
+    exponents : dict of str to int
+        The nonzero exponent of each base unit of :data:`BASE_UNITS`.
+
+    Raises
+    ------
+    UnitError
+        More than one ``/``, an empty part, or an unknown atom (the message lists them).
+
+    Examples
+    --------
+    >>> parse_unit("kg.km2/s")
+    (1000000.0, {'kg': 1, 'm': 2, 's': -1})
     """
     parts = unit.split("/")
     if len(parts) > 2 or not all(parts):
@@ -61,7 +85,27 @@ def _format(exps: dict[str, int]) -> str:
 
 
 def per_time(unit: str, time_unit: str) -> str:
-    """Unit of ``d(unit)/d(FMU time)``: unchanged when FMU time is dimensionless."""
+    """The unit of the time derivative ``d(unit)/d(FMU time)``: unchanged when FMU time is
+    dimensionless.
+
+    Parameters
+    ----------
+    unit : str
+        The unit of the differentiated variable.
+    time_unit : str
+        The unit of the FMU's time (``"1"`` when dimensionless, e.g. orbital time).
+
+    Returns
+    -------
+    str
+        ``unit`` divided by ``time_unit``, raising the exponent of ``time_unit`` when the
+        denominator already has it.
+
+    Examples
+    --------
+    >>> per_time("rad", "s"), per_time("m/s", "s"), per_time("rad", "1")
+    ('rad/s', 'm/s2', 'rad')
+    """
     if time_unit == "1":
         return unit
     if unit == "1":
@@ -82,7 +126,25 @@ _QUANTITY = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S.*
 
 
 def units_like(unit: str) -> list[str]:
-    """The single-atom unit suffixes that convert to ``unit`` (``"rad"`` -> rad, deg)."""
+    """The single-atom unit suffixes that convert to ``unit`` (same dimension), for messages
+    and quantities such as ``"50 deg"``.
+
+    Parameters
+    ----------
+    unit : str
+        A unit string.
+
+    Returns
+    -------
+    list of str
+        The atoms of the same base-unit exponents (``"rad"`` -> ``['rad', 'deg']``); for
+        a unit that :func:`parse_unit` refuses, ``[unit]``.
+
+    Examples
+    --------
+    >>> units_like("m")
+    ['m', 'km']
+    """
     try:
         _, exps = parse_unit(unit)
     except UnitError:
@@ -142,10 +204,28 @@ def display_unit(unit: str) -> tuple[str, float] | None:
     """The unit an angle is shown in and the factor to it: ``rad`` -> ``("deg", 180/π)``,
     ``rad/s`` -> ``("deg/s", 180/π)``; None for a unit without ``rad``.
 
+    Parameters
+    ----------
+    unit : str
+        A unit string.
+
+    Returns
+    -------
+    tuple of (str, float) or None
+        The display unit (each ``rad`` atom replaced by ``deg``) and the factor
+        ``(180/π)**n`` for the exponent ``n`` of rad; None when rad does not appear.
+
     Raises
     ------
     UnitError
         An unknown unit string.
+
+    Examples
+    --------
+    >>> display_unit("rad/s")
+    ('deg/s', 57.29577951308232)
+    >>> display_unit("m") is None
+    True
     """
     _, exps = parse_unit(unit)
     if not exps.get("rad"):
