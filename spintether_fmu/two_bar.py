@@ -14,9 +14,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-# Earth's gravitational parameter mu [m^3/s^2], geomagnetic dipole strength mu_m [T m^3]
-# (declared once, in fmu_src/common/constants.toml)
 from .constants import DIPOLE_MOMENT_EARTH, MU_EARTH
+
+#: Earth's gravitational parameter mu [m^3/s^2] (:data:`spintether_fmu.constants.MU_EARTH`)
+MU_EARTH: float
+#: geomagnetic dipole strength mu_m [T m^3]
+#: (:data:`spintether_fmu.constants.DIPOLE_MOMENT_EARTH`)
+DIPOLE_MOMENT_EARTH: float
 
 __all__ = ["MU_EARTH", "DIPOLE_MOMENT_EARTH", "TwoBarParameters", "two_bar_parameters",
            "eps_from_current", "current_from_eps", "prosed", "uniform_tether",
@@ -64,22 +68,59 @@ class TwoBarParameters:
     m_B: float
 
     def fmu_parameters(self) -> dict[str, float]:
-        """The ``TwoBarTether`` parameters to pass to an FMU."""
+        """The parameters of the ``TwoBarTether`` FMU set by these groups.
+
+        Returns
+        -------
+        dict of str to float
+            ``Lambda``, ``delta1`` and ``delta2`` (dimensionless), by FMU variable name.
+
+        Examples
+        --------
+        >>> prosed().fmu_parameters()
+        {'Lambda': 0.3333333333333333, 'delta1': 0.49, 'delta2': 0.098}
+        """
         return {"Lambda": self.Lambda, "delta1": self.delta1, "delta2": self.delta2}
 
     def explain(self) -> str:
+        """How the groups follow from the lengths and masses, as one line of text.
+
+        Returns
+        -------
+        str
+            The lengths [m] and masses [kg], and ``Lambda``, ``delta1``, ``delta2`` and the
+            tether/end mass ratio computed from them.
+
+        Examples
+        --------
+        >>> print(two_bar_parameters(5e3, 10e3, 10.0, 2.0, 20.4).explain())  # doctest: +ELLIPSIS
+        L1 = 5000 m, L2 = 10000 m -> Lambda = L1/(L1+L2) = 0.333333; ...
+        """
         return (f"L1 = {self.L1:g} m, L2 = {self.L2:g} m -> Lambda = L1/(L1+L2) = "
                 f"{self.Lambda:.6g}; m1 = {self.m1:g} kg, m2 = {self.m2:g} kg, "
                 f"m_B = {self.m_B:g} kg -> delta1 = m1/m_B = {self.delta1:.6g}, delta2 = "
                 f"m2/m_B = {self.delta2:.6g} (tether/end mass {self.mass_ratio:.6g})")
 
     def as_dict(self) -> dict[str, float]:
+        """Every field, by name (for reports and for building a modified copy).
+
+        Returns
+        -------
+        dict of str to float
+            ``Lambda``, ``delta1``, ``delta2``, ``mass_ratio``, ``L1``, ``L2`` [m], ``m1``,
+            ``m2``, ``m_B`` [kg].
+
+        Examples
+        --------
+        >>> list(prosed().as_dict())[:3]
+        ['Lambda', 'delta1', 'delta2']
+        """
         return asdict(self)
 
 
 def two_bar_parameters(L1: float, L2: float, m1: float, m2: float, m_B: float
                        ) -> TwoBarParameters:
-    """Dimensionless groups from bar lengths [m] and masses [kg].
+    """The dimensionless groups of a two-bar tether from its bar lengths [m] and masses [kg].
 
     Parameters
     ----------
@@ -89,6 +130,23 @@ def two_bar_parameters(L1: float, L2: float, m1: float, m2: float, m_B: float
         Their masses [kg], >= 0, not both zero.
     m_B : float
         End mass at B [kg], > 0.
+
+    Returns
+    -------
+    TwoBarParameters
+        ``Lambda = L1/(L1 + L2)``, ``delta1 = m1/m_B``, ``delta2 = m2/m_B``,
+        ``mass_ratio = (m1 + m2)/m_B``, with the inputs.
+
+    Raises
+    ------
+    ValueError
+        A length or ``m_B`` not finite and > 0, a bar mass not finite and >= 0, or
+        ``m1 + m2 = 0``.
+
+    Examples
+    --------
+    >>> two_bar_parameters(5e3, 10e3, 10.0, 2.0, 20.4).delta1
+    0.4901960784313726
     """
     _positive(L1=L1, L2=L2, m_B=m_B)
     _non_negative(m1=m1, m2=m2)
@@ -101,7 +159,8 @@ def two_bar_parameters(L1: float, L2: float, m1: float, m2: float, m_B: float
 def eps_from_current(current: float, f_e: float, tether_mass: float, end_mass: float,
                      dipole_moment: float = DIPOLE_MOMENT_EARTH, mu: float = MU_EARTH
                      ) -> float:
-    """The paper's ``eps = 3 f_e I_m mu_m / ((m_T + 3 m_B) mu)`` of one bar.
+    """The paper's electrodynamic torque parameter ``eps = 3 f_e I_m mu_m / ((m_T + 3 m_B) mu)``
+    of one bar (dimensionless).
 
     Parameters
     ----------
@@ -109,18 +168,34 @@ def eps_from_current(current: float, f_e: float, tether_mass: float, end_mass: f
         Length-averaged current ``I_m`` of the bar [A]; > 0 in generator (drag) mode.
     f_e : float
         Torque factor of the current profile (1/2 uniform, 1/3 zero at the outer end,
-        2/3 zero at the inner end).
+        2/3 zero at the inner end), in (0, 1].
     tether_mass, end_mass : float
-        ``m_T`` and ``m_B`` [kg].
+        ``m_T`` and ``m_B`` [kg], > 0.
     dipole_moment : float
-        ``mu_m`` [T m^3].
+        ``mu_m`` [T m^3], > 0.
     mu : float
-        Gravitational parameter [m^3/s^2].
+        Gravitational parameter [m^3/s^2], > 0.
+
+    Returns
+    -------
+    float
+        ``eps`` (dimensionless; the sign of ``current``).
+
+    Raises
+    ------
+    ValueError
+        A mass, ``dipole_moment`` or ``mu`` not finite and > 0, ``f_e`` outside (0, 1], or
+        a non-finite ``current``.
 
     Notes
     -----
     ``eps`` does not depend on the orbit radius: the dipole field and the gravity gradient
     both fall off as ``1/a^3``.
+
+    Examples
+    --------
+    >>> round(eps_from_current(1.0, 0.5, tether_mass=12.0, end_mass=20.4), 4)
+    0.4113
     """
     _positive(tether_mass=tether_mass, end_mass=end_mass, dipole_moment=dipole_moment, mu=mu)
     if not (0.0 < f_e <= 1.0):
@@ -133,16 +208,62 @@ def eps_from_current(current: float, f_e: float, tether_mass: float, end_mass: f
 def current_from_eps(eps: float, f_e: float, tether_mass: float, end_mass: float,
                      dipole_moment: float = DIPOLE_MOMENT_EARTH, mu: float = MU_EARTH
                      ) -> float:
-    """The averaged current [A] that gives ``eps`` (inverse of :func:`eps_from_current`)."""
+    """The length-averaged current [A] that gives a torque parameter ``eps`` (the inverse of
+    :func:`eps_from_current`).
+
+    Parameters
+    ----------
+    eps : float
+        The wanted ``eps`` (dimensionless).
+    f_e : float
+        Torque factor of the current profile, in (0, 1].
+    tether_mass, end_mass : float
+        ``m_T`` and ``m_B`` [kg], > 0.
+    dipole_moment : float
+        ``mu_m`` [T m^3], > 0.
+    mu : float
+        Gravitational parameter [m^3/s^2], > 0.
+
+    Returns
+    -------
+    float
+        ``I_m`` [A].
+
+    Raises
+    ------
+    ValueError
+        As :func:`eps_from_current` for ``f_e``, the masses, ``dipole_moment`` and ``mu``
+        (``eps`` itself is not checked).
+
+    Examples
+    --------
+    >>> eps = eps_from_current(2.0, 0.5, 12.0, 20.4)
+    >>> round(current_from_eps(eps, 0.5, 12.0, 20.4), 12)
+    2.0
+    """
     return eps / eps_from_current(1.0, f_e, tether_mass, end_mass, dipole_moment, mu)
 
 
 def prosed(rounded: bool = True) -> TwoBarParameters:
-    """ProSEDS: 5 km conductive (2 kg/km) + 10 km inert (0.2 kg/km), 20.4 kg end mass.
+    """The ProSEDS tether: 5 km conductive (2 kg/km) + 10 km inert (0.2 kg/km), 20.4 kg end
+    mass.
 
-    ``rounded=True`` gives the paper's ``delta1 = 0.49, delta2 = 0.098`` (which reproduce
-    its periodic-solution coefficients); ``False`` the exact ``10/20.4, 2/20.4`` (which
-    reproduce its frequencies omega_2*, omega_4*).
+    Parameters
+    ----------
+    rounded : bool, optional
+        True (default): the paper's ``delta1 = 0.49, delta2 = 0.098`` (which reproduce its
+        periodic-solution coefficients); False: the exact ``10/20.4, 2/20.4`` (which
+        reproduce its frequencies omega_2*, omega_4*).
+
+    Returns
+    -------
+    TwoBarParameters
+        ``Lambda = 1/3``; the other fields from the exact masses and lengths.
+
+    Examples
+    --------
+    >>> round(prosed(rounded=False).delta2, 6)
+    0.098039
     """
     p = two_bar_parameters(5e3, 10e3, 10.0, 2.0, 20.4)
     if rounded:
@@ -151,15 +272,62 @@ def prosed(rounded: bool = True) -> TwoBarParameters:
 
 
 def uniform_tether(mass_ratio: float, length: float = 1.0) -> TwoBarParameters:
-    """A uniform conductive tether of tether/end mass ratio ``delta``: ``Lambda = 1/2``,
-    ``delta1 = delta2 = delta/2`` (use ``f_e = 1/2`` and ``eps1 = eps2``)."""
+    """A uniform conductive tether as two equal bars: ``Lambda = 1/2``,
+    ``delta1 = delta2 = delta/2`` (use ``f_e = 1/2`` and ``eps1 = eps2``).
+
+    Parameters
+    ----------
+    mass_ratio : float
+        ``delta = m_T/m_B``, tether to end mass, > 0.
+    length : float, optional
+        Total length [m], > 0 (default 1; the groups do not depend on it).
+
+    Returns
+    -------
+    TwoBarParameters
+        With ``m_B = 1`` kg.
+
+    Raises
+    ------
+    ValueError
+        ``mass_ratio`` or ``length`` not finite and > 0.
+
+    Examples
+    --------
+    >>> uniform_tether(0.5).fmu_parameters()
+    {'Lambda': 0.5, 'delta1': 0.25, 'delta2': 0.25}
+    """
     _positive(mass_ratio=mass_ratio, length=length)
     return two_bar_parameters(length / 2, length / 2, mass_ratio / 2, mass_ratio / 2, 1.0)
 
 
 def lateral_frequency(Lambda: float, delta1: float, delta2: float) -> float:
-    """``omega_2`` of the spec (the in-plane lateral frequency over the orbital rate);
-    the out-of-plane one is ``sqrt(1 + omega_2**2)``."""
+    """The in-plane lateral frequency ``omega_2`` of the spec, over the orbital rate; the
+    out-of-plane one is ``sqrt(1 + omega_2**2)``.
+
+    Parameters
+    ----------
+    Lambda : float
+        ``L1/L``, length ratio of the inner bar, in (0, 1).
+    delta1, delta2 : float
+        ``m1/m_B``, ``m2/m_B``, >= 0, not both zero.
+
+    Returns
+    -------
+    float
+        ``omega_2`` (dimensionless, in units of the orbital rate).
+
+    Raises
+    ------
+    ValueError
+        ``Lambda`` outside (0, 1), a negative or non-finite ``delta``, or
+        ``delta1 = delta2 = 0``.
+
+    Examples
+    --------
+    >>> round(lateral_frequency(0.5, 0.25, 0.25), 4)
+    9.5435
+    """
     if not 0 < Lambda < 1:
         raise ValueError(f"Lambda = {Lambda!r} must be in (0, 1)")
     _non_negative(delta1=delta1, delta2=delta2)
@@ -173,7 +341,29 @@ def lateral_frequency(Lambda: float, delta1: float, delta2: float) -> float:
 
 
 def critical_length_ratio(delta1: float, delta2: float) -> float:
-    """``Lambda*`` minimizing the lateral frequencies (the spec's closed form)."""
+    """The length ratio ``Lambda*`` that minimizes the lateral frequencies (the spec's closed
+    form).
+
+    Parameters
+    ----------
+    delta1, delta2 : float
+        ``m1/m_B``, ``m2/m_B``, >= 0, not both zero.
+
+    Returns
+    -------
+    float
+        ``Lambda*`` (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        A negative or non-finite ``delta``, or ``delta1 = delta2 = 0``.
+
+    Examples
+    --------
+    >>> round(critical_length_ratio(0.49, 0.098), 4)
+    0.475
+    """
     _non_negative(delta1=delta1, delta2=delta2)
     if 2 * delta2 + delta1 == 0:
         raise ValueError("delta1 = delta2 = 0: no lateral mode")
