@@ -14,10 +14,19 @@ from __future__ import annotations
 
 import math
 
-# Earth's gravitational parameter mu [m^3/s^2] (the spec's value), geomagnetic dipole
-# strength mu_m [T m^3] (B = (mu_m/r^3)(u_m - 3 (u_m . u_r) u_r)), Earth's sidereal rotation
-# rate [rad/s] and equatorial radius [m] (declared once, in fmu_src/common/constants.toml)
 from .constants import DIPOLE_MOMENT_EARTH, EARTH_RADIUS, EARTH_ROTATION_RATE, MU_EARTH
+
+#: Earth's gravitational parameter mu [m^3/s^2], the spec's value
+#: (:data:`spintether_fmu.constants.MU_EARTH`)
+MU_EARTH: float
+#: geomagnetic dipole strength mu_m [T m^3]: B = (mu_m/r^3)(u_m - 3 (u_m . u_r) u_r)
+#: (:data:`spintether_fmu.constants.DIPOLE_MOMENT_EARTH`)
+DIPOLE_MOMENT_EARTH: float
+#: Earth's sidereal rotation rate [rad/s]
+#: (:data:`spintether_fmu.constants.EARTH_ROTATION_RATE`)
+EARTH_ROTATION_RATE: float
+#: Earth's equatorial radius [m] (:data:`spintether_fmu.constants.EARTH_RADIUS`)
+EARTH_RADIUS: float
 
 __all__ = ["MU_EARTH", "DIPOLE_MOMENT_EARTH", "EARTH_ROTATION_RATE", "EARTH_RADIUS",
            "center_of_mass_fraction", "inertia_c", "current_moment", "eps_per_ampere",
@@ -149,6 +158,21 @@ def mean_motion(semi_major_axis: float, mu: float = MU_EARTH) -> float:
         Orbit semi-major axis ``a`` [m].
     mu : float
         Gravitational parameter [m^3/s^2].
+
+    Returns
+    -------
+    float
+        ``omega_O`` [rad/s].
+
+    Raises
+    ------
+    ValueError
+        ``semi_major_axis`` is not > 0.
+
+    Examples
+    --------
+    >>> round(2 * math.pi / mean_motion(7000e3) / 60, 1)     # orbital period [min]
+    97.1
     """
     if not semi_major_axis > 0.0:
         raise ValueError(f"semi_major_axis = {semi_major_axis} m: must be > 0")
@@ -157,19 +181,98 @@ def mean_motion(semi_major_axis: float, mu: float = MU_EARTH) -> float:
 
 def torque_scale(mass_S: float, mass_B: float, mass_tether: float, length: float,
                  semi_major_axis: float, mu: float = MU_EARTH) -> float:
-    """Torque unit ``omega_O^2 I_c`` [N m]: a dimensionless torque output times this is N m."""
+    """The torque unit ``omega_O^2 I_c`` [N m] of the FMUs: a dimensionless torque output
+    times this is the torque in N m.
+
+    Parameters
+    ----------
+    mass_S, mass_B, mass_tether : float
+        End masses at S and B and tether mass [kg], >= 0, total > 0.
+    length : float
+        Tether length ``L`` [m], > 0.
+    semi_major_axis : float
+        Orbit semi-major axis ``a`` [m], > 0.
+    mu : float
+        Gravitational parameter [m^3/s^2].
+
+    Returns
+    -------
+    float
+        ``omega_O^2 I_c`` [N m], with :func:`mean_motion` and :func:`inertia_c`.
+
+    Raises
+    ------
+    ValueError
+        A negative mass, a total mass or length or ``semi_major_axis`` that is not > 0.
+
+    Examples
+    --------
+    >>> round(torque_scale(100.0, 20.0, 10.0, 1000.0, 7000e3), 2)
+    21.53
+    """
     return mean_motion(semi_major_axis, mu) ** 2 * inertia_c(mass_S, mass_B, mass_tether, length)
 
 
 def spin_rate_dimensionless(spin_rate: float, semi_major_axis: float,
                             mu: float = MU_EARTH) -> float:
-    """Dimensionless spin rate ``Omega = Omega_perp/omega_O`` of a spin rate in rad/s."""
+    """The dimensionless spin rate ``Omega = Omega_perp/omega_O`` of the FMUs, of a spin rate
+    in rad/s.
+
+    Parameters
+    ----------
+    spin_rate : float
+        Spin rate ``Omega_perp`` [rad/s] (signed).
+    semi_major_axis : float
+        Orbit semi-major axis ``a`` [m], > 0.
+    mu : float
+        Gravitational parameter [m^3/s^2].
+
+    Returns
+    -------
+    float
+        ``Omega`` (dimensionless, in units of the mean motion).
+
+    Raises
+    ------
+    ValueError
+        ``semi_major_axis`` is not > 0.
+
+    Examples
+    --------
+    >>> round(spin_rate_dimensionless(0.01, 7000e3), 3)
+    9.276
+    """
     return spin_rate / mean_motion(semi_major_axis, mu)
 
 
 def spin_rate_rad_s(spin_rate: float, semi_major_axis: float, mu: float = MU_EARTH) -> float:
-    """Spin rate in rad/s of the dimensionless ``Omega`` (inverse of
-    :func:`spin_rate_dimensionless`)."""
+    """The spin rate in rad/s of the dimensionless ``Omega`` (the inverse of
+    :func:`spin_rate_dimensionless`).
+
+    Parameters
+    ----------
+    spin_rate : float
+        ``Omega`` (dimensionless, in units of the mean motion; signed).
+    semi_major_axis : float
+        Orbit semi-major axis ``a`` [m], > 0.
+    mu : float
+        Gravitational parameter [m^3/s^2].
+
+    Returns
+    -------
+    float
+        ``Omega_perp = Omega omega_O`` [rad/s].
+
+    Raises
+    ------
+    ValueError
+        ``semi_major_axis`` is not > 0.
+
+    Examples
+    --------
+    >>> round(spin_rate_rad_s(spin_rate_dimensionless(0.01, 7000e3), 7000e3), 12)
+    0.01
+    """
     return spin_rate * mean_motion(semi_major_axis, mu)
 
 
@@ -177,6 +280,27 @@ def orbit_from_altitudes(perigee_altitude: float, apogee_altitude: float,
                          earth_radius: float = EARTH_RADIUS) -> tuple[float, float]:
     """Semi-major axis [m] and eccentricity of the orbit with the given altitudes [m].
 
+    Parameters
+    ----------
+    perigee_altitude, apogee_altitude : float
+        Altitudes of perigee and apogee above the equatorial radius [m].
+    earth_radius : float
+        The radius the altitudes are measured from [m].
+
+    Returns
+    -------
+    semi_major_axis : float
+        ``a = (r_p + r_a)/2`` [m].
+    eccentricity : float
+        ``e = (r_a - r_p)/(r_a + r_p)`` (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        Unless ``0 < r_p <= r_a`` (perigee radius, apogee radius).
+
+    Examples
+    --------
     >>> a, e = orbit_from_altitudes(372e3, 40872e3)
     >>> round(a / 1e3), round(e, 3)
     (27000, 0.75)
@@ -188,24 +312,97 @@ def orbit_from_altitudes(perigee_altitude: float, apogee_altitude: float,
 
 
 def gravity_gradient_factor(eccentricity: float, true_anomaly: float) -> float:
-    """``K(nu) = 3 ((1 + e cos nu)/(1 - e^2))^3`` = ``3 (a/r)^3``: the gravity-gradient
-    torque factor of the full model (per unit tau)."""
+    """The gravity-gradient torque factor of the full model (per unit tau),
+    ``K(nu) = 3 ((1 + e cos nu)/(1 - e^2))^3 = 3 (a/r)^3``.
+
+    Parameters
+    ----------
+    eccentricity : float
+        Orbit eccentricity ``e``, in [0, 1).
+    true_anomaly : float
+        True anomaly ``nu`` [rad].
+
+    Returns
+    -------
+    float
+        ``K(nu)`` (dimensionless); 3 on a circular orbit.
+
+    Raises
+    ------
+    ValueError
+        ``eccentricity`` outside [0, 1).
+
+    Examples
+    --------
+    >>> gravity_gradient_factor(0.75, 0.0)     # at perigee: 3 (1 + e)^3/(1 - e^2)^3
+    192.0
+    """
     if not 0.0 <= eccentricity < 1.0:
         raise ValueError(f"eccentricity = {eccentricity}: must be in [0, 1)")
     return 3.0 * ((1.0 + eccentricity * math.cos(true_anomaly)) / (1.0 - eccentricity ** 2)) ** 3
 
 
 def fast_spin_ratio_at_perigee(spin_rate: float, eccentricity: float) -> float:
-    """``Omega^2/K(0)``: the smallest fast-spin ratio along the orbit (the averaged model
-    needs it >> 1; at ``e = 0.75``, ``Omega = 8`` it is 1/3)."""
+    """The smallest fast-spin ratio along the orbit, ``Omega^2/K(0)`` (at perigee): the
+    spin-averaged model needs it >> 1.
+
+    Parameters
+    ----------
+    spin_rate : float
+        ``Omega`` (dimensionless, in units of the mean motion).
+    eccentricity : float
+        Orbit eccentricity, in [0, 1).
+
+    Returns
+    -------
+    float
+        ``Omega^2/K(0)`` (dimensionless), with :func:`gravity_gradient_factor`.
+
+    Raises
+    ------
+    ValueError
+        ``eccentricity`` outside [0, 1).
+
+    Examples
+    --------
+    >>> round(fast_spin_ratio_at_perigee(8.0, 0.75), 4)
+    0.3333
+    """
     return spin_rate ** 2 / gravity_gradient_factor(eccentricity, 0.0)
 
 
 def spin_rate_change_per_orbit(eps: float, inclination: float, eccentricity: float) -> float:
-    """``Delta Omega = -2 pi eps cos i/(1 - e^2)^(3/2)``: change of the spin rate in one orbit
-    under a constant current (``eps = eps_per_ampere * current``) with the spin plane in the
-    orbit plane (spec, "Electrodynamic torque"); exact in the averaged model while the spin
-    plane stays there, first order in ``eps`` in the full model."""
+    """The change of the spin rate in one orbit under a constant current with the spin plane
+    in the orbit plane, ``Delta Omega = -2 pi eps cos i/(1 - e^2)^(3/2)`` (spec,
+    "Electrodynamic torque").
+
+    It is exact in the averaged model while the spin plane stays in the orbit plane, and
+    first order in ``eps`` in the full model.
+
+    Parameters
+    ----------
+    eps : float
+        Electrodynamic torque parameter, ``eps_per_ampere * current`` (dimensionless).
+    inclination : float
+        Orbit inclination ``i`` [rad].
+    eccentricity : float
+        Orbit eccentricity ``e``, in [0, 1).
+
+    Returns
+    -------
+    float
+        ``Delta Omega`` per orbit (dimensionless spin rate, units of the mean motion).
+
+    Raises
+    ------
+    ValueError
+        ``eccentricity`` outside [0, 1).
+
+    Examples
+    --------
+    >>> round(spin_rate_change_per_orbit(0.01, 0.0, 0.0), 5)
+    -0.06283
+    """
     if not 0.0 <= eccentricity < 1.0:
         raise ValueError(f"eccentricity = {eccentricity}: must be in [0, 1)")
     return -2.0 * math.pi * eps * math.cos(inclination) / (1.0 - eccentricity ** 2) ** 1.5
