@@ -19,28 +19,86 @@ from .constants import EARTH_RADIUS, J2_EARTH, MU_EARTH
 __all__ = ["J2_EARTH", "orbit_normal", "normal_angles", "spin_plane_normal",
            "spinning_orbit_parameters", "orbital_period"]
 
+#: Earth's oblateness coefficient J2 [1], the value of the specs
+#: (:data:`spintether_fmu.constants.J2_EARTH`)
+J2_EARTH: float
+
 def orbit_normal(inclination: float, raan: float = 0.0) -> np.ndarray:
-    """Unit normal ``ĥ = (sin Ω sin i, −cos Ω sin i, cos i)`` of the orbit plane (inclination
-    and node ``raan`` in rad): the spin-plane normal with the spin plane in the orbit plane
-    (3-1-3 angles ``θ = Ω, β = i``)."""
+    """The unit normal ``ĥ = (sin Ω sin i, −cos Ω sin i, cos i)`` of the orbit plane, in the
+    inertial frame: the spin-plane normal with the spin plane in the orbit plane (3-1-3
+    angles ``θ = Ω, β = i``).
+
+    Parameters
+    ----------
+    inclination : float
+        Orbit inclination ``i`` [rad].
+    raan : float, optional
+        Right ascension of the ascending node ``Ω`` [rad] (default 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        The unit 3-vector ``ĥ``.
+
+    Examples
+    --------
+    >>> orbit_normal(math.radians(60.0)).round(4)
+    array([ 0.   , -0.866,  0.5  ])
+    """
     return spin_plane_normal(raan, inclination)
 
 
 def spin_plane_normal(theta: float, beta: float) -> np.ndarray:
-    """``k_B = (sin θ sin β, −cos θ sin β, cos β)`` of the 3-1-3 angles [rad] (the spinning
-    models' convention)."""
+    """The spin-plane normal ``k_B = (sin θ sin β, −cos θ sin β, cos β)`` of the 3-1-3 angles
+    (the spinning models' convention), in the inertial frame.
+
+    Parameters
+    ----------
+    theta : float
+        First 3-1-3 angle ``θ`` [rad] (the node of the spin plane).
+    beta : float
+        Second 3-1-3 angle ``β`` [rad] (the tilt of the spin plane from the equator).
+
+    Returns
+    -------
+    numpy.ndarray
+        The unit 3-vector ``k_B``.
+
+    Examples
+    --------
+    >>> spin_plane_normal(0.0, 0.0)
+    array([ 0., -0.,  1.])
+    """
     return np.array([math.sin(theta) * math.sin(beta), -math.cos(theta) * math.sin(beta),
                      math.cos(beta)])
 
 
 def normal_angles(normal: Sequence[float]) -> tuple[float, float]:
-    """3-1-3 angles ``(θ, β)`` [rad] of a spin-plane normal (any nonzero 3-vector):
-    ``β ∈ [0, π]``, ``θ ∈ (−π, π]`` (0 on the ``k_I`` axis).
+    """The 3-1-3 angles ``(θ, β)`` [rad] of a spin-plane normal (the inverse of
+    :func:`spin_plane_normal`).
+
+    Parameters
+    ----------
+    normal : sequence of float
+        Any nonzero finite 3-vector (normalized here).
+
+    Returns
+    -------
+    theta : float
+        ``θ ∈ (−π, π]`` [rad]; 0 when ``normal`` lies on the ``k_I`` axis.
+    beta : float
+        ``β ∈ [0, π]`` [rad].
 
     Raises
     ------
     ValueError
         If ``normal`` is not a nonzero finite 3-vector.
+
+    Examples
+    --------
+    >>> theta, beta = normal_angles([0.0, -1.0, 1.0])
+    >>> theta, round(math.degrees(beta), 6)
+    (0.0, 45.0)
     """
     k = np.asarray(normal, float)
     norm = float(np.linalg.norm(k)) if k.shape == (3,) else 0.0
@@ -53,7 +111,30 @@ def normal_angles(normal: Sequence[float]) -> tuple[float, float]:
 
 
 def orbital_period(semi_major_axis: float, mu: float = MU_EARTH) -> float:
-    """Keplerian period ``2π sqrt(a³/μ)`` [s] of the semi-major axis [m]."""
+    """The Keplerian period ``2π sqrt(a³/μ)`` [s] of an orbit.
+
+    Parameters
+    ----------
+    semi_major_axis : float
+        Semi-major axis ``a`` [m], > 0.
+    mu : float, optional
+        Gravitational parameter ``μ`` [m^3/s^2] (default Earth's).
+
+    Returns
+    -------
+    float
+        The period [s].
+
+    Raises
+    ------
+    ValueError
+        ``semi_major_axis`` is not > 0.
+
+    Examples
+    --------
+    >>> round(orbital_period(7078137.0) / 60, 2)     # 700 km altitude [min]
+    98.77
+    """
     if not semi_major_axis > 0.0:
         raise ValueError(f"semi_major_axis = {semi_major_axis} m: must be > 0")
     return 2.0 * math.pi * math.sqrt(semi_major_axis ** 3 / mu)
