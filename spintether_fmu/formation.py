@@ -21,9 +21,11 @@ import math
 
 import numpy as np
 
-# Earth's gravitational parameter (m^3/s^2), spec formation.md (declared once, in
-# fmu_src/common/constants.toml)
 from .constants import MU_EARTH
+
+#: Earth's gravitational parameter (m^3/s^2), spec formation.md
+#: (:data:`spintether_fmu.constants.MU_EARTH`)
+MU_EARTH: float
 
 __all__ = [
     "MU_EARTH", "BODIES", "TETHERS", "orbit_rate", "inertias", "inertia_ratio",
@@ -40,21 +42,78 @@ TETHERS = ((2, 3), (3, 4), (4, 2), (0, 2), (0, 3), (0, 4), (1, 2), (1, 3), (1, 4
 
 
 def orbit_rate(orbit_radius: float, mu: float = MU_EARTH) -> float:
-    """Circular orbit rate ``omega_c = sqrt(mu/r^3)`` (rad/s)."""
+    """Circular orbit rate ``omega_c = sqrt(mu/r^3)`` (rad/s).
+
+    Parameters
+    ----------
+    orbit_radius : float
+        Orbit radius ``r`` (m).
+    mu : float
+        Gravitational parameter (m^3/s^2).
+
+    Returns
+    -------
+    float
+        ``omega_c`` (rad/s).
+
+    Examples
+    --------
+    >>> round(orbit_rate(8.0e6), 7)
+    0.0008823
+    """
     return math.sqrt(mu / orbit_radius**3)
 
 
 def inertias(mass_sat: float, mass_end: float, length_L: float, side_D: float
              ) -> tuple[float, float]:
     """Transverse and axial moments of inertia ``(I_t, I_a)`` (kg m^2) of the rigid
-    formation: ``I_t = (m_e L^2 + m_s D^2)/2``, ``I_a = m_s D^2``."""
+    formation: ``I_t = (m_e L^2 + m_s D^2)/2``, ``I_a = m_s D^2``.
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+
+    Returns
+    -------
+    I_t : float
+        Moment of inertia about a transverse axis through the centre of mass (kg m^2).
+    I_a : float
+        Moment of inertia about the symmetry axis (kg m^2).
+
+    Examples
+    --------
+    >>> inertias(200, 100, 80e3, 10e3)
+    (330000000000.0, 20000000000.0)
+    """
     return ((mass_end * length_L**2 + mass_sat * side_D**2) / 2.0,
             mass_sat * side_D**2)
 
 
 def inertia_ratio(mass_sat: float, mass_end: float, length_L: float, side_D: float
                   ) -> float:
-    """``k_t = (I_a - I_t)/I_t``."""
+    """The inertia ratio ``k_t = (I_a - I_t)/I_t`` of the rigid formation (dimensionless;
+    negative for a prolate formation).
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+
+    Returns
+    -------
+    float
+        ``k_t``, with :func:`inertias`.
+
+    Examples
+    --------
+    >>> round(inertia_ratio(200, 100, 80e3, 10e3), 6)
+    -0.939394
+    """
     i_t, i_a = inertias(mass_sat, mass_end, length_L, side_D)
     return (i_a - i_t) / i_t
 
@@ -63,8 +122,27 @@ def half_cone_angle(k_t: float, spin_ratio: float) -> float:
     """Half-cone angle ``Phi`` of the Likins-Pringle equilibrium (rad):
     ``cos Phi = (1 + k_t) spin_ratio / (4 k_t)``, axis ``cos Phi c2 + sin Phi c3``.
 
-    ``spin_ratio`` is the spin about the symmetry axis relative to the orbit frame over
-    ``omega_c``. Raises ValueError when no equilibrium exists (|cos Phi| > 1 or k_t = 0).
+    Parameters
+    ----------
+    k_t : float
+        Inertia ratio ``(I_a - I_t)/I_t`` (:func:`inertia_ratio`).
+    spin_ratio : float
+        The spin about the symmetry axis relative to the orbit frame over ``omega_c``.
+
+    Returns
+    -------
+    float
+        ``Phi`` in [0, pi] (rad).
+
+    Raises
+    ------
+    ValueError
+        No equilibrium exists: ``|cos Phi| > 1``, or ``k_t = 0``.
+
+    Examples
+    --------
+    >>> round(math.degrees(half_cone_angle(-0.9393939, -2.0)), 3)
+    88.151
     """
     if k_t == 0.0:
         raise ValueError("k_t = 0 (I_a = I_t): the Likins-Pringle formula is undefined")
@@ -76,8 +154,30 @@ def half_cone_angle(k_t: float, spin_ratio: float) -> float:
 
 
 def stability_coefficients(k_t: float, phi: float) -> tuple[float, float]:
-    """``(b1, b2)`` of the rigid-body characteristic polynomial
-    ``(s/omega_c)^4 + b1 (s/omega_c)^2 + b2 = 0`` of the axis (pitch/yaw) motion."""
+    """The coefficients ``(b1, b2)`` of the rigid-body characteristic polynomial
+    ``(s/omega_c)^4 + b1 (s/omega_c)^2 + b2 = 0`` of the axis (pitch/yaw) motion about the
+    equilibrium.
+
+    Parameters
+    ----------
+    k_t : float
+        Inertia ratio ``(I_a - I_t)/I_t`` (:func:`inertia_ratio`).
+    phi : float
+        Half-cone angle ``Phi`` (rad) of the equilibrium (:func:`half_cone_angle`).
+
+    Returns
+    -------
+    b1, b2 : float
+        ``b1 = 1 + 3 k_t + 9 k_t^2 - 9 k_t (1 + k_t) sin^2 Phi``,
+        ``b2 = -3 k_t (1 - 3 k_t) sin^2 Phi`` (dimensionless).
+
+    Examples
+    --------
+    >>> k_t = inertia_ratio(200, 100, 80e3, 10e3)         # the reference case
+    >>> phi = half_cone_angle(k_t, -2.0)
+    >>> [round(b, 4) for b in stability_coefficients(k_t, phi)]
+    [6.6358, 10.7491]
+    """
     s2 = math.sin(phi) ** 2
     b1 = 1.0 + 3.0 * k_t + 9.0 * k_t**2 - 9.0 * k_t * (1.0 + k_t) * s2
     b2 = -3.0 * k_t * (1.0 - 3.0 * k_t) * s2
@@ -85,14 +185,60 @@ def stability_coefficients(k_t: float, phi: float) -> tuple[float, float]:
 
 
 def is_linearly_stable(k_t: float, phi: float) -> bool:
-    """``b1 > 0``, ``b2 > 0`` and ``b1^2 - 4 b2 > 0``."""
+    """Whether the rigid Likins-Pringle equilibrium is linearly stable: ``b1 > 0``,
+    ``b2 > 0`` and ``b1^2 - 4 b2 > 0`` (:func:`stability_coefficients`).
+
+    Parameters
+    ----------
+    k_t : float
+        Inertia ratio ``(I_a - I_t)/I_t`` (:func:`inertia_ratio`).
+    phi : float
+        Half-cone angle ``Phi`` (rad) of the equilibrium (:func:`half_cone_angle`).
+
+    Returns
+    -------
+    bool
+        True when both modes are oscillations.
+
+    Examples
+    --------
+    >>> k_t = inertia_ratio(200, 100, 80e3, 10e3)         # the reference case
+    >>> phi = half_cone_angle(k_t, -2.0)
+    >>> is_linearly_stable(k_t, phi)
+    True
+    """
     b1, b2 = stability_coefficients(k_t, phi)
     return b1 > 0.0 and b2 > 0.0 and b1 * b1 - 4.0 * b2 > 0.0
 
 
 def modal_frequencies(k_t: float, phi: float) -> tuple[float, float]:
     """The two modal frequencies of the axis about the equilibrium, ``(low, high)`` over
-    ``omega_c``, as seen in the orbit frame. Raises ValueError when not linearly stable."""
+    ``omega_c``, as seen in the orbit frame.
+
+    Parameters
+    ----------
+    k_t : float
+        Inertia ratio ``(I_a - I_t)/I_t`` (:func:`inertia_ratio`).
+    phi : float
+        Half-cone angle ``Phi`` (rad) of the equilibrium (:func:`half_cone_angle`).
+
+    Returns
+    -------
+    low, high : float
+        ``sqrt((b1 -+ sqrt(b1^2 - 4 b2))/2)`` (dimensionless, units of ``omega_c``).
+
+    Raises
+    ------
+    ValueError
+        The equilibrium is not linearly stable (:func:`is_linearly_stable`).
+
+    Examples
+    --------
+    >>> k_t = inertia_ratio(200, 100, 80e3, 10e3)         # the reference case
+    >>> phi = half_cone_angle(k_t, -2.0)
+    >>> [round(w, 4) for w in modal_frequencies(k_t, phi)]
+    [1.6759, 1.9563]
+    """
     if not is_linearly_stable(k_t, phi):
         raise ValueError(f"the rigid equilibrium (k_t = {k_t:g}, Phi = {phi:g} rad) is not "
                          "linearly stable: its modes are not oscillations")
@@ -102,7 +248,25 @@ def modal_frequencies(k_t: float, phi: float) -> tuple[float, float]:
 
 
 def body_positions(length_L: float, side_D: float) -> np.ndarray:
-    """Body-frame positions (m) of e1, e2, s1, s2, s3 (rows); ``b2`` from e1 toward e2."""
+    """Body-frame positions (m) of e1, e2, s1, s2, s3 (rows): ``b2`` from e1 toward e2, the
+    triangle in the plane ``b2 = 0``, the origin at the centre of mass.
+
+    Parameters
+    ----------
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+
+    Returns
+    -------
+    numpy.ndarray, shape (5, 3)
+        One row per body of :data:`BODIES`.
+
+    Examples
+    --------
+    >>> body_positions(80e3, 10e3)[:2]
+    array([[     0., -40000.,      0.],
+           [     0.,  40000.,      0.]])
+    """
     s3 = math.sqrt(3.0)
     L, D = length_L, side_D
     return np.array([[0.0, -L / 2, 0.0], [0.0, L / 2, 0.0], [-D / 2, 0.0, D / (2 * s3)],
@@ -110,13 +274,47 @@ def body_positions(length_L: float, side_D: float) -> np.ndarray:
 
 
 def rest_lengths(length_L: float, side_D: float) -> np.ndarray:
-    """Unstretched tether lengths (m), in TETHERS order: the nominal distances."""
+    """Unstretched tether lengths (m), in :data:`TETHERS` order: the nominal distances of
+    :func:`body_positions`.
+
+    Parameters
+    ----------
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+
+    Returns
+    -------
+    numpy.ndarray, shape (9,)
+        ``D`` for the triangle's sides, ``sqrt(L^2/4 + D^2/3)`` for the tethers to the end
+        bodies (m).
+
+    Examples
+    --------
+    >>> rest_lengths(80e3, 10e3)[:4].round(2)
+    array([10000.  , 10000.  , 10000.  , 40414.52])
+    """
     b = body_positions(length_L, side_D)
     return np.array([np.linalg.norm(b[j] - b[i]) for i, j in TETHERS])
 
 
 def lp_axis(phi: float) -> np.ndarray:
-    """The equilibrium spin axis ``cos Phi c2 + sin Phi c3`` in orbit-frame components."""
+    """The equilibrium spin axis ``cos Phi c2 + sin Phi c3`` in orbit-frame components.
+
+    Parameters
+    ----------
+    phi : float
+        Half-cone angle ``Phi`` (rad) (:func:`half_cone_angle`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        The unit axis ``s2``.
+
+    Examples
+    --------
+    >>> lp_axis(0.0)
+    array([0., 1., 0.])
+    """
     return np.array([0.0, math.cos(phi), math.sin(phi)])
 
 
@@ -150,15 +348,34 @@ def lp_static_tensions(mass_sat: float, mass_end: float, length_L: float, side_D
 
     Parameters
     ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+    spin_ratio : float
+        Spin about the symmetry axis relative to the orbit frame over ``omega_c``.
     spin_phase : float or array
         Rotation angle (rad) of the formation about its axis from the layout of
         :func:`body_positions` with ``b1 = c1``; tensions vary with it.
+    orbit_radius : float
+        Circular orbit radius (m); the tensions scale with ``omega_c^2``.
 
     Returns
     -------
     ndarray, shape (..., 9)
         Tensions in TETHERS order; negative values are the compression a rigid rod would
         need (a tether would go slack).
+
+    Raises
+    ------
+    ValueError
+        No Likins-Pringle equilibrium exists for ``spin_ratio`` (:func:`half_cone_angle`).
+
+    Examples
+    --------
+    >>> T = lp_static_tensions(200.0, 100.0, 80e3, 10e3, -2.0)
+    >>> T.shape, round(float(T.min()), 3)
+    ((9,), 1.108)
     """
     wc = orbit_rate(orbit_radius)
     phi = half_cone_angle(inertia_ratio(mass_sat, mass_end, length_L, side_D), spin_ratio)
@@ -194,6 +411,33 @@ def minimum_tension(mass_sat: float, mass_end: float, length_L: float, side_D: f
     The loads are quadratic in the attitude matrix, so each tension is a trigonometric
     polynomial of degree 2 in the spin phase: 8 samples give it exactly (discrete Fourier
     transform), and it is then evaluated on ``n_phase`` points.
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+    spin_ratio : float
+        Spin about the symmetry axis relative to the orbit frame over ``omega_c``.
+    n_phase : int
+        Number of spin phases evaluated over one turn.
+
+    Returns
+    -------
+    float
+        The minimum tension (N) at the default orbit radius of :func:`lp_static_tensions`;
+        negative when some tether would go slack.
+
+    Raises
+    ------
+    ValueError
+        No Likins-Pringle equilibrium exists for ``spin_ratio``.
+
+    Examples
+    --------
+    >>> round(minimum_tension(200.0, 100.0, 80e3, 10e3, -2.0), 4)
+    0.8494
     """
     sample = np.arange(8) * (2.0 * math.pi / 8)
     coef = np.fft.rfft(lp_static_tensions(mass_sat, mass_end, length_L, side_D, spin_ratio,
@@ -216,7 +460,37 @@ def taut_spin_range(mass_sat: float, mass_end: float, length_L: float, side_D: f
     beats the end bodies' pull and the gravity gradient); too fast a spin tilts the axis so
     far from nadir that the transverse gravity gradient on the end bodies, resisted by
     their nearly axial tethers, unloads one of them. Independent of the orbit radius: every
-    force scales with ``omega_c^2``. Raises ValueError when no spin keeps all taut.
+    force scales with ``omega_c^2``. Results are cached (64 argument sets).
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+    sign : float
+        The sign of the spin ratios searched (-1 or +1).
+    n_phase : int
+        Number of spin phases of :func:`minimum_tension`.
+    grid_step : float
+        Step of the ``|spin_ratio|`` grid that brackets the ends before root finding.
+
+    Returns
+    -------
+    tuple of float
+        The ends of the taut range of ``spin_ratio`` (dimensionless, units of
+        ``omega_c``), each to 1e-12.
+
+    Raises
+    ------
+    ValueError
+        No spin keeps every tether taut, or the taut spins are not one interval on the
+        grid.
+
+    Notes
+    -----
+    No example: it takes about 2 s (about a hundred grid points of the statics); the
+    reference case gives about ``(-1.555, -3.348)`` (``tests/test_formation.py``).
     """
     from scipy.optimize import brentq
 
@@ -242,20 +516,84 @@ def minimum_spin_ratio(mass_sat: float, mass_end: float, length_L: float, side_D
                        sign: float = -1.0, n_phase: int = 3600) -> float:
     """Smallest ``|spin_ratio|`` (with the given sign) at which every tether stays taut in
     the rotating Likins-Pringle equilibrium: the lower end of :func:`taut_spin_range`,
-    where the smallest static tension over tethers and spin phase reaches zero."""
+    where the smallest static tension over tethers and spin phase reaches zero.
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+    sign : float
+        The sign of the spin ratio (-1 or +1).
+    n_phase : int
+        Number of spin phases of :func:`minimum_tension`.
+
+    Returns
+    -------
+    float
+        The spin ratio (dimensionless, units of ``omega_c``, signed).
+
+    Raises
+    ------
+    ValueError
+        As :func:`taut_spin_range`.
+
+    Notes
+    -----
+    No example: it costs a :func:`taut_spin_range` search (about 1-2 s); the reference
+    case gives about -1.555.
+    """
     return taut_spin_range(mass_sat, mass_end, length_L, side_D, sign, n_phase)[0]
 
 
 def approximate_minimum_spin_ratio(mass_sat: float, mass_end: float) -> float:
-    """Thesis section 4.2 estimate ``nu_s,min / omega_c ~ sqrt(1 + 2 m_e/m_s)``."""
+    """Thesis section 4.2 estimate of the smallest spin that keeps the tethers taut,
+    ``nu_s,min / omega_c ~ sqrt(1 + 2 m_e/m_s)``.
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+
+    Returns
+    -------
+    float
+        The estimate of ``|spin_ratio|`` (dimensionless, units of ``omega_c``).
+
+    Examples
+    --------
+    >>> round(approximate_minimum_spin_ratio(200.0, 100.0), 4)
+    1.4142
+    """
     return math.sqrt(1.0 + 2.0 * mass_end / mass_sat)
 
 
 def tether_mode_frequencies(mass_sat: float, mass_end: float, length_L: float,
                             side_D: float, stiffness: float) -> np.ndarray:
     """The nine elastic mode frequencies (rad/s) of the taut formation, ascending: the
-    eigenvalues of ``M^-1 K`` with ``K = E A A^T`` (the six rigid-body zeros dropped).
-    They set the stiffness of the equations of motion."""
+    square roots of the eigenvalues of ``M^-1 K`` with ``K = E A A^T`` (the six rigid-body
+    zeros dropped). They set the stiffness of the equations of motion.
+
+    Parameters
+    ----------
+    mass_sat, mass_end : float
+        Masses (kg) of each satellite ``m_s`` and each end body ``m_e``.
+    length_L, side_D : float
+        Distance ``L`` (m) between the end bodies and side ``D`` (m) of the triangle.
+    stiffness : float
+        Spring constant ``E`` of every tether (N/m), as the FMU's ``stiffness``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (9,)
+        The frequencies (rad/s).
+
+    Examples
+    --------
+    >>> tether_mode_frequencies(200.0, 100.0, 80e3, 10e3, 1e5)[[0, -1]].round(2)
+    array([ 6.34, 62.6 ])
+    """
     A = _equilibrium_matrix(body_positions(length_L, side_D))
     m = np.repeat(_masses(mass_sat, mass_end), 3)
     K = stiffness * A @ A.T
@@ -288,17 +626,34 @@ def simulate(parameters: dict, stop_time: float, output_interval: float,
     parameters : dict
         FMU parameters by name (``cs_tolerance`` is set from ``tolerance``).
     stop_time, output_interval : float
-        Seconds.
+        Seconds; the run has ``round(stop_time/output_interval)`` communication steps.
     outputs : list of str
         Real or Integer variables to record at every communication point.
+    tolerance : float
+        The FMU's ``cs_tolerance``, the relative tolerance of its internal integrator.
     stop_when : callable, optional
         ``stop_when(row: dict) -> bool``; ends the run early at the first point where true.
+    fmu : str, optional
+        Path of the FMU (default: the built ``TetheredFormation`` of
+        :func:`spintether_fmu.registry.fmu_path`).
 
     Returns
     -------
     dict
         ``"time"`` and one array per output, plus ``"cpu_seconds"`` (wall time of the
         stepping).
+
+    Raises
+    ------
+    KeyError
+        A name of ``parameters`` or ``outputs`` is not a variable of the FMU.
+    fmpy.fmi1.FMICallException
+        An FMI call of the run fails (e.g. a parameter out of its range).
+
+    Notes
+    -----
+    No example: a run of the stiff five-body model takes seconds (see
+    ``examples/`` and ``tests/test_formation.py``).
     """
     import time as _time
 
