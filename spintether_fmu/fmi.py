@@ -26,6 +26,7 @@ from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
+from fmpy.model_description import ScalarVariable
 
 from .checks import choice
 
@@ -58,9 +59,21 @@ class FMIError(RuntimeError):
 
 @dataclass(frozen=True)
 class LogMessage:
+    """One message an FMU logged through the logger callback.
+
+    Examples
+    --------
+    >>> LogMessage("OneBarTether", 3, "logStatusError", "theta is not finite").status
+    3
+    """
+
+    #: the instance name the FMU gave
     instance: str
+    #: the FMI status of the message: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal
     status: int
+    #: the log category (``logStatusError``, ``logEvents``, ... of the FMU's description)
     category: str
+    #: the message, formatted
     text: str
 
 
@@ -190,9 +203,14 @@ class ExtractedFMU:
 
     Examples
     --------
-    >>> fmu = ExtractedFMU(spintether_fmu.fmu_path("OneBarTether"))   # doctest: +SKIP
-    >>> with fmu.instantiate("CoSimulation") as inst:                  # doctest: +SKIP
+    >>> import spintether_fmu
+    >>> fmu = ExtractedFMU(spintether_fmu.fmu_path("OneBarTether"))
+    >>> with fmu.instantiate("CoSimulation") as inst:
     ...     inst.initialize({"inclination": 0.5})
+    ...     inst.do_step(0.0, 0.1)
+    ...     float(inst.get("theta"))
+    0.0
+    >>> fmu.close()
     """
 
     def __init__(self, path: str | Path, max_bytes: int | None = None, *,
@@ -227,8 +245,20 @@ class ExtractedFMU:
         return self._finalizer is not None and self._finalizer.alive
 
     def intact(self) -> bool:
-        """Whether the extracted folder still holds the description and, for every
-        interface the FMU declares, its binary for this platform."""
+        """Whether the extracted folder still holds the description and, for every interface the
+        FMU declares, its binary for this platform.
+
+        Returns
+        -------
+        bool
+            False when ``modelDescription.xml`` or a declared binary is missing (e.g. a
+            temporary folder cleaned from outside).
+
+        Examples
+        --------
+        >>> open_fmu("OneBarTether").intact()
+        True
+        """
         if not (self.unzipdir / "modelDescription.xml").is_file():
             return False
         md = self.model_description
@@ -238,7 +268,29 @@ class ExtractedFMU:
                 return False
         return True
 
-    def variable(self, name: str):
+    def variable(self, name: str) -> ScalarVariable:
+        """The variable of the FMU's ``modelDescription.xml`` named ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A variable name, e.g. ``"theta"`` or ``"der(theta)"``.
+
+        Returns
+        -------
+        fmpy.model_description.ScalarVariable
+            FMPy's description of the variable (value reference, causality, unit, ...).
+
+        Raises
+        ------
+        KeyError
+            The FMU has no variable of that name (the message names the model).
+
+        Examples
+        --------
+        >>> open_fmu("OneBarTether").variable("theta").unit
+        'rad'
+        """
         try:
             return self.variables[name]
         except KeyError:
@@ -260,8 +312,36 @@ class ExtractedFMU:
 
     def instantiate(self, kind: str = "ModelExchange", name: str | None = None,
                     logging_on: bool = False) -> "FMUInstance":
-        """A new :class:`FMUInstance` of this FMU (``kind``: ``"ModelExchange"`` or
-        ``"CoSimulation"``)."""
+        """A new instance of this FMU, instantiated (``fmi2Instantiate``) and ready to initialize.
+
+        Parameters
+        ----------
+        kind : {"ModelExchange", "CoSimulation"}
+            The FMI interface.
+        name : str, optional
+            The instance name (default: the model identifier).
+        logging_on : bool
+            The ``loggingOn`` argument of ``fmi2Instantiate`` (debug logging of the categories
+            that are not always reported).
+
+        Returns
+        -------
+        FMUInstance
+            Free it with :meth:`FMUInstance.free` or use it as a context manager.
+
+        Raises
+        ------
+        ValueError
+            ``kind`` is not one of the two, or the FMU does not support that interface.
+        FMIError
+            ``fmi2Instantiate`` failed.
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate("CoSimulation") as inst:
+        ...     inst.kind
+        'CoSimulation'
+        """
         return FMUInstance(self, kind=kind, name=name, logging_on=logging_on)
 
 
@@ -285,8 +365,8 @@ class FMUCache:
     Examples
     --------
     >>> cache = FMUCache()
-    >>> fmu = cache.get("OneBarTether")          # doctest: +SKIP
-    >>> cache.get("OneBarTether") is fmu         # doctest: +SKIP
+    >>> fmu = cache.get("OneBarTether")
+    >>> cache.get("OneBarTether") is fmu
     True
     """
 
@@ -295,8 +375,19 @@ class FMUCache:
         self._lock = threading.Lock()
 
     def get(self, fmu: "str | Path | ExtractedFMU") -> ExtractedFMU:
-        """The extracted FMU for a model identifier (built first when missing or stale),
-        an ``.fmu`` path or folder, or an :class:`ExtractedFMU` (returned as it is).
+        """The extracted FMU for a model identifier (built first when missing or stale), an
+        ``.fmu`` path or folder, or an :class:`ExtractedFMU` (returned as it is).
+
+        Parameters
+        ----------
+        fmu : str, pathlib.Path or ExtractedFMU
+            What to open (see :func:`resolve_fmu`).
+
+        Returns
+        -------
+        ExtractedFMU
+            The held one while its archive is unchanged and its folder intact, else a fresh
+            extraction (which replaces it in the cache).
 
         Raises
         ------
@@ -304,6 +395,11 @@ class FMUCache:
             Neither a file nor one of our models.
         FMUArchiveError
             The archive is unsafe or not an FMU.
+
+        Examples
+        --------
+        >>> FMUCache().get("OneBarTether").model_description.modelName
+        'OneBarTether'
         """
         if isinstance(fmu, ExtractedFMU):
             return fmu
@@ -330,12 +426,28 @@ class FMUCache:
 def resolve_fmu(fmu: "str | Path") -> Path:
     """The ``.fmu`` path (or folder) of a model identifier or path: a path that exists is
     taken as it is; one of our model identifiers is built on demand
-    (:func:`spintether_fmu.fmu_path`).
+    (:func:`spintether_fmu.registry.fmu_path`).
+
+    Parameters
+    ----------
+    fmu : str or pathlib.Path
+        A path of an ``.fmu`` file or extracted folder, or a model identifier of
+        :func:`spintether_fmu.registry.models`.
+
+    Returns
+    -------
+    pathlib.Path
+        The existing path, or the built FMU of the model.
 
     Raises
     ------
     FileNotFoundError
         Neither an existing file or folder nor one of our models.
+
+    Examples
+    --------
+    >>> resolve_fmu("OneBarTether").name
+    'OneBarTether.fmu'
     """
     path = Path(fmu)
     if path.exists():
@@ -357,12 +469,31 @@ _DEFAULT_CACHE: FMUCache | None = None
 def open_fmu(fmu: "str | Path | ExtractedFMU", cache: FMUCache | None = None
              ) -> ExtractedFMU:
     """The one loader of FMUs: an :class:`ExtractedFMU` from a model identifier (built on
-    demand), an ``.fmu`` path or folder, or an :class:`ExtractedFMU`, through ``cache``
-    (default: this process's :class:`FMUCache`).
+    demand), an ``.fmu`` path or folder, or an :class:`ExtractedFMU`, through ``cache``.
+
+    Parameters
+    ----------
+    fmu : str, pathlib.Path or ExtractedFMU
+        What to open (see :func:`resolve_fmu`).
+    cache : FMUCache, optional
+        Where extracted FMUs are kept (default: this process's :class:`FMUCache`).
+
+    Returns
+    -------
+    ExtractedFMU
+        Extracted once per archive version and shared by the callers of the same cache.
 
     Raises
     ------
-    FileNotFoundError, FMUArchiveError
+    FileNotFoundError
+        Neither a file nor one of our models.
+    FMUArchiveError
+        The archive is unsafe or not an FMU.
+
+    Examples
+    --------
+    >>> open_fmu("OneBarTether") is open_fmu("OneBarTether")
+    True
     """
     global _DEFAULT_CACHE
     if cache is None:
@@ -373,10 +504,48 @@ def open_fmu(fmu: "str | Path | ExtractedFMU", cache: FMUCache | None = None
 
 
 class FMUInstance:
-    """One instance of an FMU (Model Exchange or Co-Simulation).
+    """One instance of an FMI 2.0 FMU (Model Exchange or Co-Simulation).
 
     Every failing call raises :class:`FMIError` carrying the FMU's own log messages;
-    ``messages`` keeps everything the FMU logged.
+    ``messages`` keeps everything the FMU logged. FMPy's other methods of ``FMU2Model`` /
+    ``FMU2Slave`` (e.g. ``getInteger``, ``terminate``) are reachable as attributes, with the
+    same error handling.
+
+    Parameters
+    ----------
+    fmu : ExtractedFMU
+        The extracted FMU (kept alive by the instance).
+    kind : {"ModelExchange", "CoSimulation"}
+        The FMI interface.
+    name : str, optional
+        The instance name (default: the model identifier).
+    logging_on : bool
+        The ``loggingOn`` argument of ``fmi2Instantiate``.
+
+    Attributes
+    ----------
+    fmu : ExtractedFMU
+        The FMU of the instance.
+    kind : str
+        ``"ModelExchange"`` or ``"CoSimulation"``.
+    messages : list of LogMessage
+        Everything the FMU logged, in order.
+    n_states, n_event_indicators : int
+        The numbers of continuous states and event indicators of the description.
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is not one of the two, or the FMU does not support that interface.
+    FMIError
+        ``fmi2Instantiate`` failed.
+
+    Examples
+    --------
+    >>> with open_fmu("OneBarTether").instantiate() as inst:
+    ...     inst.initialize({"inclination": 0.5})
+    ...     inst.n_states
+    4
     """
 
     def __init__(self, fmu: ExtractedFMU, kind: str = "ModelExchange",
@@ -443,7 +612,29 @@ class FMUInstance:
         return attr
 
     def vr(self, names: str | Iterable[str]) -> list[int]:
-        """Value references of variables by name."""
+        """The value references of variables, by name.
+
+        Parameters
+        ----------
+        names : str or iterable of str
+            One name or several.
+
+        Returns
+        -------
+        list of int
+            One value reference per name (a list also for one name).
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate() as inst:
+        ...     inst.vr(["theta", "phi"])
+        [9, 10]
+        """
         if isinstance(names, str):
             names = [names]
         return [self.fmu.variable(n).valueReference for n in names]
@@ -451,21 +642,94 @@ class FMUInstance:
     # -- values ---------------------------------------------------------------------------
 
     def get(self, names: str | Sequence[str]) -> np.ndarray | float:
-        """Values of Real variables by name (a float for one name)."""
+        """The values of Real variables, by name (``fmi2GetReal``), in their declared units.
+
+        Parameters
+        ----------
+        names : str or sequence of str
+            One name or several.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            A float for one name, else an array in the order of ``names``.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+        FMIError
+            ``fmi2GetReal`` failed.
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate() as inst:
+        ...     inst.initialize({"inclination": 0.5})
+        ...     inst.get("inclination"), inst.get(["theta", "phi"])
+        (0.5, array([0., 0.]))
+        """
         single = isinstance(names, str)
         values = self._call("fmi2GetReal", self._fmu.getReal, self.vr(names))
         return float(values[0]) if single else np.array(values)
 
     def set(self, values: dict[str, float]) -> None:
-        """Set Real variables by name."""
+        """Set Real variables by name (``fmi2SetReal``), in their declared units.
+
+        Parameters
+        ----------
+        values : dict of str to float
+            Values by variable name (an empty dict makes no call).
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+        FMIError
+            The FMU refused a value (out of range, not settable now, ...); its message says
+            why.
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate() as inst:
+        ...     inst.initialize()
+        ...     inst.set({"eps": 0.2})
+        ...     inst.get("eps")
+        0.2
+        """
         if values:
             self._call("fmi2SetReal", self._fmu.setReal, self.vr(list(values)),
                        [float(v) for v in values.values()])
 
     def initialize(self, parameters: dict[str, float] | None = None, start_time: float = 0.0,
                    stop_time: float | None = None, tolerance: float | None = None) -> None:
-        """setupExperiment, parameters, enter/exit initialization mode (ME: then
-        continuous-time mode after the initial event iteration)."""
+        """Initialize the instance: ``fmi2SetupExperiment``, enter initialization mode, set the
+        parameters, exit initialization mode; for Model Exchange, then the initial event
+        iteration and continuous-time mode.
+
+        Parameters
+        ----------
+        parameters : dict of str to float, optional
+            Values set in initialization mode (parameters, inputs, exact start states), by
+            name, in their declared units.
+        start_time : float
+            Start time, in FMU time.
+        stop_time : float, optional
+            Stop time, in FMU time (None: not defined).
+        tolerance : float, optional
+            The ``tolerance`` of ``fmi2SetupExperiment`` (None: not defined).
+
+        Raises
+        ------
+        KeyError
+            A name of ``parameters`` is not a variable of the FMU.
+        FMIError
+            An FMI call of the initialization failed (e.g. a parameter out of its range).
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate() as inst:
+        ...     inst.initialize({"inclination": 0.5}, start_time=0.0, stop_time=1.0)
+        """
         self._call("fmi2SetupExperiment", self._fmu.setupExperiment, tolerance=tolerance,
                    startTime=start_time, stopTime=stop_time)
         self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
@@ -476,7 +740,24 @@ class FMUInstance:
             self._call("fmi2EnterContinuousTimeMode", self._fmu.enterContinuousTimeMode)
 
     def event_update(self) -> bool:
-        """Event iteration (ME, in event mode); returns terminateSimulation."""
+        """The event iteration of Model Exchange, in event mode: ``fmi2NewDiscreteStates`` until
+        no new iteration is needed.
+
+        Returns
+        -------
+        bool
+            The FMU's ``terminateSimulation`` flag.
+
+        Raises
+        ------
+        FMIError
+            ``fmi2NewDiscreteStates`` failed.
+
+        Notes
+        -----
+        No example: it needs an instance in event mode; :meth:`initialize` calls it after
+        initialization.
+        """
         while True:
             info = self._call("fmi2NewDiscreteStates", self._fmu.newDiscreteStates)
             if info[1]:
@@ -486,11 +767,54 @@ class FMUInstance:
 
     # ME
     def states(self) -> np.ndarray:
+        """The continuous states (``fmi2GetContinuousStates``, Model Exchange).
+
+        Returns
+        -------
+        numpy.ndarray
+            A copy, in the order of the FMU's derivatives (its ``ModelStructure``).
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.states()
+        array([0., 0., 0., 0.])
+        >>> inst.free()
+        """
         self._call("fmi2GetContinuousStates", self._fmu.getContinuousStates, self._x,
                    self.n_states)
         return np.ctypeslib.as_array(self._x)[: self.n_states].copy()
 
     def set_states(self, x: Sequence[float]) -> None:
+        """Set the continuous states (``fmi2SetContinuousStates``, Model Exchange).
+
+        Parameters
+        ----------
+        x : sequence of float
+            One value per state, in the order of :meth:`states`.
+
+        Raises
+        ------
+        ValueError
+            ``x`` has not ``n_states`` entries.
+        FMIError
+            The FMU refused the states (e.g. a non-finite value).
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> inst.states()
+        array([0.1, 0. , 0. , 0. ])
+        >>> inst.free()
+        """
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_states,):
             raise ValueError(f"x has shape {x.shape}; the model has {self.n_states} states")
@@ -499,10 +823,52 @@ class FMUInstance:
                    self.n_states)
 
     def derivatives(self) -> np.ndarray:
+        """The state derivatives at the current time, states and inputs (``fmi2GetDerivatives``,
+        Model Exchange).
+
+        Returns
+        -------
+        numpy.ndarray
+            A copy, in the order of :meth:`states`, in state units per unit of FMU time.
+
+        Raises
+        ------
+        FMIError
+            The FMU could not evaluate them (it logs why).
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> inst.derivatives().round(6)
+        array([ 0.      ,  0.      , -0.298004,  0.      ])
+        >>> inst.free()
+        """
         self._call("fmi2GetDerivatives", self._fmu.getDerivatives, self._dx, self.n_states)
         return np.ctypeslib.as_array(self._dx)[: self.n_states].copy()
 
     def event_indicators(self) -> np.ndarray:
+        """The event indicators (``fmi2GetEventIndicators``, Model Exchange): an event occurs
+        where one changes sign.
+
+        Returns
+        -------
+        numpy.ndarray
+            A copy, ``n_event_indicators`` long (empty, without a call, when there are none).
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate() as inst:
+        ...     inst.initialize()
+        ...     inst.event_indicators()
+        array([], dtype=float64)
+        """
         if self.n_event_indicators == 0:
             return np.zeros(0)
         self._call("fmi2GetEventIndicators", self._fmu.getEventIndicators, self._z,
@@ -511,12 +877,76 @@ class FMUInstance:
 
     def directional_derivative(self, unknowns: Sequence[str], knowns: Sequence[str],
                                seed: Sequence[float]) -> np.ndarray:
+        """One directional derivative ``(d unknowns / d knowns) seed``
+        (``fmi2GetDirectionalDerivative``), exact from the FMU.
+
+        Parameters
+        ----------
+        unknowns : sequence of str
+            Names of derivatives or outputs.
+        knowns : sequence of str
+            Names of states or inputs.
+        seed : sequence of float
+            The direction, one entry per known (in the knowns' units).
+
+        Returns
+        -------
+        numpy.ndarray
+            One entry per unknown.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+        FMIError
+            The call failed.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> inst.directional_derivative(["der(theta_rate)"], ["theta"], [1.0]).round(6)
+        array([-2.9402])
+        >>> inst.free()
+        """
         return np.array(self._call("fmi2GetDirectionalDerivative",
                                    self._fmu.getDirectionalDerivative, self.vr(unknowns),
                                    self.vr(knowns), [float(s) for s in seed]))
 
     def jacobian(self, unknowns: Sequence[str], knowns: Sequence[str]) -> np.ndarray:
-        """d unknowns / d knowns, column by column from directional derivatives."""
+        """The Jacobian ``d unknowns / d knowns``, column by column from directional
+        derivatives.
+
+        Parameters
+        ----------
+        unknowns : sequence of str
+            Names of derivatives or outputs (the rows).
+        knowns : sequence of str
+            Names of states or inputs (the columns).
+
+        Returns
+        -------
+        numpy.ndarray, shape (len(unknowns), len(knowns))
+            The exact partial derivatives at the current point.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+        FMIError
+            A directional derivative failed.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> inst.jacobian(["der(theta)", "der(theta_rate)"], ["theta", "theta_rate"]).round(4)
+        array([[ 0.    ,  1.    ],
+               [-2.9402,  0.    ]])
+        >>> inst.free()
+        """
         cols = []
         for j in range(len(knowns)):
             seed = np.zeros(len(knowns))
@@ -528,18 +958,78 @@ class FMUInstance:
 
     @property
     def component(self) -> int:
+        """The FMI ``fmi2Component`` of the instance, as an integer address (for :meth:`raw`
+        calls).
+        """
         return self._fmu.component
 
-    def raw(self, function: str, *argtypes):
-        """An FMI function of the binary as a fresh ctypes function returning the status
-        (first argument: the component, then ``argtypes``); FMPy's own bindings stay
-        untouched."""
+    def raw(self, function: str, *argtypes: type) -> Callable[..., int]:
+        """An FMI function of the binary as a fresh ctypes function returning the status, for
+        fast inner loops (first argument: the component, then ``argtypes``); FMPy's own
+        bindings stay untouched.
+
+        Parameters
+        ----------
+        function : str
+            The exported C name, e.g. ``"fmi2GetReal"``.
+        *argtypes : type
+            The ctypes types of the arguments after the component.
+
+        Returns
+        -------
+        callable
+            A ``ctypes.CFUNCTYPE`` function; call it with :attr:`component` first. It returns
+            the FMI status as an int and raises nothing (check the status).
+
+        Raises
+        ------
+        AttributeError
+            The binary does not export ``function``.
+
+        Examples
+        --------
+        >>> import ctypes
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> terminate = inst.raw("fmi2Terminate")
+        >>> terminate(inst.component)
+        0
+        >>> inst.free()
+        """
         proto = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, *argtypes)
         return proto((function, self._fmu.dll))
 
     def real_reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
-        """A function returning the current values of ``names`` (a reused numpy view:
-        copy it to keep it)."""
+        """A function returning the current values of ``names`` without per-call allocation
+        (fixed value references, a preallocated buffer).
+
+        Parameters
+        ----------
+        names : sequence of str
+            Names of Real variables.
+
+        Returns
+        -------
+        callable
+            ``read() -> numpy.ndarray``: the values in the order of ``names``, a reused view
+            of the buffer (copy it to keep it); raises :class:`FMIError` when ``fmi2GetReal``
+            returns fmi2Error or worse.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> read = inst.real_reader(["theta", "jacobi"])
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> read().round(6)
+        array([ 0.1    , -1.48505])
+        >>> inst.free()
+        """
         n = len(names)
         vrs = (ctypes.c_uint * max(n, 1))(*self.vr(names))
         buf = (ctypes.c_double * max(n, 1))()
@@ -556,7 +1046,35 @@ class FMUInstance:
         return read
 
     def real_writer(self, names: Sequence[str]) -> Callable[[Sequence[float]], None]:
-        """A function setting ``names`` to the given values."""
+        """A function setting ``names`` to the values it is given, without per-call allocation
+        (fixed value references, a preallocated buffer).
+
+        Parameters
+        ----------
+        names : sequence of str
+            Names of Real variables.
+
+        Returns
+        -------
+        callable
+            ``write(values) -> None``, ``values`` one per name in their order; raises
+            :class:`FMIError` when ``fmi2SetReal`` returns fmi2Error or worse.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> write = inst.real_writer(["eps"])
+        >>> write([0.2])
+        >>> inst.get("eps")
+        0.2
+        >>> inst.free()
+        """
         n = len(names)
         vrs = (ctypes.c_uint * max(n, 1))(*self.vr(names))
         buf = (ctypes.c_double * max(n, 1))()
@@ -579,27 +1097,166 @@ class FMUInstance:
         return write
 
     # FMU state
-    def get_state(self):
+    def get_state(self) -> ctypes.c_void_p:
+        """A copy of the instance's whole state (``fmi2GetFMUstate``), to return to later.
+
+        Returns
+        -------
+        ctypes.c_void_p
+            The FMU state; free it with :meth:`free_state`.
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> saved = inst.get_state()
+        >>> inst.set_states([0.0, 0.0, 0.0, 0.0])
+        >>> inst.set_state(saved)
+        >>> inst.states()
+        array([0.1, 0. , 0. , 0. ])
+        >>> inst.free_state(saved)
+        >>> inst.free()
+        """
         return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
 
-    def set_state(self, state) -> None:
+    def set_state(self, state: ctypes.c_void_p) -> None:
+        """Return the instance to a state of :meth:`get_state` or :meth:`deserialize_state`
+        (``fmi2SetFMUstate``).
+
+        Parameters
+        ----------
+        state : ctypes.c_void_p
+            An FMU state of this FMU, not freed.
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Notes
+        -----
+        Example: see :meth:`get_state`.
+        """
         self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
 
-    def free_state(self, state) -> None:
+    def free_state(self, state: ctypes.c_void_p) -> None:
+        """Free an FMU state of :meth:`get_state` or :meth:`deserialize_state`
+        (``fmi2FreeFMUstate``).
+
+        Parameters
+        ----------
+        state : ctypes.c_void_p
+            The FMU state; it must not be used afterwards.
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Notes
+        -----
+        Example: see :meth:`get_state`.
+        """
         self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
 
-    def serialize_state(self, state) -> bytes:
+    def serialize_state(self, state: ctypes.c_void_p) -> bytes:
+        """An FMU state as bytes (``fmi2SerializeFMUstate``), to store or send to another
+        process.
+
+        Parameters
+        ----------
+        state : ctypes.c_void_p
+            An FMU state of :meth:`get_state`.
+
+        Returns
+        -------
+        bytes
+            The serialized state; :meth:`deserialize_state` turns it back into an FMU state.
+
+        Raises
+        ------
+        FMIError
+            The call failed.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> saved = inst.get_state()
+        >>> data = inst.serialize_state(saved)
+        >>> copy = inst.deserialize_state(data)
+        >>> inst.set_state(copy)
+        >>> inst.free_state(saved); inst.free_state(copy)
+        >>> inst.free()
+        """
         return bytes(self._call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state))
 
-    def deserialize_state(self, data: bytes):
+    def deserialize_state(self, data: bytes) -> ctypes.c_void_p:
+        """An FMU state from bytes of :meth:`serialize_state` (``fmi2DeSerializeFMUstate``).
+
+        Parameters
+        ----------
+        data : bytes
+            A serialized state of the same FMU.
+
+        Returns
+        -------
+        ctypes.c_void_p
+            A new FMU state; free it with :meth:`free_state`.
+
+        Raises
+        ------
+        FMIError
+            The FMU refused the bytes (e.g. of another model or build).
+
+        Notes
+        -----
+        Example: see :meth:`serialize_state`.
+        """
         return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate,
                           bytes(data))
 
     def do_step(self, t: float, h: float) -> None:
+        """One Co-Simulation communication step (``fmi2DoStep``) from ``t`` to ``t + h``.
+
+        Parameters
+        ----------
+        t : float
+            The current communication point, in FMU time.
+        h : float
+            The communication step size, in FMU time (> 0).
+
+        Raises
+        ------
+        FMIError
+            The step failed or was discarded (the FMU logs why).
+
+        Examples
+        --------
+        >>> with open_fmu("OneBarTether").instantiate("CoSimulation") as inst:
+        ...     inst.initialize()
+        ...     inst.do_step(0.0, 0.5)
+        ...     inst.do_step(0.5, 0.5)
+        """
         self._call("fmi2DoStep", self._fmu.doStep, currentCommunicationPoint=t,
                    communicationStepSize=h)
 
     def free(self) -> None:
+        """Free the instance (``fmi2FreeInstance``); a second call does nothing. Leaving a
+        ``with`` block calls it.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.free()
+        >>> inst.free()
+        """
         if not self._freed:
             self._freed = True
             self._fmu.freeInstance()
