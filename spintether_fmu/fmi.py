@@ -988,7 +988,6 @@ class FMUInstance:
 
         Examples
         --------
-        >>> import ctypes
         >>> inst = open_fmu("OneBarTether").instantiate()
         >>> inst.initialize()
         >>> terminate = inst.raw("fmi2Terminate")
