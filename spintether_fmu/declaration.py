@@ -215,7 +215,7 @@ class ModelDeclaration:
     name: str
     #: the model's source folder
     folder: Path
-    #: one paragraph on the model, the ``description`` of modelDescription.xml
+    #: what the model is, the ``description`` of modelDescription.xml
     description: str
     #: what the FMU's independent variable is (e.g. a dimensionless orbital time)
     time_description: str

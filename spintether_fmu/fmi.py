@@ -1012,7 +1012,7 @@ class FMUInstance:
         callable
             ``read() -> numpy.ndarray``: the values in the order of ``names``, a reused view
             of the buffer (copy it to keep it); raises :class:`FMIError` when ``fmi2GetReal``
-            returns fmi2Error or worse.
+            returns fmi2Discard or worse.
 
         Raises
         ------
@@ -1057,7 +1057,7 @@ class FMUInstance:
         -------
         callable
             ``write(values) -> None``, ``values`` one per name in their order; raises
-            :class:`FMIError` when ``fmi2SetReal`` returns fmi2Error or worse.
+            :class:`FMIError` when ``fmi2SetReal`` returns fmi2Discard or worse.
 
         Raises
         ------
