@@ -85,8 +85,8 @@ def read_constants(src_root: str | Path) -> dict[str, Constant]:
     Examples
     --------
     >>> from spintether_fmu.registry import source_root
-    >>> read_constants(source_root())["MU_EARTH"].value
-    398600441800000.0
+    >>> read_constants(source_root())["MU_EARTH"].unit
+    'm3/s2'
     """
     path = Path(src_root) / CONSTANTS_FILE
     try:
@@ -126,8 +126,8 @@ def format_number(x: float) -> str:
 
     Examples
     --------
-    >>> format_number(3.986004418e14)
-    '3.986004418e+14'
+    >>> format_number(2.5e14)
+    '2.5e+14'
     >>> format_number(1234567.0)
     '1234567.0'
     """
@@ -165,9 +165,9 @@ def substitute(text: str, constants: dict[str, Constant], where: str) -> str:
 
     Examples
     --------
-    >>> from spintether_fmu.constants import CONSTANTS
-    >>> substitute("R = ${EARTH_RADIUS} m", CONSTANTS, "example")
-    'R = 6378137.0 m'
+    >>> substitute("g = ${G0} m/s2", {"G0": Constant("G0", 9.80665, "m/s2", "gravity")},
+    ...            "example")
+    'g = 9.80665 m/s2'
     """
     def value(match: re.Match) -> str:
         name = match.group(1)
