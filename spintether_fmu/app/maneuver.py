@@ -132,7 +132,33 @@ def closed_loop(names: Sequence[str] = MANEUVER_SCENARIOS, orbits: float | None 
 
 
 def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
-    """Header and cells of the closed-loop table."""
+    """The header and cells of the closed-loop table (a row per controlled FMU): changes in
+    km (semi-major axis) or degrees (inclination, RAAN) per orbit, thrust and peak current
+    as fractions of ``I_max``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`closed_loop` (changes per orbit in m or rad).
+
+    Returns
+    -------
+    header : list of str
+    cells : list of list of str
+        One list per row, formatted.
+
+    Examples
+    --------
+    >>> row = dict(scenario="maneuver_deorbit", fmu="edt", element="a", hold="free",
+    ...            inclination_deg=60.0, achieved=-2000.0, law=-2010.0, optimal=-2100.0,
+    ...            hanging=-1500.0, mean_thrust=0.9, max_peak=1.0, fmu_peak=0.9999,
+    ...            plane_error_deg=3.2)
+    >>> header, cells = closed_loop_cells([row])
+    >>> cells[0][:6]
+    ['maneuver_deorbit (edt)', '60', 'a', 'free', '-2.000 km', '-2.010 km']
+    >>> format_closed_loop([row]).splitlines()[2][:40]
+    '| maneuver_deorbit (edt) | 60 | a | free'
+    """
     header = ["scenario", "i [deg]", "element", "spin plane", "Δq per orbit (FMU)",
               "law's prediction", "k* held (R_q(k*) on the trajectory)", "achieved / k*",
               "hanging EDT", "mean thrust / I_max", "peak / I_max",
@@ -150,7 +176,22 @@ def closed_loop_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]
 
 
 def format_closed_loop(rows: Sequence[dict]) -> str:
-    """The closed-loop table as Markdown."""
+    """The closed-loop table (:func:`closed_loop_cells`) as Markdown.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`closed_loop`.
+
+    Returns
+    -------
+    str
+        A Markdown table, one line per row after the header and its rule.
+
+    Examples
+    --------
+    See :func:`closed_loop_cells`.
+    """
     from ..cosim.maneuvering import markdown_table
 
     return markdown_table(*closed_loop_cells(rows))
@@ -211,9 +252,25 @@ def _cmd_closed_loop(args) -> int:
     return 0
 
 
-def add_command(subparsers, formatter=argparse.ArgumentDefaultsHelpFormatter) -> None:
+def add_command(subparsers: argparse._SubParsersAction,
+                formatter: type[argparse.HelpFormatter] = argparse.ArgumentDefaultsHelpFormatter
+                ) -> None:
     """Add ``maneuver`` (``optimal``, ``table``, ``closed-loop``) to the ``spintether``
-    command's subparsers; every number is checked when the arguments are parsed."""
+    command's subparsers; every number is checked when the arguments are parsed.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``spintether`` parser (from ``add_subparsers``).
+    formatter : type of argparse.HelpFormatter
+        Formats the help of ``maneuver`` and its three subcommands.
+
+    Examples
+    --------
+    >>> from spintether_fmu.app.cli import build_parser     # which calls add_command
+    >>> build_parser().parse_args(["maneuver", "closed-loop", "--orbits", "5"]).orbits
+    5.0
+    """
     from .commands import _type
 
     angle = _type(lambda x: number("the value", x, low=0.0, high=180.0), "float")
