@@ -98,7 +98,7 @@ def test_start_value_outside_range_is_a_declaration_error(src_copy):
     path = src_copy / "harmonic" / "variables.toml"
     path.write_text(path.read_text().replace('name = "omega"\nstart = 1.0',
                                              'name = "omega"\nstart = -1.0'))
-    with pytest.raises(DeclarationError, match=r"omega.*outside \(0, inf\)"):
+    with pytest.raises(DeclarationError, match=r"omega.*outside \(0, 1e\+150\]"):
         read_declaration(src_copy / "harmonic")
 
 
@@ -148,7 +148,7 @@ def test_dependencies_are_traced_and_united_over_the_dependency_points(src_copy,
     toml.write_text(original + '\n[[dependency_point]]\nwhy = "the fast branch"\n'
                                'parameters = { omega = 3.0 }\n')
     assert _x_out_dependencies(build_fmu(folder, tmp_path / "b", src_copy)) == {"x", "v"}
-    for bad, message in (("omega = -3.0", r"omega = -3 outside \(0, inf\)"),
+    for bad, message in (("omega = -3.0", r"omega = -3 outside \(0, 1e\+150\]"),
                          ("energy = 1.0", "'energy' is not a parameter, input or state")):
         toml.write_text(original + f'\n[[dependency_point]]\nwhy = "bad"\nparameters = '
                                    f'{{ {bad} }}\n')

@@ -204,7 +204,7 @@ def test_connecting_output_to_output_is_refused(harmonic):
 def test_parameter_out_of_range_names_variable_and_range(harmonic):
     with Master() as m:
         m.add_fmu("osc", harmonic, parameters={"omega": -2.0})
-        with pytest.raises(ConfigurationError, match=r"omega = -2 is invalid.*\(0, inf\)"):
+        with pytest.raises(ConfigurationError, match=r"omega = -2 is invalid.*\(0, 1e\+150\]"):
             m.run(stop_time=1.0)
 
 
