@@ -1268,6 +1268,7 @@ def monodromy(fmu: Flow | ModelView | str | Path | ExtractedFMU, x0: Sequence[fl
     >>> abs(floquet_multipliers(M)).round(6)
     array([1., 1., 1., 1.])
     """
+    choice("method", method, ("central", "forward", "variational"))
     if method in ("central", "forward"):
         flow = _as_flow(fmu, parameters, inputs, **flow_options)
         P = _check_symmetry(symmetry, flow.n)
@@ -1275,8 +1276,6 @@ def monodromy(fmu: Flow | ModelView | str | Path | ExtractedFMU, x0: Sequence[fl
             return flow.jacobian(x0, t0, t0 + period, scheme=method)
         H = P @ flow.jacobian(x0, t0, t0 + period / 2, scheme=method)
         return H @ H
-    if method != "variational":
-        raise ValueError(f"method = {method!r}: use 'central', 'forward' or 'variational'")
     from scipy.integrate import solve_ivp
 
     view = fmu if isinstance(fmu, ModelView) else ModelView(fmu, parameters, inputs)
