@@ -92,7 +92,9 @@ def test_formation_orbit_in_model_exchange_agrees_with_co_simulation():
     positions = [s.name for s in decl.states if s.name.startswith("r_")]
     attitude = [f"{v}_{k}" for v in ("axis", "normal") for k in (1, 2, 3)]
     orbit = 7121.0
-    ref = _cs_reference(fmu, orbit, orbit / 4, positions + attitude, {}, 1e-12)
+    # 100 s per doStep: at cs_tolerance 1e-12 DOPRI5 takes ~1100 steps per second, and
+    # one call may take at most 1e6 steps
+    ref = _cs_reference(fmu, orbit, orbit / 71.21, positions + attitude, {}, 1e-12)
     import time
 
     cpu = time.process_time()

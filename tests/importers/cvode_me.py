@@ -13,20 +13,35 @@ the FMU through FMPy's thin ctypes classes (``FMU2Model``, ``FMU3Model``) and no
 from __future__ import annotations
 
 import time
-from ctypes import POINTER, byref, c_double, c_int, c_long, c_void_p
+from ctypes import CFUNCTYPE, POINTER, byref, c_double, c_int, c_long, c_size_t, c_void_p
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.sundials import (CV_BDF, CV_NORMAL, CV_ROOT_RETURN, CV_SUCCESS, CVode, CVodeCreate,
-                           CVodeFree, CVodeInit, CVodeReInit, CVodeRootInit,
-                           CVodeSetLinearSolver, CVodeSetMaxNumSteps,
-                           CVodeSetNoInactiveRootWarn, CVodeSVtolerances, CVRhsFn, CVRootFn,
+                           CVodeFree, CVodeReInit, CVodeSetLinearSolver,
+                           CVodeSetMaxNumSteps, CVodeSetNoInactiveRootWarn, CVodeSVtolerances,
                            N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL, SUNContext,
                            SUNContext_Create, SUNContext_PushErrHandler, SUNDenseMatrix,
                            SUNErrHandlerFn, SUNLinSol_Dense, realtype)
-from fmpy.sundials.libraries import sundials_cvode
+from fmpy.sundials.libraries import sundials_cvode, sundials_nvecserial
+from fmpy.sundials.sundials_nvector import N_Vector
+
+
+def _c_function(library, name: str, argtypes: list, restype=c_int):
+    """A fresh ctypes function object (FMPy's configured ones stay as they are)."""
+    fn = library._FuncPtr((name, library))
+    fn.argtypes, fn.restype = argtypes, restype
+    return fn
+
+
+# CVode's right-hand side and root callbacks with addresses as integers: int f(t, y,
+# ydot or gout, user_data)
+_RHS = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p)
+_cvode_init = _c_function(sundials_cvode, "CVodeInit", [c_void_p, _RHS, c_double, N_Vector])
+_cvode_root_init = _c_function(sundials_cvode, "CVodeRootInit", [c_void_p, c_int, _RHS])
+_data = _c_function(sundials_nvecserial, "N_VGetArrayPointer_Serial", [c_void_p], c_void_p)
 
 
 def _bind(name: str):
@@ -82,6 +97,19 @@ class _FMU:
             self.get_dx = self.fmu.getDerivatives
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.kind = {v.name: v.type for v in md.modelVariables}
+
+    def raw_continuous(self):
+        """The C functions of the continuous-time callbacks (set time, set states, get
+        derivatives, get event indicators), each ``f(instance, value or array, n) ->
+        status``, on fresh ctypes function objects (FMPy's own stay as they are)."""
+        names = (("fmi3SetTime", "fmi3SetContinuousStates",
+                  "fmi3GetContinuousStateDerivatives", "fmi3GetEventIndicators")
+                 if self.fmi3 else
+                 ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
+                  "fmi2GetEventIndicators"))
+        arrays = [c_void_p, c_void_p, c_size_t]
+        return [_c_function(self.fmu.dll, name, [c_void_p, c_double] if k == 0 else arrays)
+                for k, name in enumerate(names)]
 
     def initialize(self, start_time: float, rtol: float, start_values: dict[str, float]):
         f = self.fmu
@@ -179,29 +207,49 @@ def simulate_me(fmu: str | Path, stop_time: float, output_interval: float,
     np.ctypeslib.as_array(patol, (nx,))[:] *= rtol
     error: list[str] = []
 
+    # The callbacks call the FMU's C functions directly (as a C importer would), with
+    # addresses as plain integers: CVode calls them millions of times, and FMPy's checked
+    # Python wrappers and pointer objects cost several microseconds each. A status above
+    # warning goes back to CVode: discard (a trial state outside the model's domain) as a
+    # recoverable failure, so that CVode retries a smaller step; error stops it.
+    set_time, set_x, get_dx, get_z = f.raw_continuous()
+    comp = f.fmu.component
+
+    def to_cvode(worst: int) -> int:
+        if worst <= 1:
+            return 0
+        if worst == 2:
+            return 1
+        error.append(f"the FMU returned status {worst} in a callback")
+        return -1
+
     def rhs(t, y, ydot, user_data):
-        f.fmu.setTime(t)
-        f.fmu.setContinuousStates(NV_DATA_S(y), nx)
-        f.get_dx(NV_DATA_S(ydot), nx)
-        return 0
+        try:
+            return to_cvode(max(set_time(comp, t), set_x(comp, _data(y), nx),
+                                get_dx(comp, _data(ydot), nx)))
+        except BaseException as exc:          # never let CVode go on with garbage
+            error.append(f"right-hand side: {exc!r}")
+            return -1
 
     def roots(t, y, gout, user_data):
-        f.fmu.setTime(t)
-        f.fmu.setContinuousStates(NV_DATA_S(y), nx)
-        f.fmu.getEventIndicators(gout, nz)
-        return 0
+        try:
+            return to_cvode(max(set_time(comp, t), set_x(comp, _data(y), nx),
+                                get_z(comp, gout, nz)))
+        except BaseException as exc:
+            error.append(f"event indicators: {exc!r}")
+            return -1
 
     def on_error(line, func, file, msg, code, user_data, ctx):
         error.append(f"{func.decode()}: {msg.decode()}")
 
-    callbacks = (CVRhsFn(rhs), CVRootFn(roots), SUNErrHandlerFn(on_error))
+    callbacks = (_RHS(rhs), _RHS(roots), SUNErrHandlerFn(on_error))
     mem = CVodeCreate(CV_BDF, context)
     SUNContext_PushErrHandler(context, callbacks[2], None)
     matrix = SUNDenseMatrix(nx, nx, context)
     solver = SUNLinSol_Dense(x, matrix, context)
-    for status in (CVodeInit(mem, callbacks[0], start_time, x),
+    for status in (_cvode_init(mem, callbacks[0], start_time, x),
                    CVodeSVtolerances(mem, rtol, atol),
-                   CVodeRootInit(mem, nz, callbacks[1]),
+                   _cvode_root_init(mem, nz, callbacks[1]),
                    CVodeSetLinearSolver(mem, solver, matrix),
                    CVodeSetMaxNumSteps(mem, max_steps),
                    CVodeSetNoInactiveRootWarn(mem)):
