@@ -9,9 +9,12 @@ against a reference (heyoka in extended precision, ``long double``, tol 1e-19), 
 1e-6 and 1e-9, runs of 20 and 1000 orbits (``--quick``: 20). Each path runs at the loosest
 tolerance of the grid 10^(-k/2) that meets the target, timed as the best of 3; the FMU at
 its fastest Co-Simulation integrator (Taylor, GBS, DOPRI5: each one's time is in the
-detail). An FMU run is fmi2Reset, parameters, initialization and one fmi2DoStep over the
-whole run; a heyoka run resets the state and propagates (its JIT compilation, like the
-FMU's build, is not timed).
+detail). Each side is set up once per tolerance, untimed: heyoka builds its integrator (JIT
+compilation included) and the FMU is reset and initialized with that ``cs_tolerance`` and
+its FMU state taken. A timed run then restarts from the start state and integrates the
+whole run: heyoka sets time and state and propagates; the FMU sets its FMU state and takes
+one fmi2DoStep. The time is the best of at least 3 runs (more for runs under 30 ms, up to
+0.1 s of runs, so that the short ones are not at the timer's noise).
 
 heyoka is a benchmark-only dependency (``pip install heyoka``, extra ``bench``): without it
 the rows are skipped.
@@ -69,9 +72,11 @@ CASES = [
 ]
 
 
-def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
+def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:
+    """Least time of ``repeat`` calls, or of as many as fit in ``budget`` seconds (at most
+    ``most``)."""
+    times: list[float] = []
+    while len(times) < repeat or (sum(times) < budget and len(times) < most):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
@@ -90,15 +95,30 @@ class FMUPath:
         self.values = dict(zip(names, self.inst.get(names)))     # after initialization
         self.state_names = [d.variable.derivative.name
                             for d in self.fmu.model_description.derivatives]
+        self._prepared = None                                    # (key, FMU state)
+
+    def _start(self, integrator: str, tol: float, stop: float):
+        """The FMU state right after initialization with this integrator and tolerance
+        (prepared once per setting, untimed: the counterpart of building heyoka's
+        integrator)."""
+        key = (integrator, tol, stop)
+        if self._prepared is None or self._prepared[0] != key:
+            self.inst.reset()
+            if self._prepared is not None:
+                self.inst.free_state(self._prepared[1])
+            self.inst.initialize(dict(self.case.parameters, cs_tolerance=tol,
+                                      cs_integrator=INTEGRATORS[integrator]), 0.0, stop)
+            self._prepared = (key, self.inst.get_state())
+        return self._prepared[1]
 
     def run(self, integrator: str, tol: float, stop: float) -> np.ndarray:
-        self.inst.reset()
-        self.inst.initialize(dict(self.case.parameters, cs_tolerance=tol,
-                                  cs_integrator=INTEGRATORS[integrator]), 0.0, stop)
+        self.inst.set_state(self._start(integrator, tol, stop))
         self.inst.do_step(0.0, stop)
         return self.inst.get(self.case.states)
 
     def close(self):
+        if self._prepared is not None:
+            self.inst.free_state(self._prepared[1])
         self.inst.free()
 
 

@@ -35,13 +35,23 @@ def run(quick: bool = False) -> list[Row]:
     cs = _cpu(lambda: fmpy.simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=stop,
                                         output_interval=stop / 10, output=out,
                                         start_values={"cs_tolerance": 1e-10}))
-    via_fmpy = _cpu(lambda: fmpy.simulate_fmu(fmu, fmi_type="ModelExchange", stop_time=stop,
-                                              output_interval=1.0, relative_tolerance=1e-6,
-                                              output=out, record_events=False))
+    fmu3 = str(spintether_fmu.fmu_path("TetheredFormation", fmi_version=3))
+    via_fmpy = {path: _cpu(lambda: fmpy.simulate_fmu(
+        path, fmi_type="ModelExchange", stop_time=stop, output_interval=1.0,
+        relative_tolerance=1e-6, output=out, record_events=False)) for path in (fmu, fmu3)}
     run_ = simulate_me(fmu, stop, stop / 10, out, rtol=1e-6)
     detail = (f"TetheredFormation default case, {stop:g} s; CS {cs:.1f} s CPU, "
-              f"{run_.counters['steps']} CVode steps")
-    return [Row("ME in fmpy.simulate_fmu / CS", via_fmpy / cs, f"{detail}; ME {via_fmpy:.1f} s",
-                "one orbit <= 30 s"),
+              f"{run_.counters['steps']} CVode steps, {run_.counters['rhs']} right-hand "
+              f"sides, {run_.counters['jacobians']} difference-quotient Jacobians")
+    return [Row(f"ME in fmpy.simulate_fmu (FMI {v}) / CS", via_fmpy[path] / cs,
+                f"{detail}; ME {via_fmpy[path]:.1f} s", "one orbit <= 30 s")
+            for v, path in ((2, fmu), (3, fmu3))] + [
             Row("ME in the tests' CVode importer / CS", run_.cpu_seconds / cs,
                 f"{detail}; ME {run_.cpu_seconds:.1f} s", "one orbit <= 30 s")]
+
+
+if __name__ == "__main__":
+    from common import machine, table
+
+    print(machine())
+    print(table(run(quick="--quick" in sys.argv)))
