@@ -47,12 +47,17 @@ class FMIError(RuntimeError):
     status : int
     messages : list of LogMessage
         What the FMU logged during the call.
+    cause : str
+        What the importer saw besides the FMU's messages (e.g. FMPy's exception when
+        ``fmi2Instantiate`` returned NULL), or "".
     """
 
-    def __init__(self, function: str, status: int, messages: Sequence["LogMessage"]):
+    def __init__(self, function: str, status: int, messages: Sequence["LogMessage"],
+                 cause: str = ""):
         self.function, self.status, self.messages = function, status, list(messages)
+        self.cause = cause
         reasons = "; ".join(m.text for m in self.messages if m.status >= 1) or \
-            "the FMU logged no reason"
+            "the FMU logged no reason" + (f" ({cause})" if cause else "")
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
         super().__init__(f"{function} returned fmi2{label}: {reasons}")
 
@@ -601,7 +606,8 @@ class FMUInstance:
             raise FMIError(function, status, self.messages[start:]) from None
         except Exception as exc:
             if function == "instantiate":
-                raise FMIError("fmi2Instantiate", 3, self.messages[start:]) from exc
+                raise FMIError("fmi2Instantiate", 3, self.messages[start:],
+                               f"{type(exc).__name__}: {exc}") from exc
             raise
 
     def __getattr__(self, name):

@@ -647,8 +647,9 @@ def simulate(parameters: dict, stop_time: float, output_interval: float,
     ------
     KeyError
         A name of ``parameters`` or ``outputs`` is not a variable of the FMU.
-    fmpy.fmi1.FMICallException
-        An FMI call of the run fails (e.g. a parameter out of its range).
+    spintether_fmu.fmi.FMIError
+        An FMI call of the run fails (e.g. a parameter out of its range); the message is
+        the FMU's reason.
 
     Notes
     -----
@@ -657,49 +658,35 @@ def simulate(parameters: dict, stop_time: float, output_interval: float,
     """
     import time as _time
 
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
+    from .fmi import open_fmu
     from .registry import fmu_path
 
-    path = str(fmu or fmu_path("TetheredFormation"))
-    md = read_model_description(path)
-    var = {v.name: v for v in md.modelVariables}
-    unzipped = extract(path)
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                      modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="formation")
-    real = [o for o in outputs if var[o].type == "Real"]
-    integer = [o for o in outputs if var[o].type == "Integer"]
+    handle = open_fmu(fmu or fmu_path("TetheredFormation"))
+    kinds = {o: handle.variable(o).type for o in outputs}        # KeyError names the output
+    real = [o for o in outputs if kinds[o] == "Real"]
+    integer = [o for o in outputs if kinds[o] == "Integer"]
     n = int(round(stop_time / output_interval))
     rows = []
-    try:
-        slave.instantiate()
-        slave.setupExperiment(startTime=0.0, stopTime=n * output_interval)
-        slave.enterInitializationMode()
-        values = {**parameters, "cs_tolerance": tolerance}
-        slave.setReal([var[k].valueReference for k in values], list(values.values()))
-        slave.exitInitializationMode()
-        rvr = [var[o].valueReference for o in real]
-        ivr = [var[o].valueReference for o in integer]
+    with handle.instantiate("CoSimulation", name="formation") as inst:
+        inst.initialize({**parameters, "cs_tolerance": tolerance}, 0.0, n * output_interval)
+        read_real = inst.real_reader(real) if real else (lambda: ())
+        integer_vr = inst.vr(integer)
 
         def sample(t):
-            row = dict(zip(real, slave.getReal(rvr)), time=t)
-            if ivr:
-                row.update(zip(integer, slave.getInteger(ivr)))
+            row = dict(zip(real, read_real()), time=t)
+            if integer_vr:
+                row.update(zip(integer, inst.getInteger(integer_vr)))
             return row
 
         rows.append(sample(0.0))
         start = _time.perf_counter()
         for k in range(n):
-            slave.doStep(k * output_interval, output_interval)
+            inst.do_step(k * output_interval, output_interval)
             rows.append(sample((k + 1) * output_interval))
             if stop_when is not None and stop_when(rows[-1]):
                 break
         elapsed = _time.perf_counter() - start
-        slave.terminate()
-    finally:
-        slave.freeInstance()
+        inst.terminate()
     result = {key: np.array([r[key] for r in rows]) for key in ["time", *outputs]}
     result["cpu_seconds"] = elapsed
     return result

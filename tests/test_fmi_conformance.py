@@ -436,6 +436,23 @@ def test_wrong_guid_is_refused_with_a_message(case):
         fmu.instantiate("ModelExchange")
 
 
+def test_an_instantiation_that_fails_without_a_message_names_the_importers_cause(
+        case, monkeypatch):
+    """When fmi2Instantiate fails and the FMU logged nothing (here FMPy's instantiate is
+    made to raise), the FMIError still says what went wrong instead of only "the FMU
+    logged no reason"."""
+    from fmpy.fmi2 import FMU2Model
+
+    def fail(self, *args, **kwargs):
+        raise RuntimeError("the shared library could not be loaded")
+
+    monkeypatch.setattr(FMU2Model, "instantiate", fail)
+    fmu = ExtractedFMU(fmu_file(case))
+    with pytest.raises(FMIError, match=r"logged no reason \(RuntimeError: the shared "
+                                       r"library could not be loaded\)"):
+        fmu.instantiate("ModelExchange")
+
+
 def test_log_categories_are_declared_once(case):
     """The log categories of codegen.LOG_CATEGORIES are, in order, the C enumerators and
     names of the FMU's generated config.h and the categories of modelDescription.xml;
