@@ -268,6 +268,11 @@ def test_fmu_rejects_inconsistent_parameters(parameters, name, capsys):
         finally:
             s.freeInstance()
     assert name in capsys.readouterr().out
+    # the simulate helper reports the same reason in its exception
+    from spintether_fmu.fmi import FMIError
+
+    with pytest.raises(FMIError, match=name):
+        fm.simulate(parameters, 1.0, 1.0, ["energy"])
 
 
 def test_initial_state_is_rigid_rotation_at_equilibrium():
