@@ -6,8 +6,9 @@ Unlike ``fmpy.simulate_fmu``, which reinitializes CVode after every event, this 
 reinitializes only when the FMU asks for it (``valuesOfContinuousStatesChanged`` or
 ``nominalsOfContinuousStatesChanged`` after the event iteration); after an event that
 changed nothing CVode continues with its history, as the FMI standard allows. It talks to
-the FMU through FMPy's thin ctypes classes (``FMU2Model``, ``FMU3Model``) and nothing of
-``spintether_fmu``: FMI 2.0 and FMI 3.0 alike.
+the FMU through FMPy's thin ctypes classes (``FMU2Model``, ``FMU3Model``), and in the
+callbacks that CVode makes millions of times (right-hand side, event indicators) through
+the FMU's C functions directly; nothing of ``spintether_fmu``: FMI 2.0 and FMI 3.0 alike.
 """
 
 from __future__ import annotations
