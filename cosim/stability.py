@@ -521,6 +521,7 @@ class ModelView:
         self.n, self.m = len(self.states), len(self.inputs)
         self.evaluations = 0
         self._set_time = self.inst.raw("fmi2SetTime", ctypes.c_double)
+        self._jacobian = None
 
     def initial_state(self) -> np.ndarray:
         """The state after initialization.
@@ -648,10 +649,11 @@ class ModelView:
         self.set(t, x, dict(zip(self.inputs, u.tolist())))
         inst = self.inst
         f = inst.derivatives()
-        A = inst.jacobian(self.derivatives, self.states)
-        B = inst.jacobian(self.derivatives, self.inputs) if self.m else np.zeros((self.n, 0))
+        if self._jacobian is None:          # all columns in one pass, buffers kept
+            self._jacobian = inst.jacobian_reader(self.derivatives, self.states + self.inputs)
+        J = self._jacobian()
         self.evaluations += 1
-        return f, A, B
+        return f, J[:, : self.n].copy(), J[:, self.n:].copy()
 
     def close(self) -> None:
         """Free the instance."""

@@ -1095,6 +1095,64 @@ class FMUInstance:
 
         return write
 
+    def jacobian_reader(self, unknowns: Sequence[str], knowns: Sequence[str]
+                        ) -> Callable[[], np.ndarray]:
+        """A function returning the Jacobian ``d unknowns / d knowns`` at the current point,
+        as :meth:`jacobian` (one ``fmi2GetDirectionalDerivative`` per known, exact) without
+        its per-call conversions (fixed value references and seeds, a preallocated buffer).
+
+        Parameters
+        ----------
+        unknowns : sequence of str
+            Names of derivatives or outputs (the rows).
+        knowns : sequence of str
+            Names of states or inputs (the columns).
+
+        Returns
+        -------
+        callable
+            ``read() -> numpy.ndarray (len(unknowns), len(knowns))``, a reused view of the
+            buffer (copy it to keep it); raises :class:`FMIError` when a directional
+            derivative returns fmi2Discard or worse.
+
+        Raises
+        ------
+        KeyError
+            A name is not a variable of the FMU.
+
+        Examples
+        --------
+        >>> inst = open_fmu("OneBarTether").instantiate()
+        >>> inst.initialize()
+        >>> inst.set_states([0.1, 0.0, 0.0, 0.0])
+        >>> read = inst.jacobian_reader(["der(theta)", "der(theta_rate)"],
+        ...                             ["theta", "theta_rate"])
+        >>> np.array_equal(read(), inst.jacobian(["der(theta)", "der(theta_rate)"],
+        ...                                      ["theta", "theta_rate"]))
+        True
+        """
+        n, k = len(unknowns), len(knowns)
+        rows = (ctypes.c_uint * max(n, 1))(*self.vr(unknowns))
+        cols = [(ctypes.c_uint * 1)(vr) for vr in self.vr(knowns)]
+        seed = (ctypes.c_double * 1)(1.0)
+        buf = (ctypes.c_double * max(n * k, 1))()
+        view = np.ctypeslib.as_array(buf)[: n * k].reshape(k, n).T
+        size = ctypes.c_size_t
+        derivative = self.raw("fmi2GetDirectionalDerivative", ctypes.c_void_p, size,
+                              ctypes.c_void_p, size, ctypes.c_void_p, ctypes.c_void_p)
+        comp = self._fmu.component
+        # column j of the Jacobian lands in row j of the buffer
+        outs = [ctypes.byref(buf, j * n * ctypes.sizeof(ctypes.c_double)) for j in range(k)]
+
+        def read() -> np.ndarray:
+            mark = len(self.messages)
+            for col, out in zip(cols, outs):
+                if derivative(comp, rows, n, col, 1, seed, out) > 1:
+                    raise FMIError("fmi2GetDirectionalDerivative", 3, self.messages[mark:])
+            return view
+
+        return read
+
     # FMU state
     def get_state(self) -> ctypes.c_void_p:
         """A copy of the instance's whole state (``fmi2GetFMUstate``), to return to later.
