@@ -1,4 +1,4 @@
-"""Model-predictive control of the tether current: a sparse QP solved by OSQP every update.
+"""Model-predictive control of the tether current: a condensed QP solved by OSQP every update.
 
 :class:`LTVQP` is the QP of a linear time-varying prediction model::
 
@@ -8,10 +8,14 @@
     s.t. G u_j ≤ g                       (the current-magnitude polytope)
          |u_j − u_{j−1}| ≤ Δ (u_{−1} = the input applied now)   (the current slew rate)
 
-in the variables ``z = (x_0 … x_N, u_0 … u_{N−1})``. It is set up once with a fixed sparsity
-pattern (every entry of the Φ_j, Γ_j and P_N blocks is stored, even when zero); each solve
-only updates the values of the matrices and vectors (OSQP's ``update()``) and warm-starts
-OSQP from the previous solution shifted by one stage.
+condensed: the states are eliminated (``x_{1…N} = S u + w``, one triangular solve of the
+lifted dynamics per update), leaving the ``N m`` inputs as the variables, a dense Hessian
+and only the polytope and slew rows as constraints (on the slew of ``bench/bench_mpc.py``
+an ADMM iteration costs about half of one of the sparse form in ``(x, u)`` with the
+dynamics as equality rows, for the same order of iterations). It is set up once with a
+fixed sparsity pattern (the dense upper triangle of the Hessian, every entry of the
+polytope blocks stored); each solve only updates the values (OSQP's ``update()``) and
+warm-starts OSQP from the previous solution shifted by one stage.
 
 :class:`CurrentMPC` uses it for the spinning tether's spin plane: the prediction model is
 ``SpinPlaneAveraged`` linearized (directional derivatives) along the predicted trajectory —
@@ -93,26 +97,29 @@ def current_polytope(inputs: Sequence[str], limit: float, sides: int = 8,
     ((16, 3), 1.8478)
     """
     names = list(inputs)
-    m = len(names)
-    has0, has2 = "current" in names, "current_cos2phi" in names or "current_sin2phi" in names
-    rows = []
-    signs = (1.0, -1.0) if has0 else (0.0,)
-    angles = (vertex + math.pi / sides + 2 * math.pi * np.arange(sides) / sides) if has2 \
-        else [None]
-    for sgn in signs:
-        for a in angles:
-            row = np.zeros(m)
-            if has0:
-                row[names.index("current")] = sgn
-            if a is not None:
-                if "current_cos2phi" in names:
-                    row[names.index("current_cos2phi")] = math.cos(a)
-                if "current_sin2phi" in names:
-                    row[names.index("current_sin2phi")] = math.sin(a)
-            rows.append(row)
-    G = np.array(rows)
-    g = np.full(len(rows), limit * (math.cos(math.pi / sides) if has2 else 1.0))
+    G = _polytope_rows(names, sides, np.array([vertex], float))[0]
+    has2 = "current_cos2phi" in names or "current_sin2phi" in names
+    g = np.full(len(G), limit * (math.cos(math.pi / sides) if has2 else 1.0))
     return G, g
+
+
+def _polytope_rows(names: list[str], sides: int, vertices: np.ndarray) -> np.ndarray:
+    """The rows ``G`` of :func:`current_polytope` for each angle of ``vertices`` (K,),
+    as one array (K, p, m)."""
+    m, K = len(names), len(vertices)
+    has0 = "current" in names
+    has2 = "current_cos2phi" in names or "current_sin2phi" in names
+    signs = np.array([1.0, -1.0] if has0 else [0.0])
+    faces = sides if has2 else 1
+    G = np.zeros((K, len(signs), faces, m))
+    if has0:
+        G[..., names.index("current")] = signs[None, :, None]
+    if has2:
+        normals = vertices[:, None] + math.pi / sides + 2 * math.pi * np.arange(sides) / sides
+        for name, fn in (("current_cos2phi", np.cos), ("current_sin2phi", np.sin)):
+            if name in names:
+                G[..., names.index(name)] = fn(normals)[:, None, :]
+    return G.reshape(K, len(signs) * faces, m)
 
 
 @dataclass
@@ -148,12 +155,13 @@ class QPSolution:
 
 
 class LTVQP:
-    """The MPC QP above, set up once for OSQP (see the module docstring).
+    """The MPC QP above, condensed and set up once for OSQP (see the module docstring).
 
     Parameters
     ----------
     n, m, N : int
-        State and input dimensions, horizon.
+        State and input dimensions, horizon (``N m`` at most 4096: the condensed QP is
+        dense in its variables).
     Q, R : arrays
         Stage weights.
     G, g : arrays
@@ -161,9 +169,10 @@ class LTVQP:
     slew : array or None
         Largest change ``Δ`` of each input per stage (None: no slew constraint).
     x_scale, u_scale : arrays, optional
-        Typical sizes of the states and inputs: OSQP works on ``x/x_scale``, ``u/u_scale``
-        (a change of variables that leaves the solution unchanged and makes the problem
-        well conditioned for a first-order method; Bryson weights are then identities).
+        Typical sizes of the states and inputs: OSQP works on ``u/u_scale`` and the cost
+        on ``x/x_scale`` (a change of variables that leaves the solution unchanged and
+        makes the problem well conditioned for a first-order method; Bryson weights are
+        then identities).
     settings : dict
         OSQP settings (defaults: eps 1e-6, polish, warm start).
 
@@ -190,6 +199,9 @@ class LTVQP:
         self.n, self.m = count("n", n, maximum=1000), count("m", m, maximum=1000)
         self.N = count("N", N, maximum=4096)
         n, m = self.n, self.m
+        if N * m > 4096:
+            raise ValueError(f"N m = {N} x {m} = {N * m} QP variables: at most 4096 (the "
+                             "condensed QP is dense in them)")
         try:
             self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
             self.G, self.g = np.asarray(G, float), np.asarray(g, float)
@@ -209,9 +221,9 @@ class LTVQP:
             np.asarray(u_scale, float), (m,)).copy()
         if np.any(self.x_scale <= 0) or np.any(self.u_scale <= 0):
             raise ValueError("x_scale and u_scale must be > 0")
-        self.nx, self.nz = (N + 1) * n, (N + 1) * n + N * m
-        Dx, Du = np.diag(self.x_scale), np.diag(self.u_scale)
-        Qs, Rs = Dx @ self.Q @ Dx, Du @ self.R @ Du
+        self.nz = N * m
+        sx, su = self.x_scale, self.u_scale
+        Qs, Rs = self.Q * np.outer(sx, sx), self.R * np.outer(su, su)
         # cost normalization: the solution does not change, OSQP's tolerances become relative
         self.cost_scale = 1.0 / max(float(np.max(np.abs(Qs))), float(np.max(np.abs(Rs))))
         self.settings = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polishing=True,
@@ -221,23 +233,6 @@ class LTVQP:
         self._const = self._constants()
         self._solver = None
         self._last_z = self._last_y = None
-
-    # -- index helpers --------------------------------------------------------------------
-
-    def xi(self, j: int) -> slice:
-        """Where the state of a stage sits in the variables ``z``.
-
-        Parameters
-        ----------
-        j : int
-            Stage, ``0 … N``.
-
-        Returns
-        -------
-        slice
-            The entries of ``x_j`` in ``z``.
-        """
-        return slice(j * self.n, (j + 1) * self.n)
 
     def ui(self, j: int) -> slice:
         """Where the input of a stage sits in the variables ``z``.
@@ -250,74 +245,57 @@ class LTVQP:
         Returns
         -------
         slice
-            The entries of ``u_j`` in ``z``.
+            The entries of ``u_j / u_scale`` in ``z``.
         """
-        return slice(self.nx + j * self.m, self.nx + (j + 1) * self.m)
+        return slice(j * self.m, (j + 1) * self.m)
 
     # -- the fixed pattern ----------------------------------------------------------------
 
     def _build(self) -> None:
-        n, m, N = self.n, self.m, self.N
-        rows, cols = [], []
+        """The sparsity of ``A`` (polytope blocks stored densely, then the slew rows) and
+        of ``P`` (the dense upper triangle), with the CSC position of each entry."""
+        m, N, p = self.m, self.N, len(self.g)
+        j, a, b = np.meshgrid(np.arange(N), np.arange(p), np.arange(m), indexing="ij")
+        rows, cols = [(j * p + a).ravel()], [(j * m + b).ravel()]   # G u_j <= g
+        self._slew_rows = N * p
+        if self.slew is not None:                                # u_j - u_{j-1}
+            k = np.arange(N * m)
+            rows += [N * p + k, N * p + k[m:]]
+            cols += [k, k[m:] - m]
+        self.n_rows = N * p + (N * m if self.slew is not None else 0)
+        self._A = _pattern(np.concatenate(rows), np.concatenate(cols),
+                           (self.n_rows, self.nz))
+        self._P = _pattern(*np.triu_indices(self.nz), (self.nz, self.nz))
 
-        def block(r0, c0, nr, nc):
-            rr, cc = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
-            rows.extend((r0 + rr).ravel())
-            cols.extend((c0 + cc).ravel())
-
-        r = 0
-        block(r, 0, n, n)                             # x_0 = x0 (identity: stored densely)
-        r += n
-        self._dyn_rows = r
-        for j in range(N):                            # x_{j+1} - Φ x_j - Γ u_j = d_j
-            block(r, self.xi(j).start, n, n)
-            block(r, self.xi(j + 1).start, n, n)
-            block(r, self.ui(j).start, n, m)
-            r += n
-        self._poly_rows = r
-        p = len(self.g)
-        for j in range(N):                            # G u_j <= g
-            block(r, self.ui(j).start, p, m)
-            r += p
-        self._slew_rows = r
+    def _constants(self) -> dict:
+        """The instance-independent parts of :meth:`values`: templates of the data arrays
+        (in CSC order), the positions of the changing entries, the scaled weights."""
+        n, m, N, p = self.n, self.m, self.N, len(self.g)
+        sx, su = self.x_scale, self.u_scale
+        cs = self.cost_scale
+        entries = [np.tile((self.G * su).ravel(), N)]
         if self.slew is not None:
-            for j in range(N):                        # u_j - u_{j-1}
-                block(r, self.ui(j).start, m, m)
-                if j > 0:
-                    block(r, self.ui(j - 1).start, m, m)
-                r += m
-        self.n_rows = r
-        # the slew rows' values: +I for u_j, -I for u_{j-1} (constant)
-        eye_m = np.eye(m).ravel()
-        self._slew_values = np.concatenate([eye_m] + [np.concatenate([eye_m, -eye_m])
-                                                      for _ in range(N - 1)])
-        rows, cols = np.asarray(rows), np.asarray(cols)
-        pattern = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
-                                shape=(r, self.nz))
-        # entry (rows[k], cols[k]) is stored at CSC data position p where _a_entry[p] = k
-        self._a_entry = pattern.data.astype(int) - 1
-        self._a_rows, self._a_cols = rows, cols
-        self._A = pattern
-        # cost pattern: block diagonal, upper triangle
-        prow, pcol = [], []
-        for j in range(N + 1):
-            o = self.xi(j).start
-            for a in range(n):
-                for b in range(a, n):
-                    prow.append(o + a)
-                    pcol.append(o + b)
-        for j in range(N):
-            o = self.ui(j).start
-            for a in range(m):
-                for b in range(a, m):
-                    prow.append(o + a)
-                    pcol.append(o + b)
-        prow, pcol = np.asarray(prow), np.asarray(pcol)
-        Ppat = sp.csc_matrix((np.arange(1, len(prow) + 1, dtype=float), (prow, pcol)),
-                             shape=(self.nz, self.nz))
-        self._p_entry = Ppat.data.astype(int) - 1
-        self._p_rows, self._p_cols = prow, pcol
-        self._P = Ppat
+            entries += [np.ones(N * m), -np.ones((N - 1) * m)]
+        l, u = np.full(self.n_rows, -np.inf), np.full(self.n_rows, np.inf)
+        if self.slew is not None:
+            ds = self.slew / su
+            l[self._slew_rows:], u[self._slew_rows:] = np.tile(-ds, N), np.tile(ds, N)
+        where_a = np.argsort(self._A.data.astype(int))       # entry k -> CSC position
+        jj, rr, cc = np.meshgrid(np.arange(N), np.arange(n), np.arange(n), indexing="ij")
+        ju, ru, cu = np.meshgrid(np.arange(N), np.arange(n), np.arange(m), indexing="ij")
+        iu = np.triu_indices(N * m)
+        R2 = 2 * cs * np.kron(np.eye(N), self.R * np.outer(su, su))
+        return {"A": np.concatenate(entries)[self._A.data.astype(int) - 1],
+                "G": where_a[: N * p * m], "l": l, "u": u,
+                # flat positions in the lifted matrix (N n x N n) of -Phi_1 … -Phi_{N-1}
+                # (below the diagonal) and of Gam_j in the right-hand side (N n x N m + 1)
+                "Phi": (((jj[1:] * n + rr[1:]) * (N * n)) + (jj[1:] - 1) * n + cc[1:]).ravel(),
+                "Gam": ((ju * n + ru) * (N * m + 1) + ju * m + cu).ravel(),
+                "P": (iu[0] * (N * m) + iu[1])[self._P.data.astype(int) - 1],
+                "phi_scale": np.outer(1 / sx, sx), "gam_scale": np.outer(1 / sx, su),
+                "W": np.repeat((2 * cs * self.Q * np.outer(sx, sx))[None], N, 0),
+                "Q0": cs * self.Q * np.outer(sx, sx), "R2": R2,
+                "eye": np.eye(N * n)}
 
     # -- the numbers of one instance -------------------------------------------------------
 
@@ -326,11 +304,11 @@ class LTVQP:
                  G_stages: _Array | None = None, first_slew: _Array | None = None
                  ) -> tuple[sp.csc_matrix, np.ndarray, sp.csc_matrix, np.ndarray, np.ndarray]:
         """``(P, q, A, l, u)`` of OSQP's ``min ½z'Pz + q'z, l ≤ Az ≤ u`` for this instance,
-        in the scaled variables ``z = (x/x_scale, u/u_scale)`` (``P`` upper triangular,
-        times ``cost_scale``). ``G_stages`` (N, p, m) replaces the polytope matrix stage by
-        stage (same rows, other values: the sparsity stays); ``first_slew`` replaces ``Δ``
-        for the first move (the time since the last applied input may differ from a
-        stage).
+        in the scaled inputs ``z = u/u_scale`` (the states eliminated; ``P`` dense upper
+        triangular, times ``cost_scale``). ``G_stages`` (N, p, m) replaces the polytope
+        matrix stage by stage (same rows, other values: the sparsity stays);
+        ``first_slew`` replaces ``Δ`` for the first move (the time since the last applied
+        input may differ from a stage).
 
         Parameters
         ----------
@@ -360,12 +338,12 @@ class LTVQP:
 
         Returns
         -------
-        P : scipy.sparse.csc_matrix (nz, nz)
+        P : scipy.sparse.csc_matrix (N m, N m)
             Cost matrix, upper triangle.
-        q : numpy.ndarray (nz,)
+        q : numpy.ndarray (N m,)
             Linear cost.
-        A : scipy.sparse.csc_matrix (rows, nz)
-            Constraint matrix: initial state, dynamics, polytopes, slew.
+        A : scipy.sparse.csc_matrix (rows, N m)
+            Constraint matrix: polytopes, slew.
         l, u : numpy.ndarray (rows,)
             Constraint bounds.
 
@@ -375,8 +353,9 @@ class LTVQP:
         >>> qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
         >>> P, q, A, l, u = qp.matrices([2.0], np.ones((2, 1, 1)), np.ones((2, 1, 1)),
         ...                             np.zeros((2, 1)), 0.0, 0.0, [[1.0]], [0.0], [0.0])
-        >>> P.shape, A.shape
-        ((5, 5), (7, 5))
+        >>> P.toarray(), q, A.shape
+        (array([[6., 2.],
+               [0., 4.]]), array([8., 4.]), (4, 2))
         """
         Pdata, q, Adata, l, u = self.values(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
                                             G_stages, first_slew)
@@ -389,8 +368,7 @@ class LTVQP:
                G_stages: _Array | None = None, first_slew: _Array | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`matrices`, with the CSC data arrays of ``P`` and ``A`` (fixed
-        pattern) instead of the matrices: whole-horizon array operations into templates of
-        the constant entries, no loop over the stages.
+        pattern) instead of the matrices.
 
         Parameters
         ----------
@@ -401,79 +379,61 @@ class LTVQP:
         -------
         Px : numpy.ndarray
             The data array of ``P`` in its CSC order.
-        q : numpy.ndarray (nz,)
+        q : numpy.ndarray (N m,)
             Linear cost.
         Ax : numpy.ndarray
             The data array of ``A`` in its CSC order.
         l, u : numpy.ndarray (rows,)
             Constraint bounds.
         """
+        return self._condense(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages,
+                              first_slew)[:5]
+
+    def _condense(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages, first_slew):
+        """:meth:`values`, the predicted states ``x/x_scale = S z + w`` of stages 1 … N and
+        the cost's constant: the states eliminated by one triangular solve of the lifted
+        dynamics ``(I − L) X = B z + c`` (``L`` the Φ_j below the diagonal), whole-horizon
+        array operations, no loop over the stages."""
         n, m, N = self.n, self.m, self.N
         c = self._const
         sx, su = self.x_scale, self.u_scale
+        x0 = np.asarray(x0, float) / sx
+        Phi = np.asarray(Phi, float) * c["phi_scale"]
         r = np.broadcast_to(np.asarray(r, float), (N + 1, n)) / sx
-        u_ref = np.broadcast_to(np.asarray(u_ref, float), (N, m)) / su
-        PN = 0.5 * (np.asarray(P_N, float) + np.asarray(P_N, float).T) * c["sxx"]
-        Pdata = c["P"].copy()
-        Pdata[c["P_N"]] = 2 * self.cost_scale * PN[c["triu"]]
-        q = np.empty(self.nz)
-        q[: N * n] = (r[:N] @ c["Q2"]).ravel()
-        q[N * n: self.nx] = -2 * self.cost_scale * (PN @ r[N] - np.asarray(s_N, float) * sx)
-        q[self.nx:] = (u_ref @ c["R2"]).ravel()
+        u_ref = (np.broadcast_to(np.asarray(u_ref, float), (N, m)) / su).ravel()
+        lifted = c["eye"].copy()
+        lifted.flat[c["Phi"]] = -Phi[1:].ravel()
+        rhs = np.zeros((N * n, N * m + 1))
+        rhs.flat[c["Gam"]] = (np.asarray(Gam, float) * c["gam_scale"]).ravel()
+        rhs[:, -1] = (np.asarray(d, float) / sx).ravel()
+        rhs[:n, -1] += Phi[0] @ x0
+        # (lifted')' X = rhs: the transpose is Fortran-ordered, LAPACK takes it uncopied
+        Sw, _ = scipy.linalg.lapack.dtrtrs(lifted.T, rhs, lower=0, trans=1, unitdiag=1)
+        S, w = Sw[:, :-1], Sw[:, -1]
+        # the cost of stages 1 … N (x_0 is fixed) in the inputs; W = 2 cost_scale Q blocks
+        W = c["W"].copy()
+        P_N = np.asarray(P_N, float)
+        W[-1] = self.cost_scale * (P_N + P_N.T) * np.outer(sx, sx)
+        e = w - r[1:].ravel()
+        WS = np.matmul(W, S.reshape(N, n, N * m)).reshape(N * n, N * m)
+        We = np.matmul(W, e.reshape(N, n, 1)).ravel()
+        sN = 2 * self.cost_scale * np.asarray(s_N, float) * sx
+        Ru = c["R2"] @ u_ref
+        H = S.T @ WS + c["R2"]
+        q = S.T @ We + S[-n:].T @ sN - Ru
+        e0 = x0 - r[0]
+        const = e0 @ c["Q0"] @ e0 + 0.5 * (e @ We + u_ref @ Ru) + sN @ e[-n:]
         Adata = c["A"].copy()
-        Adata[c["Phi"]] = (np.asarray(Phi, float) * c["phi_scale"]).ravel()
-        Adata[c["Gam"]] = (np.asarray(Gam, float) * c["gam_scale"]).ravel()
         if G_stages is not None:
             Adata[c["G"]] = (np.asarray(G_stages, float) * su).ravel()
         l, u = c["l"].copy(), c["u"].copy()
-        u[self._poly_rows: self._slew_rows] = np.tile(self.g, N)     # g may change
-        l[:n] = u[:n] = np.asarray(x0, float) / sx
-        l[n: n + N * n] = u[n: n + N * n] = (np.asarray(d, float) / sx).ravel()
+        u[: self._slew_rows].reshape(N, -1)[:] = self.g                # g may change
         if self.slew is not None:
             d0 = self.slew / su if first_slew is None else np.asarray(first_slew, float) / su
             u0 = np.asarray(u_prev, float) / su
             k = self._slew_rows
             l[k: k + m], u[k: k + m] = u0 - d0, u0 + d0
-        return Pdata, q, Adata, l, u
-
-    def _constants(self) -> dict:
-        """The instance-independent parts of :meth:`values`: templates of the data arrays
-        (in CSC order) and the positions of the changing blocks in them."""
-        n, m, N, p = self.n, self.m, self.N, len(self.g)
-        sx, su = self.x_scale, self.u_scale
-        Qs, Rs = self.Q * np.outer(sx, sx), self.R * np.outer(su, su)
-        ix, iu = np.triu_indices(n), np.triu_indices(m)
-        where_a = np.empty_like(self._a_entry)          # entry k -> its CSC data position
-        where_a[self._a_entry] = np.arange(len(self._a_entry))
-        where_p = np.empty_like(self._p_entry)
-        where_p[self._p_entry] = np.arange(len(self._p_entry))
-        # A's entries in _build order: x0 identity, per stage (Phi, identity, Gam), the
-        # polytopes, the slew rows
-        stage = 2 * n * n + n * m
-        k0 = n * n + np.arange(N)[:, None] * stage
-        phi = (k0 + np.arange(n * n)).ravel()
-        gam = (k0 + 2 * n * n + np.arange(n * m)).ravel()
-        g0 = n * n + N * stage
-        entries = [np.eye(n).ravel(),
-                   np.hstack([np.zeros((N, n * n)), np.tile(np.eye(n).ravel(), (N, 1)),
-                              np.zeros((N, n * m))]).ravel(),
-                   np.tile((self.G * su).ravel(), N)]
-        if self.slew is not None:
-            entries.append(self._slew_values)
-        A = np.concatenate(entries)[self._a_entry]
-        P = np.concatenate([np.tile(2 * Qs[ix], N), np.zeros(len(ix[0])),
-                            np.tile(2 * Rs[iu], N)])[self._p_entry] * self.cost_scale
-        l, u = np.full(self.n_rows, -np.inf), np.full(self.n_rows, np.inf)
-        if self.slew is not None:
-            ds = self.slew / su
-            l[self._slew_rows:] = np.tile(-ds, N)
-            u[self._slew_rows:] = np.tile(ds, N)
-        return {"A": A, "P": P, "l": l, "u": u, "triu": ix, "sxx": np.outer(sx, sx),
-                "Phi": where_a[phi], "Gam": where_a[gam],
-                "G": where_a[g0 + np.arange(N * p * m)],
-                "P_N": where_p[N * len(ix[0]) + np.arange(len(ix[0]))],
-                "phi_scale": -np.outer(1 / sx, sx), "gam_scale": -np.outer(1 / sx, su),
-                "Q2": -2 * self.cost_scale * Qs, "R2": -2 * self.cost_scale * Rs}
+        return H.ravel()[c["P"]], q, Adata, l, u, S, w, const
 
     def solve(self, x0: _Array, Phi: _Array, Gam: _Array, d: _Array, r: _Array,
               u_ref: _Array, P_N: _Array, s_N: _Array, u_prev: _Array,
@@ -502,14 +462,14 @@ class LTVQP:
         """
         import osqp
 
+        Px, q, Ax, l, u, S, w, const = self._condense(x0, Phi, Gam, d, r, u_ref, P_N, s_N,
+                                                      u_prev, G_stages, first_slew)
         if self._solver is None:
-            P, q, A, l, u = self.matrices(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
-                                          G_stages, first_slew)
+            P, A = self._P.copy(), self._A.copy()
+            P.data, A.data = Px, Ax
             self._solver = osqp.OSQP()
             self._solver.setup(P, q, A, l, u, **self.settings)
         else:
-            Px, q, Ax, l, u = self.values(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
-                                          G_stages, first_slew)
             self._solver.update(q=q, l=l, u=u, Px=Px, Ax=Ax)
         if warm is None and self._last_z is not None:
             warm = self.shifted(self._last_z, self._last_y)
@@ -522,9 +482,10 @@ class LTVQP:
         if status in _ACCEPTED and res.x is not None and np.all(np.isfinite(res.x)):
             z = np.asarray(res.x)
             self._last_z, self._last_y = z.copy(), np.asarray(res.y).copy()
-            xs = z[: self.nx].reshape(self.N + 1, self.n) * self.x_scale
-            us = z[self.nx:].reshape(self.N, self.m) * self.u_scale
-            obj = float(res.info.obj_val) / self.cost_scale
+            us = z.reshape(self.N, self.m) * self.u_scale
+            xs = np.vstack([np.asarray(x0, float)[None],
+                            (S @ z + w).reshape(self.N, self.n) * self.x_scale])
+            obj = (float(res.info.obj_val) + const) / self.cost_scale
         else:
             xs = us = None
             obj = math.nan
@@ -537,38 +498,39 @@ class LTVQP:
 
         Parameters
         ----------
-        z : numpy.ndarray (nz,)
-            Primal vector ``(x_0 … x_N, u_0 … u_{N−1})``.
+        z : numpy.ndarray (N m,)
+            Primal vector ``(u_0 … u_{N−1}) / u_scale``.
         y : numpy.ndarray (rows,)
             Dual vector, one entry per constraint row.
 
         Returns
         -------
         zs, ys : numpy.ndarray
-            The shifted copies (the initial-state duals are kept).
+            The shifted copies.
 
         Examples
         --------
         >>> import numpy as np
-        >>> qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
-        >>> qp.shifted(np.arange(5.0), np.zeros(qp.n_rows))[0]
-        array([1., 2., 2., 4., 4.])
+        >>> qp = LTVQP(1, 1, 3, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
+        >>> qp.shifted(np.arange(3.0), np.zeros(qp.n_rows))[0]
+        array([1., 2., 2.])
         """
-        n, m, N = self.n, self.m, self.N
-        zs = z.copy()
-        xs = z[: self.nx].reshape(N + 1, n)
-        us = z[self.nx:].reshape(N, m)
-        zs[: self.nx] = np.vstack([xs[1:], xs[-1:]]).ravel()
-        zs[self.nx:] = np.vstack([us[1:], us[-1:]]).ravel()
+        N = self.N
+        zs = np.concatenate([z[self.m:], z[-self.m:]])
         ys = y.copy()
-        p = len(self.g)
-        for start, size in ((self._dyn_rows, n), (self._poly_rows, p)):
-            blk = y[start:start + N * size].reshape(N, size)
-            ys[start:start + N * size] = np.vstack([blk[1:], blk[-1:]]).ravel()
-        if self.slew is not None:
-            blk = y[self._slew_rows:self._slew_rows + N * m].reshape(N, m)
-            ys[self._slew_rows:self._slew_rows + N * m] = np.vstack([blk[1:], blk[-1:]]).ravel()
+        blocks = [(0, len(self.g))] + ([(self._slew_rows, self.m)] if self.slew is not None
+                                       else [])
+        for start, size in blocks:
+            blk = y[start: start + N * size]
+            ys[start: start + N * size] = np.concatenate([blk[size:], blk[-size:]])
         return zs, ys
+
+
+def _pattern(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> sp.csc_matrix:
+    """A CSC matrix whose data number its entries ``1 … K`` in the order given (where each
+    given entry sits in CSC order: ``data[position] − 1``)."""
+    return sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                         shape=shape)
 
 
 class CurrentMPC(SpinController):
@@ -679,7 +641,7 @@ class CurrentMPC(SpinController):
         super().reset(t0)
         self.history = []
         self._plan = None          # (ν of the plan, predicted x, planned u)
-        self._stages = {}          # stage start (in units of h) -> (x, u, (F, G, c))
+        self._stages = None        # (grid point of stage 0, linearization points, models)
         self.linearizations = 0
         if hasattr(self, "qp"):
             self.qp._last_z = self.qp._last_y = None
@@ -710,7 +672,8 @@ class CurrentMPC(SpinController):
         """
         xm = 0.5 * (x_bar[:-1] + x_bar[1:])
         xm[:, :3] /= np.linalg.norm(xm[:, :3], axis=1, keepdims=True)
-        u_full = np.array([self.full_input(u) for u in u_bar])
+        u_full = np.repeat(self.full_input(np.zeros(len(self.inputs)))[None], len(u_bar), 0)
+        u_full[:, self._cols] = u_bar
         F, G, c = self.stage_models(nu, xm, u_full)
         Gam = G[:, :, self._cols]
         # inputs not controlled (a fixed program) enter the drift
@@ -747,35 +710,35 @@ class CurrentMPC(SpinController):
         c : numpy.ndarray (N, 4)
         """
         N, h, n = self.horizon, self.h, 4
-        x_scale, u_scale = self.qp.x_scale, self.current_limit
+        mm = u_full.shape[1]
         # stages on the grid of the updates (nu = k h): an update a little off the grid
         # (the plant's samples fall between its points) predicts with the grid's stages
         grid = round(nu / h)
-        keys = [grid + j for j in range(N)]
-        models: list = [None] * N
-        todo = []
-        for j, key in enumerate(keys):
-            kept = self._stages.get(key)
-            if kept is not None and np.max(np.abs(xm[j] - kept[0]) / x_scale) <= \
-                    self.relinearize and np.max(np.abs(u_full[j] - kept[1])) <= \
-                    self.relinearize * u_scale:
-                models[j] = kept[2]
-            else:
-                todo.append(j)
-        if todo:
-            mm = u_full.shape[1]
+        if self._stages is None:
+            self._stages = (grid, np.zeros((N, n)), np.zeros((N, mm)),
+                            np.zeros((N, n, n + mm + 1)), np.zeros(N, bool))
+        start, x_lin, u_lin, E, valid = self._stages
+        # the kept stages moved to this update's horizon: stage j was stage j + shift
+        old = np.arange(N) + (grid - start)
+        inside = (old >= 0) & (old < N)
+        old = np.clip(old, 0, N - 1)
+        x_lin, u_lin, E, valid = x_lin[old], u_lin[old], E[old], valid[old] & inside
+        moved = (np.max(np.abs(xm - x_lin) / self.qp.x_scale, axis=1) > self.relinearize) | \
+            (np.max(np.abs(u_full - u_lin), axis=1) > self.relinearize * self.current_limit)
+        todo = np.flatnonzero(~valid | moved)
+        if len(todo):
             M = np.zeros((len(todo), n + mm + 1, n + mm + 1))
             for i, j in enumerate(todo):
-                f, A, B = self.model.evaluate((keys[j] + 0.5) * h, xm[j], u_full[j])
+                f, A, B = self.model.evaluate((grid + j + 0.5) * h, xm[j], u_full[j])
                 M[i, :n, :n], M[i, :n, n:n + mm] = A, B
                 M[i, :n, -1] = f - A @ xm[j] - B @ u_full[j]
-            E = scipy.linalg.expm(M * h)
-            for i, j in enumerate(todo):
-                models[j] = (E[i, :n, :n], E[i, :n, n:n + mm], E[i, :n, -1])
-                self._stages[keys[j]] = (xm[j].copy(), u_full[j].copy(), models[j])
+            # the exact zero-order-hold discretization, one exponential per new stage
+            E[todo] = (scipy.linalg.expm(M * h) if len(todo) > 1 else
+                       scipy.linalg.expm(M[0] * h)[None])[:, :n]
+            x_lin[todo], u_lin[todo], valid[todo] = xm[todo], u_full[todo], True
             self.linearizations += len(todo)
-        self._stages = {k: v for k, v in self._stages.items() if k >= grid}
-        return tuple(np.array([mdl[k] for mdl in models]) for k in range(3))
+        self._stages = (grid, x_lin, u_lin, E, valid)
+        return E[:, :, :n], E[:, :, n:n + mm], E[:, :, -1]
 
     def polygons(self, u_bar: np.ndarray) -> np.ndarray | None:
         """Each stage's current polygon, a vertex turned toward the planned direction of
@@ -796,12 +759,10 @@ class CurrentMPC(SpinController):
         if "current_cos2phi" not in names or "current_sin2phi" not in names:
             return None
         ic, js = names.index("current_cos2phi"), names.index("current_sin2phi")
-        out = []
-        for u in u_bar:
-            angle = math.atan2(u[js], u[ic]) if math.hypot(u[ic], u[js]) > 1e-6 else 0.0
-            out.append(current_polytope(names, self.current_limit, self.polygon_sides,
-                                        angle)[0])
-        return np.array(out)
+        u_bar = np.asarray(u_bar, float)
+        planned = np.hypot(u_bar[:, ic], u_bar[:, js]) > 1e-6
+        angles = np.where(planned, np.arctan2(u_bar[:, js], u_bar[:, ic]), 0.0)
+        return _polytope_rows(list(names), self.polygon_sides, angles)
 
     def _terminal(self, nu: float):
         """The LQR's cost-to-go at the end of the horizon (padded with zeros for Ω when the
