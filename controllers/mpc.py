@@ -554,10 +554,12 @@ class CurrentMPC(SpinController):
     polygon_sides : int
         Sides of the polygon approximating the peak-current disc.
     osqp : dict
-        OSQP settings (default: eps_abs = eps_rel = 1e-4, no polishing: polishing costs a
-        factorization per solve and changes the commands by less than 1% of the limit;
-        1e-3 would take a third of the ADMM iterations with the same pointing on the slew
-        of bench_mpc, but meets the slew and magnitude bounds only to that tolerance).
+        OSQP settings (default: eps_abs = eps_rel = 1e-3, no polishing). On the slew of
+        bench_mpc 1e-3 takes half the ADMM iterations of 1e-4 (median 125, p99 575 against
+        275 and 1200) with the same closed loop (settled in 3.0 orbits, within 0.27° after
+        4); the QP's moves then meet the slew and magnitude bounds to 0.018 A (0.002 A at
+        1e-4) before the projection onto them. Polishing costs a factorization per solve
+        and changes the commands by less than 1% of the limit.
     **options
         The keywords of :class:`~spintether_fmu.controllers.spin.SpinController` (orbit,
         commanded normal and spin rate, ``nominal_current`` and ``current_limit`` [A],
@@ -620,7 +622,7 @@ class CurrentMPC(SpinController):
         u_scale = self.current_limit if current_scale is None else current_scale
         self.qp = LTVQP(4, len(self.inputs), self.horizon, self.Q, self.R, G, g, slew,
                         x_scale=x_scale, u_scale=u_scale,
-                        **{"eps_abs": 1e-4, "eps_rel": 1e-4, "polishing": False,
+                        **{"eps_abs": 1e-3, "eps_rel": 1e-3, "polishing": False,
                            **(osqp or {})})
         self.first_iterations = int(first_iterations)
         self.model = self.averaged_model()
