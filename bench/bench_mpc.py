@@ -8,9 +8,11 @@ through the master. Reported:
   trajectory -- the stages whose point moved -- + the OSQP solve), median and p99, against
   the update period -- the time between updates, in seconds of flight at the default
   semi-major axis (27 000 km) -- and against 1 ms;
-* the QP alone, our direct formulation (set up once, ``update()`` of the values, warm
-  start) against the same QP written in cvxpy with parameters (DPP, so cvxpy compiles it
-  once too) and solved by OSQP at the same tolerances, on the QP instances of the run.
+* the QP alone, our direct formulation (condensed, set up once, ``update()`` of the
+  values, warm start) against the same QP written in cvxpy with parameters (DPP, so cvxpy
+  compiles it once too; states and inputs as variables, the dynamics as equality rows) and
+  solved by OSQP at the same tolerances, on the QP instances of the run, with the ADMM
+  iterations each form takes.
   cvxpy is a benchmark-only dependency (``pip install cvxpy``): without it the row is
   skipped.
 """
@@ -68,12 +70,12 @@ def run_slew(orbits: float) -> RecordingMPC:
 
 
 def time_direct(mpc: RecordingMPC, instances, **settings
-                ) -> tuple[list[float], list[np.ndarray]]:
+                ) -> tuple[list[float], list[np.ndarray], list[int]]:
     """Our QP: a fresh LTVQP solving the run's instances in order (update + warm start)."""
     qp = LTVQP(4, len(mpc.inputs), mpc.horizon, mpc.Q, mpc.R, mpc.qp.G, mpc.qp.g,
                slew=mpc.qp.slew, x_scale=mpc.qp.x_scale, u_scale=mpc.qp.u_scale,
                **{**mpc.qp.settings, **settings})
-    times, sols = [], []
+    times, sols, iterations = [], [], []
     for ins in instances:
         t0 = time.perf_counter()
         sol = qp.solve(ins["x0"], ins["Phi"], ins["Gam"], ins["d"], mpc.x_ref, mpc.nominal,
@@ -81,7 +83,8 @@ def time_direct(mpc: RecordingMPC, instances, **settings
                        first_slew=ins["first_slew"])
         times.append(time.perf_counter() - t0)
         sols.append(sol.u)
-    return times, sols
+        iterations.append(sol.iterations)
+    return times, sols, iterations
 
 
 def cvxpy_problem(mpc: RecordingMPC):
@@ -126,7 +129,7 @@ def time_cvxpy(mpc: RecordingMPC, instances, eps: float | None = None):
     prob, par, u = cvxpy_problem(mpc)
     sx, su = mpc.qp.x_scale, mpc.qp.u_scale
     eps = mpc.qp.settings["eps_abs"] if eps is None else eps
-    times, sols = [], []
+    times, sols, iterations = [], [], []
     for ins in instances:
         t0 = time.perf_counter()
         P_N, s_N = ins["terminal"]
@@ -146,7 +149,8 @@ def time_cvxpy(mpc: RecordingMPC, instances, eps: float | None = None):
                    max_iter=200000, polishing=mpc.qp.settings["polishing"])
         times.append(time.perf_counter() - t0)
         sols.append(None if u.value is None else u.value * su)
-    return times, sols
+        iterations.append(prob.solver_stats.num_iters)
+    return times, sols, iterations
 
 
 def run(quick: bool = False) -> list[Row]:
@@ -156,20 +160,24 @@ def run(quick: bool = False) -> list[Row]:
     updates = [h["update_seconds"] for h in mpc.history]
     solves = [h["solve_seconds"] for h in mpc.history]
     med, p99 = median_and_p99(updates)
+    it_med, it_p99 = median_and_p99(iters)
+    rest_med, rest_p99 = median_and_p99([u - s for u, s in zip(updates, solves)])
     # the update interval h in ν, in seconds of flight (dτ/dν = 1 on average over an orbit)
     period = mpc.h / mpc.mean_motion
     statuses = ", ".join(f"{k} {v}" for k, v in mpc.statuses().items())
     detail = (f"median {med * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms (first update, "
               f"{mpc.first_iterations} linearizations of the horizon: "
               f"{updates[0] * 1e3:.1f} ms; OSQP alone median "
-              f"{statistics.median(solves) * 1e3:.2f} ms, {statistics.median(iters):.0f} "
-              f"iterations); {mpc.linearizations} stage linearizations in {len(updates)} "
-              f"updates; {statuses}")
+              f"{statistics.median(solves) * 1e3:.2f} ms, iterations median {it_med:.0f}, "
+              f"p99 {it_p99:.0f}; the rest -- linearization, condensing, OSQP update -- "
+              f"median {rest_med * 1e3:.2f} ms, p99 {rest_p99 * 1e3:.2f} ms); "
+              f"{mpc.linearizations} stage linearizations in {len(updates)} updates; "
+              f"{statuses}")
     rows = [Row("MPC update (linearize + OSQP), update period / p99 time", period / p99,
                 f"{detail}; {period:.0f} s between updates", goal=">= 1000x"),
             Row("MPC update: 1 ms / p99 time", 1e-3 / p99, detail, goal="p99 <= 1 ms")]
     instances = [ins for ins in mpc.instances if ins["u"] is not None]
-    direct, ours = time_direct(mpc, instances)
+    direct, _, direct_iters = time_direct(mpc, instances)
     try:
         import cvxpy  # noqa: F401
     except ImportError:
@@ -177,18 +185,23 @@ def run(quick: bool = False) -> list[Row]:
               "(pip install cvxpy)", file=sys.stderr)
         mpc.close()
         return rows
-    cvx, _ = time_cvxpy(mpc, instances)
+    cvx, _, cvx_iters = time_cvxpy(mpc, instances)
     # the same QP? solved tightly by both, the first moves must agree
     few = instances[:5]
-    _, ours = time_direct(mpc, few, eps_abs=1e-9, eps_rel=1e-9, max_iter=200000)
-    _, theirs = time_cvxpy(mpc, few, eps=1e-9)
+    _, ours, _ = time_direct(mpc, few, eps_abs=1e-9, eps_rel=1e-9, max_iter=200000)
+    _, theirs, _ = time_cvxpy(mpc, few, eps=1e-9)
     agree = max(float(np.max(np.abs(a[0] - b[0]))) for a, b in zip(ours, theirs))
     d_med, c_med = statistics.median(direct), statistics.median(cvx)
     rows.append(Row("MPC QP: direct OSQP (setup once, update) vs the same QP in cvxpy (OSQP)",
                     c_med / d_med,
                     f"median {d_med * 1e3:.2f} ms vs {c_med * 1e3:.2f} ms per solve "
-                    f"(eps 1e-4) over {len(instances)} instances of the run; solved to 1e-9 "
-                    f"the first moves agree to {agree:.1e} A", goal=">= 10x"))
+                    f"(eps {mpc.qp.settings['eps_abs']:g}) over {len(instances)} instances of "
+                    f"the run; OSQP iterations "
+                    f"median/p99: ours (condensed) "
+                    f"{'/'.join(f'{v:.0f}' for v in median_and_p99(direct_iters))}, cvxpy's "
+                    f"(states kept, dynamics as rows) "
+                    f"{'/'.join(f'{v:.0f}' for v in median_and_p99(cvx_iters))}; solved to "
+                    f"1e-9 the first moves agree to {agree:.1e} A", goal=">= 10x"))
     mpc.close()
     return rows
 
