@@ -295,6 +295,7 @@ class LTVQP:
                 "phi_scale": np.outer(1 / sx, sx), "gam_scale": np.outer(1 / sx, su),
                 "W": np.repeat((2 * cs * self.Q * np.outer(sx, sx))[None], N, 0),
                 "Q0": cs * self.Q * np.outer(sx, sx), "R2": R2,
+                "sxx": cs * np.outer(sx, sx),
                 "eye": np.eye(N * n)}
 
     # -- the numbers of one instance -------------------------------------------------------
@@ -399,8 +400,9 @@ class LTVQP:
         sx, su = self.x_scale, self.u_scale
         x0 = np.asarray(x0, float) / sx
         Phi = np.asarray(Phi, float) * c["phi_scale"]
-        r = np.broadcast_to(np.asarray(r, float), (N + 1, n)) / sx
-        u_ref = (np.broadcast_to(np.asarray(u_ref, float), (N, m)) / su).ravel()
+        r_all, u_all = np.empty((N + 1, n)), np.empty((N, m))
+        r_all[:], u_all[:] = r, u_ref
+        r, u_ref = r_all / sx, (u_all / su).ravel()
         lifted = c["eye"].copy()
         lifted.flat[c["Phi"]] = -Phi[1:].ravel()
         rhs = np.zeros((N * n, N * m + 1))
@@ -413,7 +415,7 @@ class LTVQP:
         # the cost of stages 1 … N (x_0 is fixed) in the inputs; W = 2 cost_scale Q blocks
         W = c["W"].copy()
         P_N = np.asarray(P_N, float)
-        W[-1] = self.cost_scale * (P_N + P_N.T) * np.outer(sx, sx)
+        W[-1] = (P_N + P_N.T) * c["sxx"]
         e = w - r[1:].ravel()
         WS = np.matmul(W, S.reshape(N, n, N * m)).reshape(N * n, N * m)
         We = np.matmul(W, e.reshape(N, n, 1)).ravel()
@@ -627,6 +629,7 @@ class CurrentMPC(SpinController):
         self.first_iterations = int(first_iterations)
         self.model = self.averaged_model()
         self._cols = [SPIN_INPUTS.index(n) for n in self.inputs]
+        self._fixed_cols = [k for k in range(len(SPIN_INPUTS)) if k not in self._cols]
         self.history: list[dict] = []
         self._plan = None
 
@@ -673,14 +676,14 @@ class CurrentMPC(SpinController):
             Drifts, with the inputs not controlled (a fixed program current) in them.
         """
         xm = 0.5 * (x_bar[:-1] + x_bar[1:])
-        xm[:, :3] /= np.linalg.norm(xm[:, :3], axis=1, keepdims=True)
+        xm[:, :3] /= np.sqrt(np.einsum("ji,ji->j", xm[:, :3], xm[:, :3]))[:, None]
         u_full = np.repeat(self.full_input(np.zeros(len(self.inputs)))[None], len(u_bar), 0)
         u_full[:, self._cols] = u_bar
         F, G, c = self.stage_models(nu, xm, u_full)
-        Gam = G[:, :, self._cols]
         # inputs not controlled (a fixed program) enter the drift
-        d = c + np.einsum("jik,jk->ji", G, u_full) - np.einsum("jik,jk->ji", Gam, u_bar)
-        return F, Gam, d
+        fixed = self._fixed_cols
+        d = c + np.einsum("jik,jk->ji", G[:, :, fixed], u_full[:, fixed]) if fixed else c
+        return F, G[:, :, self._cols], d
 
     def stage_models(self, nu: float, xm: np.ndarray, u_full: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -723,7 +726,7 @@ class CurrentMPC(SpinController):
         # the kept stages moved to this update's horizon: stage j was stage j + shift
         old = np.arange(N) + (grid - start)
         inside = (old >= 0) & (old < N)
-        old = np.clip(old, 0, N - 1)
+        old = np.where(inside, old, 0)
         x_lin, u_lin, E, valid = x_lin[old], u_lin[old], E[old], valid[old] & inside
         moved = (np.max(np.abs(xm - x_lin) / self.qp.x_scale, axis=1) > self.relinearize) | \
             (np.max(np.abs(u_full - u_lin), axis=1) > self.relinearize * self.current_limit)

@@ -646,11 +646,14 @@ class ModelView:
         u = np.asarray(u, float)
         if u.shape != (self.m,):
             raise ValueError(f"u has shape {u.shape}; this view has the inputs {self.inputs}")
-        self.set(t, x, dict(zip(self.inputs, u.tolist())))
         inst = self.inst
-        f = inst.derivatives()
         if self._jacobian is None:          # all columns in one pass, buffers kept
             self._jacobian = inst.jacobian_reader(self.derivatives, self.states + self.inputs)
+            self._write_inputs = inst.real_writer(self.inputs) if self.m else None
+        self.set(t, x)
+        if self.m:
+            self._write_inputs(u)
+        f = inst.derivatives()
         J = self._jacobian()
         self.evaluations += 1
         return f, J[:, : self.n].copy(), J[:, self.n:].copy()
