@@ -1103,10 +1103,8 @@ class FMUInstance:
 
         Parameters
         ----------
-        unknowns : sequence of str
-            Names of derivatives or outputs (the rows).
-        knowns : sequence of str
-            Names of states or inputs (the columns).
+        unknowns, knowns : sequence of str
+            The rows and the columns, as for :meth:`jacobian`.
 
         Returns
         -------
