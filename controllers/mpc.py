@@ -10,12 +10,14 @@
 
 condensed: the states are eliminated (``x_{1…N} = S u + w``, one triangular solve of the
 lifted dynamics per update), leaving the ``N m`` inputs as the variables, a dense Hessian
-and only the polytope and slew rows as constraints (on the slew of ``bench/bench_mpc.py``
-an ADMM iteration costs about half of one of the sparse form in ``(x, u)`` with the
-dynamics as equality rows, for the same order of iterations). It is set up once with a
-fixed sparsity pattern (the dense upper triangle of the Hessian, every entry of the
-polytope blocks stored); each solve only updates the values (OSQP's ``update()``) and
-warm-starts OSQP from the previous solution shifted by one stage.
+and only the polytope and slew rows as constraints. On the QPs of the slew of
+``bench/bench_mpc.py`` (eps 1e-4) an ADMM iteration costs 3.2 us against 8.2 us in the
+sparse form in ``(x, u)`` with the dynamics as equality rows; it takes more iterations at
+the median (225 against 125) and as many in the tail (p99 1400 against 1375): a solve is
+30 % faster at the median, 35 % at p99. It is set up once with a fixed sparsity pattern
+(the dense upper triangle of the Hessian, every entry of the polytope blocks stored); each
+solve only updates the values (OSQP's ``update()``) and warm-starts OSQP from the previous
+solution shifted by one stage.
 
 :class:`CurrentMPC` uses it for the spinning tether's spin plane: the prediction model is
 ``SpinPlaneAveraged`` linearized (directional derivatives) along the predicted trajectory —
