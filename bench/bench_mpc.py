@@ -165,7 +165,9 @@ def run(quick: bool = False) -> list[Row]:
     # the update interval h in ν, in seconds of flight (dτ/dν = 1 on average over an orbit)
     period = mpc.h / mpc.mean_motion
     statuses = ", ".join(f"{k} {v}" for k, v in mpc.statuses().items())
-    detail = (f"median {med * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms (first update, "
+    over = sum(u > 1e-3 for u in updates)
+    detail = (f"median {med * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms, {over} of {len(updates)} "
+              f"over 1 ms (first update, "
               f"{mpc.first_iterations} linearizations of the horizon: "
               f"{updates[0] * 1e3:.1f} ms; OSQP alone median "
               f"{statistics.median(solves) * 1e3:.2f} ms, iterations median {it_med:.0f}, "
