@@ -37,6 +37,15 @@ def _code_files():
     yield from sorted((ROOT / "spintether_fmu").glob("*.py"))
 
 
+def _where(path: Path) -> str:
+    """A scanned file as the checkout names it: fmu_src/... for the model sources wherever
+    they are installed (an sdist's tests scan the installed copy), else relative to the
+    checkout."""
+    if SRC in path.parents:
+        return f"fmu_src/{path.relative_to(SRC).as_posix()}"
+    return str(path.relative_to(ROOT)) if ROOT in path.parents else str(path)
+
+
 def _literals(value: float) -> set[str]:
     """How a value may be written in C, TOML or Python."""
     forms = {repr(value), format_number(value)}
@@ -56,7 +65,7 @@ def test_each_constant_is_written_only_in_constants_toml(name):
     pattern = re.compile("|".join(rf"(?<![\w.]){re.escape(t)}(?![\w.])"
                                   for t in sorted(_literals(TOML[name].value), key=len,
                                                   reverse=True)))
-    found = [f"{p.relative_to(ROOT) if ROOT in p.parents else p}:{n}"
+    found = [f"{_where(p)}:{n}"
              for p in _code_files() for n, line in enumerate(p.read_text().splitlines(), 1)
              if pattern.search(line)]
     assert [f for f in found if not f.startswith("fmu_src/common/constants.toml")] == [], \
@@ -251,7 +260,12 @@ def test_wheel_packages_every_source_file(tmp_path):
     with zipfile.ZipFile(wheel) as zf:
         packaged = {n[len("spintether_fmu/_fmu_src/"):] for n in zf.namelist()
                     if n.startswith("spintether_fmu/_fmu_src/")}
-    tracked = subprocess.run(["git", "ls-files", "fmu_src"], cwd=ROOT, capture_output=True,
-                             text=True, check=True).stdout.split()
+    git = subprocess.run(["git", "ls-files", "fmu_src"], cwd=ROOT, capture_output=True,
+                         text=True)
+    if git.returncode == 0 and git.stdout:
+        tracked = git.stdout.split()
+    else:        # an unpacked sdist: its fmu_src/ is what the project ships
+        tracked = [p.relative_to(ROOT).as_posix() for p in (ROOT / "fmu_src").rglob("*")
+                   if p.is_file() and "__pycache__" not in p.parts]
     wanted = {t[len("fmu_src/"):] for t in tracked if not t.endswith(".py")}
     assert wanted - packaged == set()

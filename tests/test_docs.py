@@ -11,6 +11,7 @@ import html as html_text
 import os
 import re
 import time
+from pathlib import Path
 
 import pytest
 
@@ -20,7 +21,10 @@ from spintether_fmu.app.api_inventory import public_modules
 from spintether_fmu.app.cli import build_parser
 from spintether_fmu.app.model_reference import KIND_TITLES, model_reference
 
-TUTORIALS = sorted(p.stem for p in (docs.docs_source() / "tutorials").glob("tutorial_*.py"))
+#: the tutorials beside these tests (in a checkout the folder docs_source() finds; an
+#: installed sdist has them too, though the package then has no checkout)
+TUTORIALS = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "docs" /
+                                    "tutorials").glob("tutorial_*.py"))
 #: the tutorials the site promises (issue 19 asked for the last two)
 PROMISED_TUTORIALS = ("tutorial_01_models_in_fmpy", "tutorial_02_controller_and_test",
                       "tutorial_03_two_bar_floquet", "tutorial_04_spin_plane",

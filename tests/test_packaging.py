@@ -246,5 +246,7 @@ def test_the_sdist_passes_its_fast_tier(sdist, tmp_path):
     """The unpacked sdist, installed with its test extra in a fresh venv, passes the whole
     fast tier (pytest -m 'not slow and not long') from its own tests."""
     python = venv_with(tmp_path, f"{sdist}[test]")
-    run = run_tests(python, sdist, tmp_path, "-q", "-n", "2", "-m", "not slow and not long")
+    # the tests folder named: pytest reads testpaths only when started from the rootdir
+    run = run_tests(python, sdist, tmp_path, "-q", "-n", "2", "-m", "not slow and not long",
+                    "tests/")
     assert run.returncode == 0, run.stdout[-6000:] + run.stderr[-3000:]
