@@ -21,6 +21,7 @@ import difflib
 import math
 import os
 import queue
+import signal
 import threading
 import time as _time
 from collections.abc import Iterator, Mapping, Sequence
@@ -893,6 +894,18 @@ class _Direct:
 _direct = _Direct()
 
 
+def _check_signals() -> None:
+    """Run the handler of a signal that arrived while the helper thread ran the controller
+    (a Ctrl-C the kernel gave to that thread): ``pthread_kill`` with signal 0 sends nothing
+    and then checks for pending signals in this thread, where Python handles them, so that
+    the KeyboardInterrupt comes now and not at some later point of the run."""
+    if _PTHREAD_KILL is not None and threading.current_thread() is threading.main_thread():
+        _PTHREAD_KILL(threading.get_ident(), 0)
+
+
+_PTHREAD_KILL = getattr(signal, "pthread_kill", None)
+
+
 class _Watchdog:
     """Call a controller in a helper thread, waiting at most ``timeout`` seconds; a call
     that does not return in time raises :class:`_Hung` and the thread is abandoned (a
@@ -923,6 +936,7 @@ class _Watchdog:
             ok, value = self._replies.get(timeout=self.timeout)
         except queue.Empty:
             raise _Hung() from None
+        _check_signals()
         if ok:
             return value
         raise value

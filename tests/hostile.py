@@ -3,8 +3,8 @@
 
 from __future__ import annotations
 
-import os
 import signal
+import threading
 import time
 
 
@@ -61,11 +61,14 @@ class MixedKeys(Scripted):
 
 
 class Interrupts(Scripted):
-    """Sends SIGINT (Ctrl-C) to its own process at sample ``at``."""
+    """Sends SIGINT (Ctrl-C) to its process's main thread at sample ``at``, as a terminal's
+    Ctrl-C reaches a process: when the controller runs in the master's watchdog thread, a
+    process-directed kill() would be taken by this thread itself, and the main thread would
+    see it only once this call returns."""
 
     def misbehave(self, t):
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(5)          # the interrupt arrives here
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        time.sleep(5)          # the interrupt arrives meanwhile
         return {self.command: 0.0}
 
 

@@ -158,7 +158,7 @@ def test_ctrl_c_during_spintether_run_writes_the_partial_result_without_a_traceb
     path = _scenario(tmp_path, _controller_table("Interrupts", "at = 5"))
     out = tmp_path / "out"
     proc = _cli(["run", str(path), "--out", str(out)])
-    assert proc.returncode == 130, proc.stderr
+    assert proc.returncode == 130, proc.stdout + proc.stderr
     assert "Traceback" not in proc.stderr and f"written to {out}" in proc.stderr
     res = Result.load(out / "s.npz")
     assert res.status == "interrupted" and len(res.controllers["ctrl"].times) == 5
