@@ -111,9 +111,17 @@ class FMUPath:
             self._prepared = (key, self.inst.get_state())
         return self._prepared[1]
 
-    def run(self, integrator: str, tol: float, stop: float) -> np.ndarray:
+    def run(self, integrator: str, tol: float, stop: float, chunk: float | None = None
+            ) -> np.ndarray:
+        """The end state after ``stop``: one fmi2DoStep, or steps of ``chunk`` (one call
+        takes at most 10^6 internal steps: a run of 10^4 orbits needs several)."""
         self.inst.set_state(self._start(integrator, tol, stop))
-        self.inst.do_step(0.0, stop)
+        if chunk is None:
+            self.inst.do_step(0.0, stop)
+        else:
+            calls = max(1, math.ceil(stop / chunk - 1e-9))
+            for k in range(calls):
+                self.inst.do_step(k * stop / calls, stop / calls)
         return self.inst.get(self.case.states)
 
     def close(self):

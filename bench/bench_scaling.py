@@ -1,8 +1,12 @@
 """Benchmark 7: how the cost grows with the work.
 
 * Wall time against the length of the run (10, 100, 1000, 10^4 orbits; ``--quick``: up to
-  1000) for each simulation path of the throughput benchmark (two-bar tether, its case,
-  every path at tolerance 1e-10): the FMU's Co-Simulation integrators in one fmi2DoStep,
+  1000) for each simulation path of the throughput benchmark (two-bar tether, its start and
+  inclination with eps1 = 0.1, every path at tolerance 1e-10; at the throughput case's
+  eps1 = 0.3 the bars begin to tumble after about 2000 orbits, the rates grow and the steps
+  shrink without bound, so the work per orbit is not constant: 0.1 stays bounded, |x| <=
+  0.43 rad and rad per unit time over 10^4 orbits): the FMU's Co-Simulation integrators in fmi2DoSteps of
+  100 orbits (one call takes at most 10^6 internal steps; a shorter run is one call),
   heyoka on the same equations, the master (Model Exchange, CVode), and SciPy (up to 100
   orbits: 10^4 would take hours). Reported: the exponent of a power-law fit over the runs of
   100 orbits and more (1 = linear; the shortest runs carry the fixed costs).
@@ -13,6 +17,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -29,11 +34,15 @@ from bench_throughput import run_master, run_scipy
 from common import Row
 
 TOLERANCE = 1e-10
+EPS1 = 0.1          # a bounded motion over 10^4 orbits (see the module docstring)
 
 
 def slope(work, seconds, smallest: float = 100) -> float:
-    """Exponent p of seconds ~ work^p over the runs of at least ``smallest``."""
+    """Exponent p of seconds ~ work^p over the runs of at least ``smallest`` (over all the
+    runs where fewer than two are that long)."""
     pts = [(o, s) for o, s in zip(work, seconds) if o >= smallest]
+    if len(pts) < 2:
+        pts = list(zip(work, seconds))
     if len(pts) < 2:
         return math.nan
     x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
@@ -49,12 +58,14 @@ def timed(fn) -> float:
 def length_rows(quick: bool) -> list[Row]:
     counts = (10, 100, 1000) if quick else (10, 100, 1000, 10_000)
     case = next(c for c in CASES if c.model == "TwoBarTether")
+    case = dataclasses.replace(case, parameters=dict(case.parameters, eps1=EPS1))
     fmu = FMUPath(case)
-    paths = {"FMU CS taylor": (lambda stop: fmu.run("taylor", TOLERANCE, stop), counts),
-             "FMU CS gbs": (lambda stop: fmu.run("gbs", TOLERANCE, stop), counts),
+    chunk = 2 * math.pi * 100                     # orbits per fmi2DoStep of the long runs
+    paths = {"FMU CS taylor": (lambda stop: fmu.run("taylor", TOLERANCE, stop, chunk), counts),
+             "FMU CS gbs": (lambda stop: fmu.run("gbs", TOLERANCE, stop, chunk), counts),
              "ME (CVode) via master": (
-                 lambda stop: run_master("ModelExchange", TOLERANCE, stop), counts[:3]),
-             "scipy DOP853": (lambda stop: run_scipy(TOLERANCE, stop), counts[:2])}
+                 lambda stop: run_master("ModelExchange", TOLERANCE, stop, EPS1), counts[:3]),
+             "scipy DOP853": (lambda stop: run_scipy(TOLERANCE, stop, EPS1), counts[:2])}
     try:
         hey = HeyokaPath(fmu)
         hey.run(TOLERANCE, 1.0)                            # JIT compilation
@@ -66,7 +77,9 @@ def length_rows(quick: bool) -> list[Row]:
         seconds = [timed(lambda: fn(2 * math.pi * o)) for o in orbits]
         p = slope(orbits, seconds)
         per = ", ".join(f"{o}: {s * 1e3:.4g} ms" for o, s in zip(orbits, seconds))
-        rows.append(Row(f"two-bar run length: wall time ~ orbits^p, {name} (tol "
+        fitted = [o for o in orbits if o >= 100]
+        per += f" (p fitted over {fitted[0] if len(fitted) > 1 else orbits[0]}-{orbits[-1]} orbits)"
+        rows.append(Row(f"two-bar run length (eps1 {EPS1:g}): wall time ~ orbits^p, {name} (tol "
                         f"{TOLERANCE:g})", p, f"{per}; {seconds[-1] / orbits[-1] * 1e3:.3g} "
                         f"ms/orbit at {orbits[-1]} orbits", goal="p = 1.0 (linear)"))
     fmu.close()

@@ -47,15 +47,15 @@ def _x0():
 _MASTERS: dict[str, Master] = {}
 
 
-def run_master(kind: str, tol: float, stop: float) -> np.ndarray:
+def run_master(kind: str, tol: float, stop: float, eps1: float = EPS1) -> np.ndarray:
     """One run through the master; the FMU is extracted and instantiated once per path
     and reused (reset) across runs, as a user running many simulations would."""
-    m = _MASTERS.get(kind)
+    m = _MASTERS.get((kind, eps1))
     if m is None:
-        m = _MASTERS[kind] = Master()
+        m = _MASTERS[kind, eps1] = Master()
         m.add_fmu("t", "TwoBarTether", kind=kind, parameters=dict(PARAMS, **X0),
                   solver="adams")
-        m.add_controller(lambda t, y: {"eps1": EPS1}, [], ["t.eps1"], period=stop)
+        m.add_controller(lambda t, y: {"eps1": eps1}, [], ["t.eps1"], period=stop)
     node = m.nodes["t"]
     if kind == "CoSimulation":
         node.parameters["cs_tolerance"] = tol
@@ -80,9 +80,9 @@ def run_fmpy(tol: float, stop: float) -> np.ndarray:
     return np.array([r[s][-1] for s in STATES])
 
 
-def run_scipy(tol: float, stop: float) -> np.ndarray:
+def run_scipy(tol: float, stop: float, eps1: float = EPS1) -> np.ndarray:
     rhs = _reference_rhs()
-    sol = solve_ivp(lambda nu, x: rhs(nu, x, eps1=EPS1, **PARAMS), (0.0, stop), _x0(),
+    sol = solve_ivp(lambda nu, x: rhs(nu, x, eps1=eps1, **PARAMS), (0.0, stop), _x0(),
                     method="DOP853", rtol=tol, atol=tol * 1e-2)
     return sol.y[:, -1]
 
