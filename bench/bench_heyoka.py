@@ -14,7 +14,10 @@ compilation included) and the FMU is reset and initialized with that ``cs_tolera
 its FMU state taken. A timed run then restarts from the start state and integrates the
 whole run: heyoka sets time and state and propagates; the FMU sets its FMU state and takes
 one fmi2DoStep. The time is the best of at least 3 runs (more for runs under 30 ms, up to
-0.1 s of runs, so that the short ones are not at the timer's noise).
+0.1 s of runs, so that the short ones are not at the timer's noise). The ratio's two times
+are then taken again, heyoka and the fastest FMU integrator alternately (at least 5 pairs,
+up to 0.5 s): on a shared machine the speed drifts between minutes, and alternating keeps
+the drift out of the ratio.
 
 heyoka is a benchmark-only dependency (``pip install heyoka``, extra ``bench``): without it
 the rows are skipped.
@@ -81,6 +84,22 @@ def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
+
+
+def paired_best(first, second, repeat: int = 5, budget: float = 0.5, most: int = 100
+                ) -> tuple[float, float]:
+    """Least times of two calls timed alternately (``first``, ``second``, ``first``, …),
+    ``repeat`` pairs or as many as fit in ``budget`` seconds (at most ``most``): a ratio of
+    the two is then not shifted by the machine's speed drifting between them (on a shared
+    two-core machine the same run's best of 3 varied by up to 1.8x between minutes)."""
+    a: list[float] = []
+    b: list[float] = []
+    while len(a) < repeat or (sum(a) + sum(b) < budget and len(a) < most):
+        for fn, times in ((first, a), (second, b)):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+    return min(a), min(b)
 
 
 class FMUPath:
@@ -198,20 +217,31 @@ def compare(case: Case, orbits: int, integrators=("taylor", "gbs", "dopri5")) ->
     for name in integrators:
         results[name] = cheapest(lambda tol: fmu.run(name, tol, stop), FMU_TOLERANCES, error,
                                  TARGETS)
-    fmu.close()
     rows = []
     for target in TARGETS:
         ours = {n: results[n][target] for n in integrators}
         fastest = min(ours, key=lambda n: ours[n][0] if ours[n][0] == ours[n][0] else math.inf)
         h, o = results["heyoka"][target], ours[fastest]
-        ratio = h[0] / o[0] if h[0] == h[0] and o[0] == o[0] else math.nan
+        if h[0] == h[0] and o[0] == o[0]:
+            # the ratio from the two chosen settings timed alternately
+            th, to = paired_best(lambda: hey.run(h[1], stop),
+                                 lambda: fmu.run(fastest, o[1], stop))
+            h, o = (th,) + h[1:], (to,) + o[1:]
+            ours[fastest] = o
+            ratio = th / to
+        else:
+            ratio = math.nan
         detail = (f"heyoka {_fmt(*h)}; FMU " + "; ".join(
             f"{n} {_fmt(*ours[n])}" for n in integrators))
+        if ratio == ratio:
+            detail += (f" (heyoka and FMU {fastest} timed alternately; the other "
+                       "integrators' times from their own runs)")
         if ratio != ratio:
             detail += (" -- no ratio: a path does not reach the target in double precision "
                        "at any tolerance of the grid")
         rows.append(Row(f"{case.model} {orbits} orbits, end-state error <= {target:g}: "
                         f"heyoka / FMU ({fastest})", ratio, detail, goal=">= 1.0x"))
+    fmu.close()
     return rows
 
 
