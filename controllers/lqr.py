@@ -48,6 +48,14 @@ __all__ = ["SpinAxisLQR", "PeriodicOrbitLQR"]
 TWO_PI = 2.0 * math.pi
 
 
+
+def _inverse_square(scale: float) -> float:
+    """``1/scale²`` of a Bryson scale; inf or 0 where it overflows or underflows (the caller
+    refuses weights that are not finite and positive, naming the scale), without numpy's
+    RuntimeWarning."""
+    with np.errstate(over="ignore", under="ignore", divide="ignore"):
+        return float(1.0 / np.float64(scale) ** 2)
+
 class SpinAxisLQR(SpinController):
     """Spin-plane pointing and spin-rate LQR of the spinning electrodynamic tether.
 
@@ -128,13 +136,13 @@ class SpinAxisLQR(SpinController):
         substeps = count("substeps", substeps, maximum=64)
         self.design = design
         self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
-        q_omega = 0.0 if not spin_rate_scale else 1.0 / np.float64(spin_rate_scale) ** 2
+        q_omega = 0.0 if not spin_rate_scale else _inverse_square(spin_rate_scale)
         if "current" not in self.inputs:
             q_omega = 0.0        # Ω cannot be steered without a constant current
         # without a constant current Ω is neither steerable nor changed (averaged model):
         # the design then has the normal k only, at the design Ω
         self.n_design = 4 if "current" in self.inputs else 3
-        weights = [1.0 / np.float64(pointing_scale) ** 2] * 3 + [q_omega][: self.n_design - 3]
+        weights = [_inverse_square(pointing_scale)] * 3 + [q_omega][: self.n_design - 3]
         # the charge deficit q = ∫ (I0 − I_nom) dν: weighting it keeps the orbit-mean current
         # at the program's (a deorbit current is not given up to hold Ω)
         self.charge = charge_scale is not None
@@ -145,10 +153,10 @@ class SpinAxisLQR(SpinController):
                 raise ValueError("charge_scale needs design = 'periodic'")
             if not charge_scale > 0:
                 raise ValueError(f"charge_scale = {charge_scale!r} A rad must be > 0")
-            weights.append(1.0 / np.float64(charge_scale) ** 2)
+            weights.append(_inverse_square(charge_scale))
         self.Q = np.diag(weights)
         cs = self.current_limit if current_scale is None else float(current_scale)
-        self.R = np.eye(len(self.inputs)) / np.float64(cs) ** 2
+        self.R = np.diag(np.full(len(self.inputs), _inverse_square(cs)))
         if not (np.all(np.isfinite(self.Q)) and np.all(np.isfinite(self.R))
                 and np.all(np.diag(self.R) > 0)):
             raise ValueError(f"the weights are not finite: pointing_scale = {pointing_scale!r}"

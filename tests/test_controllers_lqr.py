@@ -171,3 +171,16 @@ def test_bound_command_magnitude_wins_over_slew():
     """Previous amplitudes above a (lowered) limit: the magnitude bound is met at once."""
     out = bound_command(np.array([0.0, 8.0, 0.0]), np.array([0.0, 8.0, 0.0]), 2.0, 0.1)
     assert math.hypot(out[1], out[2]) <= 2.0 + 1e-12
+
+
+@pytest.mark.parametrize("keyword, value", [("current_scale", 1e200), ("current_scale", 1e-200),
+                                            ("pointing_scale", 1e-200)])
+def test_weights_that_overflow_are_refused_by_name_without_a_numpy_warning(keyword, value):
+    """A Bryson scale whose 1/scale² is not a positive finite double (the fuzzer's
+    1e200) is a ValueError naming the scale, not numpy's RuntimeWarning then an error."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=keyword):
+            SpinAxisLQR(**CASE, **{keyword: value})
