@@ -115,3 +115,28 @@ def test_formation_orbit_in_model_exchange_agrees_with_co_simulation():
             assert abs(final[n] - ref[n][-1]) <= 1e-6, (label, n)
     print(f"one orbit in ME: fmpy {fmpy_cpu:.1f} s, CVode importer {importer.cpu_seconds:.1f} s"
           f" ({importer.counters['steps']} steps) CPU")
+
+
+@pytest.mark.long
+def test_formation_model_exchange_cost_is_bdf_order_not_the_ringing():
+    """Why TetheredFormation is expensive in Model Exchange (fmu_src/formation/README.md,
+    "Model Exchange"): the tethers' undamped elastic modes sit on the imaginary axis, where
+    BDF of orders 3-5 is not stable at large steps. From the pre-tensioned start (no
+    initial ringing: the fast velocity part is ~1e-8 m/s, far under the absolute tolerance
+    1e-6 m/s) CVode at rtol 1e-6 still fails the error test thousands of times in 600 s;
+    with the order held at 2 (A-stable) it fails < 2 % as often and takes under half the
+    steps, and both runs end at the same positions (1e-6 of the formation's 40 km) and
+    spin axis (1e-6)."""
+    decl = declaration("TetheredFormation")
+    fmu = fmu_of("TetheredFormation", 2)
+    positions = [s.name for s in decl.states if s.name.startswith("r_")]
+    names = positions + ["axis_1", "axis_2", "axis_3"]
+    runs = {order: simulate_me(fmu, 600.0, 300.0, names, {"pretension_fraction": 1.0},
+                               rtol=1e-6, max_order=order) for order in (None, 2)}
+    free, held = runs[None].counters, runs[2].counters
+    assert free["error_test_failures"] > 5000, free
+    assert held["error_test_failures"] < 0.02 * free["error_test_failures"], (free, held)
+    assert held["steps"] < 0.5 * free["steps"], (free, held)
+    for name in names:
+        scale = 4e4 if name in positions else 1.0
+        assert abs(runs[2][name][-1] - runs[None][name][-1]) <= 1e-6 * scale, name

@@ -42,6 +42,7 @@ def _c_function(library, name: str, argtypes: list, restype=c_int):
 _RHS = CFUNCTYPE(c_int, c_double, c_void_p, c_void_p, c_void_p)
 _cvode_init = _c_function(sundials_cvode, "CVodeInit", [c_void_p, _RHS, c_double, N_Vector])
 _cvode_root_init = _c_function(sundials_cvode, "CVodeRootInit", [c_void_p, c_int, _RHS])
+_set_max_order = _c_function(sundials_cvode, "CVodeSetMaxOrd", [c_void_p, c_int])
 _data = _c_function(sundials_nvecserial, "N_VGetArrayPointer_Serial", [c_void_p], c_void_p)
 
 
@@ -159,7 +160,7 @@ class _FMU:
 def simulate_me(fmu: str | Path, stop_time: float, output_interval: float,
                 outputs: list[str], start_values: dict[str, float] | None = None,
                 rtol: float = 1e-8, start_time: float = 0.0,
-                max_steps: int = 10_000_000) -> MERun:
+                max_steps: int = 10_000_000, max_order: int | None = None) -> MERun:
     """Integrate ``fmu`` (FMI 2.0 or 3.0) as Model Exchange with CVode (BDF, dense Newton,
     ``atol = rtol * nominal``), locating the zero crossings of its event indicators.
 
@@ -176,6 +177,9 @@ def simulate_me(fmu: str | Path, stop_time: float, output_interval: float,
         CVode's relative tolerance (also passed to the FMU as the experiment's tolerance).
     max_steps : int
         CVode's limit of internal steps per output interval.
+    max_order : int, optional
+        Highest BDF order (CVode's default 5); 2 keeps BDF A-stable, for undamped stiff
+        oscillations (TetheredFormation's tethers).
 
     Returns
     -------
@@ -256,6 +260,8 @@ def simulate_me(fmu: str | Path, stop_time: float, output_interval: float,
                    CVodeSetNoInactiveRootWarn(mem)):
         if status != CV_SUCCESS:
             raise ImporterError(f"setting up CVode failed: {error}")
+    if max_order is not None and _set_max_order(mem, max_order) != CV_SUCCESS:
+        raise ImporterError(f"CVode refused max_order = {max_order!r}: {error}")
     run = MERun(np.array([start_time]), {n: [v] for n, v in zip(outputs, f.get(outputs))})
     n_out = int(round((stop_time - start_time) / output_interval))
     t = start_time
