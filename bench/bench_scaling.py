@@ -5,8 +5,9 @@
   inclination with eps1 = 0.1, every path at tolerance 1e-10; at the throughput case's
   eps1 = 0.3 the bars begin to tumble after about 2000 orbits, the rates grow and the steps
   shrink without bound, so the work per orbit is not constant: 0.1 stays bounded, |x| <=
-  0.43 rad and rad per unit time over 10^4 orbits): the FMU's Co-Simulation integrators in fmi2DoSteps of
-  100 orbits (one call takes at most 10^6 internal steps; a shorter run is one call),
+  0.43 rad and rad per unit time over 10^4 orbits): the FMU's Co-Simulation integrators
+  in fmi2DoSteps of 100 orbits (one call takes at most 10^6 internal steps; a shorter run
+  is one call),
   heyoka on the same equations, the master (Model Exchange, CVode), and SciPy (up to 100
   orbits: 10^4 would take hours). Reported: the exponent of a power-law fit over the runs of
   100 orbits and more (1 = linear; the shortest runs carry the fixed costs).
@@ -78,7 +79,8 @@ def length_rows(quick: bool) -> list[Row]:
         p = slope(orbits, seconds)
         per = ", ".join(f"{o}: {s * 1e3:.4g} ms" for o, s in zip(orbits, seconds))
         fitted = [o for o in orbits if o >= 100]
-        per += f" (p fitted over {fitted[0] if len(fitted) > 1 else orbits[0]}-{orbits[-1]} orbits)"
+        first = fitted[0] if len(fitted) > 1 else orbits[0]
+        per += f" (p fitted over {first}-{orbits[-1]} orbits)"
         rows.append(Row(f"two-bar run length (eps1 {EPS1:g}): wall time ~ orbits^p, {name} (tol "
                         f"{TOLERANCE:g})", p, f"{per}; {seconds[-1] / orbits[-1] * 1e3:.3g} "
                         f"ms/orbit at {orbits[-1]} orbits", goal="p = 1.0 (linear)"))
