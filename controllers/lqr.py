@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import choice, count, number, numbers_by_name, optional_number, vector
+from ..checks import (bryson_weight, choice, count, number, numbers_by_name, optional_number,
+                      vector)
+from ..cosim.master import suggestion
 from ..cosim.stability import (ConvergenceError, Flow, FlowError, ModelView, periodic_orbit,
                                state_names)
 from ..fmi import FMIError, FMUArchiveError, open_fmu
@@ -49,12 +51,6 @@ TWO_PI = 2.0 * math.pi
 
 
 
-def _inverse_square(scale: float) -> float:
-    """``1/scale²`` of a Bryson scale; inf or 0 where it overflows or underflows (the caller
-    refuses weights that are not finite and positive, naming the scale), without numpy's
-    RuntimeWarning."""
-    with np.errstate(over="ignore", under="ignore", divide="ignore"):
-        return float(1.0 / np.float64(scale) ** 2)
 
 class SpinAxisLQR(SpinController):
     """Spin-plane pointing and spin-rate LQR of the spinning electrodynamic tether.
@@ -136,13 +132,15 @@ class SpinAxisLQR(SpinController):
         substeps = count("substeps", substeps, maximum=64)
         self.design = design
         self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
-        q_omega = 0.0 if not spin_rate_scale else _inverse_square(spin_rate_scale)
+        q_omega = 0.0 if not spin_rate_scale else bryson_weight("spin_rate_scale",
+                                                                 spin_rate_scale)
         if "current" not in self.inputs:
             q_omega = 0.0        # Ω cannot be steered without a constant current
         # without a constant current Ω is neither steerable nor changed (averaged model):
         # the design then has the normal k only, at the design Ω
         self.n_design = 4 if "current" in self.inputs else 3
-        weights = [_inverse_square(pointing_scale)] * 3 + [q_omega][: self.n_design - 3]
+        weights = [bryson_weight("pointing_scale [rad]", pointing_scale)] * 3 + \
+            [q_omega][: self.n_design - 3]
         # the charge deficit q = ∫ (I0 − I_nom) dν: weighting it keeps the orbit-mean current
         # at the program's (a deorbit current is not given up to hold Ω)
         self.charge = charge_scale is not None
@@ -153,14 +151,12 @@ class SpinAxisLQR(SpinController):
                 raise ValueError("charge_scale needs design = 'periodic'")
             if not charge_scale > 0:
                 raise ValueError(f"charge_scale = {charge_scale!r} A rad must be > 0")
-            weights.append(_inverse_square(charge_scale))
+            weights.append(bryson_weight("charge_scale [A rad]", charge_scale))
         self.Q = np.diag(weights)
-        cs = self.current_limit if current_scale is None else float(current_scale)
-        self.R = np.diag(np.full(len(self.inputs), _inverse_square(cs)))
-        if not (np.all(np.isfinite(self.Q)) and np.all(np.isfinite(self.R))
-                and np.all(np.diag(self.R) > 0)):
-            raise ValueError(f"the weights are not finite: pointing_scale = {pointing_scale!r}"
-                             f", current_scale = {cs!r} (default: current_limit)")
+        r = (bryson_weight("current_limit [A] (the default current_scale)",
+                           self.current_limit) if current_scale is None
+             else bryson_weight("current_scale [A]", current_scale))
+        self.R = np.diag(np.full(len(self.inputs), r))
         try:
             self.gain = self._design(substeps)
         except (np.linalg.LinAlgError, ValueError, ArithmeticError, FMIError) as exc:
@@ -413,6 +409,7 @@ class PeriodicOrbitLQR:
         except (OSError, FMUArchiveError) as exc:
             raise ValueError(f"model = {model!r}: {exc}") from None
         self.states = state_names(fmu)
+        self._refuse_unknown_names(fmu, state_scales)
         n, m = len(self.states), len(self.inputs)
         u_all = {**self.fixed_inputs, **dict(zip(self.inputs, self.nominal))}
         step = orbit_step or self.h / substeps
@@ -433,14 +430,16 @@ class PeriodicOrbitLQR:
             flow.close()
         self.x_orbit = path[0:-1:2 * substeps]                     # at the grid points
         scales = self._scales(fmu, state_scales)
-        self.Q = np.diag(1.0 / scales ** 2)
+        self.Q = np.diag([bryson_weight(f"state scale of {k!r} (state_scales or its "
+                                        "nominal)", v) for k, v in zip(self.states, scales)])
         if input_scales is None:
             iscale = 0.5 * (self.high - self.low)
         elif isinstance(input_scales, Mapping):
             iscale = np.array([float(input_scales[k]) for k in self.inputs])
         else:
             iscale = np.full(m, float(input_scales))
-        self.R = np.diag(1.0 / iscale ** 2)
+        self.R = np.diag([bryson_weight(f"input scale of {k!r} (input_scales or half its "
+                                        "bounds)", v) for k, v in zip(self.inputs, iscale)])
         lin = ModelView(fmu, {**self.parameters, **self.fixed_inputs}, inputs=self.inputs)
         try:
             Phi, Gam = np.zeros((self.samples, n, n)), np.zeros((self.samples, n, m))
@@ -461,6 +460,27 @@ class PeriodicOrbitLQR:
                                  np.tile(self.nominal, (self.samples, 1)), sweeps, change,
                                  closed_loop_multipliers(Phi, Gam, K))
         self.open_loop_multipliers = self.orbit.multipliers
+
+    def _refuse_unknown_names(self, fmu, state_scales) -> None:
+        """Every name given is one of the model's, of the kind its keyword takes: a
+        ValueError naming the keyword and the close names otherwise (a typo in
+        ``state_scales`` would else fall back to the nominal silently)."""
+        variables = fmu.model_description.modelVariables
+        kinds = {"parameters": [v.name for v in variables],
+                 "nominal": [v.name for v in variables if v.causality == "input"],
+                 "fixed_inputs": [v.name for v in variables if v.causality == "input"],
+                 "state_scales": self.states}
+        given = {"parameters": self.parameters, "nominal": self.inputs,
+                 "fixed_inputs": self.fixed_inputs,
+                 "state_scales": state_scales if isinstance(state_scales, Mapping) else ()}
+        model = fmu.model_description.modelName
+        what = {"parameters": "variable", "nominal": "input", "fixed_inputs": "input",
+                "state_scales": "state"}
+        for keyword, names in given.items():
+            for name in names:
+                if name not in kinds[keyword]:
+                    raise ValueError(f"{keyword}: {model} has no {what[keyword]} {name!r}"
+                                     + suggestion(name, kinds[keyword]))
 
     def _scales(self, fmu, state_scales) -> np.ndarray:
         out = []

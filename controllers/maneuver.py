@@ -31,8 +31,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..checks import (choice, count, describe_value, number, numbers_by_name, optional_number,
-                      vector)
+from ..checks import (bryson_weight, choice, count, describe_value, number, numbers_by_name,
+                      optional_number, vector)
 from ..cosim.maneuvering import OrbitSamples, optimal_spin_plane, sample_orbit
 from .lqr import SpinAxisLQR
 from .mpc import LTVQP, CurrentMPC
@@ -247,7 +247,8 @@ class ManeuverMPC(CurrentMPC):
         m = len(self.inputs) + 1
         R = np.zeros((m, m))
         R[:-1, :-1] = self.R
-        R[-1, -1] = 1.0 / ts ** 2
+        R[-1, -1] = bryson_weight("thrust_scale [A]" if thrust_scale is not None else
+                                  "current_limit [A] (the default thrust_scale)", ts)
         self.R4 = R
         self.u_ref = np.r_[self.nominal, self.current_limit]
         G = np.zeros((2 * len(self.phases), m))

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["number", "optional_number", "count", "numbers_by_name", "name_list", "text",
-           "choice", "vector", "describe_value"]
+           "choice", "vector", "describe_value", "bryson_weight"]
 
 
 def describe_value(value: Any) -> str:
@@ -395,3 +395,44 @@ def vector(name: str, value: Any, size: int | None = None, *, shape: tuple | Non
     if not np.all(np.isfinite(arr)):
         raise error(f"{name} = {describe_value(value)} must be finite")
     return arr
+
+
+def bryson_weight(name: str, scale: Any, error: type[Exception] = ValueError) -> float:
+    """The weight ``1/scale²`` of a Bryson scale (the largest acceptable size of a state or
+    input in a quadratic cost), refused where it is not a positive finite double.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the scale.
+    scale : number
+        The scale, > 0 (checked by :func:`number`).
+    error : type of Exception, optional
+        What to raise (default ``ValueError``).
+
+    Returns
+    -------
+    float
+        ``1/scale²``.
+
+    Raises
+    ------
+    error
+        ``scale`` is not a positive number, or ``1/scale²`` overflows or underflows.
+
+    Examples
+    --------
+    >>> bryson_weight("current_scale", 2.0)
+    0.25
+    >>> bryson_weight("s", 1e200)
+    Traceback (most recent call last):
+    ...
+    ValueError: s = 1e+200: its weight 1/s² is not a positive finite double
+    """
+    scale = number(name, scale, positive=True, error=error)
+    with np.errstate(over="ignore", under="ignore", divide="ignore"):
+        weight = float(1.0 / np.float64(scale) ** 2)
+    if not (0.0 < weight < math.inf):
+        raise error(f"{name} = {scale!r}: its weight 1/{name}² is not a positive finite "
+                    "double")
+    return weight

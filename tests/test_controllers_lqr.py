@@ -174,7 +174,8 @@ def test_bound_command_magnitude_wins_over_slew():
 
 
 @pytest.mark.parametrize("keyword, value", [("current_scale", 1e200), ("current_scale", 1e-200),
-                                            ("pointing_scale", 1e-200)])
+                                            ("pointing_scale", 1e-200),
+                                            ("pointing_scale", 1e200)])
 def test_weights_that_overflow_are_refused_by_name_without_a_numpy_warning(keyword, value):
     """A Bryson scale whose 1/scale² is not a positive finite double (the fuzzer's
     1e200) is a ValueError naming the scale, not numpy's RuntimeWarning then an error."""
@@ -184,3 +185,27 @@ def test_weights_that_overflow_are_refused_by_name_without_a_numpy_warning(keywo
         warnings.simplefilter("error")
         with pytest.raises(ValueError, match=keyword):
             SpinAxisLQR(**CASE, **{keyword: value})
+
+
+@pytest.mark.parametrize("keyword, value, says", [
+    ("fixed_inputs", {"a": 1.0}, "fixed_inputs: OneBarTether has no input 'a'"),
+    ("nominal", {"epss": 0.1}, "nominal: OneBarTether has no input 'epss' (did you mean 'eps'"),
+    ("parameters", {"inclinaton": 0.5}, "parameters: OneBarTether has no variable 'inclinaton'"),
+    ("state_scales", {"thetta": 0.1}, "state_scales: OneBarTether has no state 'thetta'"),
+])
+def test_periodic_orbit_lqr_refuses_names_the_model_lacks_by_keyword(keyword, value, says):
+    """A name that is not the model's (the fuzzer's fixed_inputs={'a': 1.0}) is a ValueError
+    naming the keyword, the kind of variable it takes and the close names, before any
+    design work; a misspelt state_scales entry no longer falls back to the nominal
+    silently."""
+    from spintether_fmu.controllers.lqr import PeriodicOrbitLQR
+
+    kwargs = dict(parameters={"inclination": 0.5}, nominal={"eps": 0.1},
+                  bounds={"eps": [0.0, 0.2]}, samples=16, substeps=1,
+                  orbit_period=2 * math.pi)
+    if keyword == "nominal":
+        kwargs["bounds"] = {"epss": [0.0, 0.2]}
+    kwargs[keyword] = value
+    with pytest.raises(ValueError) as info:
+        PeriodicOrbitLQR("OneBarTether", **kwargs)
+    assert says in str(info.value)

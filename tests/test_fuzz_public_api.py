@@ -273,6 +273,27 @@ def _fuzz_constructor(name, key, value):
                what=f"{name}({key}={value!r})")
 
 
+@pytest.mark.parametrize("name, key, value", [
+    ("SpinAxisLQR", "current_scale", 1e200), ("SpinAxisLQR", "current_scale", 1e-200),
+    ("SpinAxisLQR", "pointing_scale", 1e200), ("SpinAxisLQR", "current_limit", 1e-200),
+    ("CurrentMPC", "pointing_scale", 1e-200),
+    ("PeriodicOrbitLQR", "state_scales", 1e200), ("PeriodicOrbitLQR", "input_scales", 1e-200),
+    ("ManeuverMPC", "thrust_scale", 1e200), ("ManeuverMPC", "thrust_scale", 1e-200),
+])
+def test_cost_scales_whose_weight_is_not_a_double_are_refused_by_name(name, key, value):
+    """Every Bryson scale of the controllers (weight 1/scale²) that overflows or underflows
+    the double is a ValueError naming the keyword, with no numpy RuntimeWarning or Python
+    OverflowError/ZeroDivisionError first (CI's warning summary showed one such overflow
+    from the fuzzer in SpinAxisLQR, then one in PeriodicOrbitLQR)."""
+    import warnings
+
+    cls, kwargs = _controllers()[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=key):
+            cls(**dict(kwargs, **{key: value}))
+
+
 @settings(max_examples=examples(80), **_SETTINGS)
 @given(data=st.data(), value=hostile)
 def test_simple_controllers_constructor_keywords(data, value):
