@@ -50,8 +50,6 @@ __all__ = ["SpinAxisLQR", "PeriodicOrbitLQR"]
 TWO_PI = 2.0 * math.pi
 
 
-
-
 class SpinAxisLQR(SpinController):
     """Spin-plane pointing and spin-rate LQR of the spinning electrodynamic tether.
 
@@ -411,6 +409,18 @@ class PeriodicOrbitLQR:
         self.states = state_names(fmu)
         self._refuse_unknown_names(fmu, state_scales)
         n, m = len(self.states), len(self.inputs)
+        # the weights before any design work (a scale whose 1/scale² is no double is refused)
+        scales = self._scales(fmu, state_scales)
+        self.Q = np.diag([bryson_weight(f"state scale of {k!r} (state_scales or its "
+                                        "nominal)", v) for k, v in zip(self.states, scales)])
+        if input_scales is None:
+            iscale = 0.5 * (self.high - self.low)
+        elif isinstance(input_scales, Mapping):
+            iscale = np.array([float(input_scales[k]) for k in self.inputs])
+        else:
+            iscale = np.full(m, float(input_scales))
+        self.R = np.diag([bryson_weight(f"input scale of {k!r} (input_scales or half its "
+                                        "bounds)", v) for k, v in zip(self.inputs, iscale)])
         u_all = {**self.fixed_inputs, **dict(zip(self.inputs, self.nominal))}
         step = orbit_step or self.h / substeps
         flow = Flow(fmu, self.parameters, u_all, fixed_step=step)
@@ -429,17 +439,6 @@ class PeriodicOrbitLQR:
         finally:
             flow.close()
         self.x_orbit = path[0:-1:2 * substeps]                     # at the grid points
-        scales = self._scales(fmu, state_scales)
-        self.Q = np.diag([bryson_weight(f"state scale of {k!r} (state_scales or its "
-                                        "nominal)", v) for k, v in zip(self.states, scales)])
-        if input_scales is None:
-            iscale = 0.5 * (self.high - self.low)
-        elif isinstance(input_scales, Mapping):
-            iscale = np.array([float(input_scales[k]) for k in self.inputs])
-        else:
-            iscale = np.full(m, float(input_scales))
-        self.R = np.diag([bryson_weight(f"input scale of {k!r} (input_scales or half its "
-                                        "bounds)", v) for k, v in zip(self.inputs, iscale)])
         lin = ModelView(fmu, {**self.parameters, **self.fixed_inputs}, inputs=self.inputs)
         try:
             Phi, Gam = np.zeros((self.samples, n, n)), np.zeros((self.samples, n, m))
