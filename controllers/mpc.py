@@ -740,8 +740,7 @@ class CurrentMPC(SpinController):
                 M[i, :n, :n], M[i, :n, n:n + mm] = A, B
                 M[i, :n, -1] = f - A @ xm[j] - B @ u_full[j]
             # the exact zero-order-hold discretization, one exponential per new stage
-            E[todo] = (scipy.linalg.expm(M * h) if len(todo) > 1 else
-                       scipy.linalg.expm(M[0] * h)[None])[:, :n]
+            E[todo] = scipy.linalg.expm(M * h)[:, :n]
             x_lin[todo], u_lin[todo], valid[todo] = xm[todo], u_full[todo], True
             self.linearizations += len(todo)
         self._stages = (grid, x_lin, u_lin, E, valid)

@@ -1044,8 +1044,9 @@ class FMUInstance:
 
         def read() -> np.ndarray:
             mark = len(self.messages)
-            if get_real(comp, vrs, n, buf) > 1:
-                raise FMIError("fmi2GetReal", 3, self.messages[mark:])
+            status = get_real(comp, vrs, n, buf)
+            if status > 1:
+                raise FMIError("fmi2GetReal", status, self.messages[mark:])
             return view
 
         return read
@@ -1090,14 +1091,16 @@ class FMUInstance:
             def write(values) -> None:
                 buf[0] = values[0]
                 mark = len(self.messages)
-                if set_real(comp, vrs, 1, buf) > 1:
-                    raise FMIError("fmi2SetReal", 3, self.messages[mark:])
+                status = set_real(comp, vrs, 1, buf)
+                if status > 1:
+                    raise FMIError("fmi2SetReal", status, self.messages[mark:])
         else:
             def write(values) -> None:
                 buf[:n] = list(values)
                 mark = len(self.messages)
-                if set_real(comp, vrs, n, buf) > 1:
-                    raise FMIError("fmi2SetReal", 3, self.messages[mark:])
+                status = set_real(comp, vrs, n, buf)
+                if status > 1:
+                    raise FMIError("fmi2SetReal", status, self.messages[mark:])
 
         return write
 
@@ -1151,8 +1154,10 @@ class FMUInstance:
         def read() -> np.ndarray:
             mark = len(self.messages)
             for col, out in zip(cols, outs):
-                if derivative(comp, rows, n, col, 1, seed, out) > 1:
-                    raise FMIError("fmi2GetDirectionalDerivative", 3, self.messages[mark:])
+                status = derivative(comp, rows, n, col, 1, seed, out)
+                if status > 1:
+                    raise FMIError("fmi2GetDirectionalDerivative", status,
+                                   self.messages[mark:])
             return view
 
         return read

@@ -30,7 +30,7 @@ from spintether_fmu.cosim.master import ConfigurationError, Master, SimulationEr
 from spintether_fmu.cosim.results import Result
 from spintether_fmu.cosim.scenario import ScenarioError, load_scenario
 from spintether_fmu.cosim.sweep import sweep
-from spintether_fmu.fmi import LogMessage, open_fmu
+from spintether_fmu.fmi import FMIError, LogMessage, open_fmu
 from fmu_cases import fmu_file
 
 TESTS = Path(__file__).resolve().parent
@@ -443,6 +443,24 @@ def test_fast_readers_and_writers_report_only_their_own_call():
         with pytest.raises(Exception) as err:       # before setup: GetReal is refused
             read()
         assert STALE not in str(err.value) and "not allowed" in str(err.value)
+    finally:
+        inst.free()
+
+
+def test_fast_readers_report_the_status_the_fmu_returned():
+    """Class 9: a fast reader's FMIError carries the FMU's own status: a state outside the
+    model's domain (|k| = 0 for SpinPlaneAveraged) is fmi2Discard for real_reader and
+    jacobian_reader alike, not relabelled fmi2Error."""
+    inst = open_fmu("SpinPlaneAveraged").instantiate("ModelExchange")
+    try:
+        inst.initialize()
+        inst.set_states([0.0, 0.0, 0.0, 30.0])
+        for read in (inst.real_reader(["der(k_x)"]),
+                     inst.jacobian_reader(["der(k_x)"], ["k_x"])):
+            with pytest.raises(FMIError) as err:
+                read()
+            assert err.value.status == 2 and "returned fmi2Discard" in str(err.value)
+            assert "|k| = 0" in str(err.value)
     finally:
         inst.free()
 

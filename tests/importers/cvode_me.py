@@ -89,14 +89,12 @@ class _FMU:
             self.fmu = FMU3Model(guid=md.guid, unzipDirectory=unzipdir,
                                  modelIdentifier=ident, instanceName="cvode_me")
             self.fmu.instantiate()
-            self.get_dx = self.fmu.getContinuousStateDerivatives
         else:
             from fmpy.fmi2 import FMU2Model
 
             self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzipdir,
                                  modelIdentifier=ident, instanceName="cvode_me")
             self.fmu.instantiate()
-            self.get_dx = self.fmu.getDerivatives
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.kind = {v.name: v.type for v in md.modelVariables}
 
