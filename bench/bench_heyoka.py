@@ -7,7 +7,10 @@ right-hand side; for TwoBarTether the mass-matrix system solved by elimination),
 :mod:`taylor_programs`. Same start (the FMU's initialized state), same end-state error
 against a reference (heyoka in extended precision, ``long double``, tol 1e-19), targets
 1e-6 and 1e-9, runs of 20 and 1000 orbits (``--quick``: 20). Each path runs at the loosest
-tolerance of the grid 10^(-k/2) that meets the target, timed as the best of 3; the FMU at
+tolerance that meets the target, found on the grid 10^(-k/2) and then refined between the last
+grid point that misses and the first that meets, in steps of 10^(1/8) (on the coarse grid
+alone the choice was decided by where the grid falls: a factor 10^(1/2) in tolerance changes
+heyoka's order or our step by a step of the grid), timed as the best of 3; the FMU at
 its fastest Co-Simulation integrator (Taylor, GBS, DOPRI5: each one's time is in the
 detail). Each side is set up once per tolerance, untimed: heyoka builds its integrator (JIT
 compilation included) and the FMU is reset and initialized with that ``cs_tolerance`` and
@@ -115,6 +118,9 @@ class FMUPath:
         self.state_names = [d.variable.derivative.name
                             for d in self.fmu.model_description.derivatives]
         self._prepared = None                                    # (key, FMU state)
+        # the end state through the package's allocation-free reader (fixed value
+        # references; inst.get looks the names up at every call, ~10 us of a 0.2 ms run)
+        self._read = self.inst.real_reader(case.states)
 
     def _start(self, integrator: str, tol: float, stop: float):
         """The FMU state right after initialization with this integrator and tolerance
@@ -141,7 +147,7 @@ class FMUPath:
             calls = max(1, math.ceil(stop / chunk - 1e-9))
             for k in range(calls):
                 self.inst.do_step(k * stop / calls, stop / calls)
-        return self.inst.get(self.case.states)
+        return self._read().copy()
 
     def close(self):
         if self._prepared is not None:
@@ -160,6 +166,7 @@ class HeyokaPath:
         self.system, self.x0 = heyoka_system(program, fmu.values, fmu.values, 0.0)
         self.index = [program["states"].index(n) for n in fmu.case.states]
         self.integrators = {}
+        self._start: dict = {}
 
     def integrator(self, tol: float, fp_type=float):
         key = (tol, fp_type)
@@ -171,8 +178,10 @@ class HeyokaPath:
 
     def run(self, tol: float, stop: float, fp_type=float) -> np.ndarray:
         ta = self.integrator(tol, fp_type)
+        if fp_type not in self._start:          # converted once: no allocation when timed
+            self._start[fp_type] = np.array(self.x0, dtype=fp_type)
         ta.time = fp_type(0.0)
-        ta.state[:] = np.array(self.x0, dtype=fp_type)
+        ta.state[:] = self._start[fp_type]
         ta.propagate_until(fp_type(stop))
         return np.array(ta.state[self.index], dtype=float)
 
@@ -181,22 +190,47 @@ class HeyokaPath:
         return self.run(1e-19, stop, fp_type=ld)
 
 
+REFINE = 4     # steps of the refinement between two neighbours of the grid: 10^(1/8)
+
+
 def cheapest(run, tolerances, error, targets):
     """For each target: (seconds, tol, error) at the loosest tolerance meeting it, or
-    (nan, nan, best error reached)."""
+    (nan, nan, best error reached).
+
+    The tolerances are scanned loosest first; where a target is first met, the interval
+    from the previous tolerance is refined (``REFINE`` geometric steps) and the loosest
+    refined tolerance that meets it is taken."""
     found, best = {}, math.inf
+    errors: dict[float, float] = {}
+
+    def error_at(tol: float) -> float:
+        if tol not in errors:
+            try:
+                errors[tol] = error(run(tol))
+            except FMIError:
+                errors[tol] = math.inf
+        return errors[tol]
+
+    previous = None
     for tol in tolerances:
-        try:
-            x = run(tol)
-        except FMIError:
-            continue
-        err = error(x)
+        err = error_at(tol)
         best = min(best, err)
         for target in targets:
-            if target not in found and err <= target:
-                found[target] = (best_of(lambda: run(tol)), tol, err)
+            if target in found or not err <= target:
+                continue
+            chosen = tol
+            if previous is not None:
+                ratio = tol / previous
+                for k in range(1, REFINE):
+                    finer = previous * ratio ** (k / REFINE)
+                    best = min(best, error_at(finer))
+                    if error_at(finer) <= target:
+                        chosen = finer
+                        break
+            found[target] = (best_of(lambda: run(chosen)), chosen, errors[chosen])
         if len(found) == len(targets):
             break
+        previous = tol
     return {t: found.get(t, (math.nan, math.nan, best)) for t in targets}
 
 

@@ -57,3 +57,35 @@ def test_every_benchmark_module_imports():
     out = subprocess.run([sys.executable, "-c", code], cwd=CHECKOUT, capture_output=True,
                          text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
+
+
+def _bench_heyoka(monkeypatch):
+    monkeypatch.syspath_prepend(str(CHECKOUT / "bench"))
+    import bench_heyoka
+    return bench_heyoka
+
+
+def test_heyoka_bench_takes_the_loosest_refined_tolerance_that_meets_the_target(monkeypatch):
+    """bench_heyoka.cheapest ("each path at its cheapest setting", issue 17): with an end
+    error of 3 tol, the target 1.5e-5 is met from tol 5e-6 on. The grid 10^(-k/2) first
+    meets it at 10^-5.5; the refinement in steps of 10^(1/8) from 10^-5 takes 10^-5.375
+    (error 1.26e-5), not the grid point, and not 10^-5.25 (1.69e-5, a miss). A tolerance at
+    which the path fails (FMIError) is passed over; a target met nowhere reports the best
+    error reached."""
+    from spintether_fmu.fmi import FMIError
+
+    bench = _bench_heyoka(monkeypatch)
+
+    def run(tol):
+        if 1e-5 < tol < 1e-4:
+            raise FMIError("fmi2DoStep", 3, [])
+        return 3.0 * tol
+
+    grid = [10 ** (-k / 2) for k in range(8, 15)]
+    found = bench.cheapest(run, grid, lambda x: x, (1.5e-5, 1e-9))
+    seconds, tol, err = found[1.5e-5]
+    assert tol == pytest.approx(10 ** -5.375, rel=1e-12)
+    assert err == pytest.approx(3 * 10 ** -5.375, rel=1e-12) and seconds >= 0.0
+    seconds, tol, err = found[1e-9]
+    assert seconds != seconds and tol != tol
+    assert err == pytest.approx(3e-7, rel=1e-12)     # the tightest grid point, 1e-7
