@@ -17,10 +17,11 @@ compilation included) and the FMU is reset and initialized with that ``cs_tolera
 its FMU state taken. A timed run then restarts from the start state and integrates the
 whole run: heyoka sets time and state and propagates; the FMU sets its FMU state and takes
 one fmi2DoStep. The time is the best of at least 3 runs (more for runs under 30 ms, up to
-0.1 s of runs, so that the short ones are not at the timer's noise). The ratio's two times
-are then taken again, heyoka and the fastest FMU integrator alternately (at least 5 pairs,
-up to 0.5 s): on a shared machine the speed drifts between minutes, and alternating keeps
-the drift out of the ratio.
+0.1 s of runs, so that the short ones are not at the timer's noise). The ratio's times are
+then taken again, heyoka and every FMU integrator within 2x of the fastest timed in turn (at
+least 5 rounds, up to 0.5 s), and the fastest of that round is the FMU's: on a shared
+machine the speed drifts between minutes, and timing in turn keeps the drift out of both
+the choice and the ratio.
 
 heyoka is a benchmark-only dependency (``pip install heyoka``, extra ``bench``): without it
 the rows are skipped.
@@ -89,20 +90,20 @@ def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:
     return min(times)
 
 
-def paired_best(first, second, repeat: int = 5, budget: float = 0.5, most: int = 100
-                ) -> tuple[float, float]:
-    """Least times of two calls timed alternately (``first``, ``second``, ``first``, …),
-    ``repeat`` pairs or as many as fit in ``budget`` seconds (at most ``most``): a ratio of
-    the two is then not shifted by the machine's speed drifting between them (on a shared
-    two-core machine the same run's best of 3 varied by up to 1.8x between minutes)."""
-    a: list[float] = []
-    b: list[float] = []
-    while len(a) < repeat or (sum(a) + sum(b) < budget and len(a) < most):
-        for fn, times in ((first, a), (second, b)):
+def alternated_best(calls, repeat: int = 5, budget: float = 0.5, most: int = 100
+                    ) -> list[float]:
+    """Least time of each call, the calls timed in turn (``a, b, c, a, b, c, …``),
+    ``repeat`` rounds or as many as fit in ``budget`` seconds (at most ``most``): ratios of
+    the times are then not shifted by the machine's speed drifting between them (on a
+    shared two-core machine the same run's best of 3 varied by up to 1.8x between
+    minutes)."""
+    times: list[list[float]] = [[] for _ in calls]
+    while len(times[0]) < repeat or (sum(map(sum, times)) < budget and len(times[0]) < most):
+        for fn, kept in zip(calls, times):
             t0 = time.perf_counter()
             fn()
-            times.append(time.perf_counter() - t0)
-    return min(a), min(b)
+            kept.append(time.perf_counter() - t0)
+    return [min(kept) for kept in times]
 
 
 class FMUPath:
@@ -254,23 +255,30 @@ def compare(case: Case, orbits: int, integrators=("taylor", "gbs", "dopri5")) ->
     rows = []
     for target in TARGETS:
         ours = {n: results[n][target] for n in integrators}
-        fastest = min(ours, key=lambda n: ours[n][0] if ours[n][0] == ours[n][0] else math.inf)
-        h, o = results["heyoka"][target], ours[fastest]
-        if h[0] == h[0] and o[0] == o[0]:
-            # the ratio from the two chosen settings timed alternately
-            th, to = paired_best(lambda: hey.run(h[1], stop),
-                                 lambda: fmu.run(fastest, o[1], stop))
-            h, o = (th,) + h[1:], (to,) + o[1:]
-            ours[fastest] = o
-            ratio = th / to
-        else:
-            ratio = math.nan
+        met = {n: r for n, r in ours.items() if r[0] == r[0]}
+        h = results["heyoka"][target]
+        fastest, ratio = None, math.nan
+        if h[0] == h[0] and met:
+            # heyoka and our integrators within 2x of the fastest of their own runs,
+            # timed in turn: which one is fastest and the ratio from the same minutes
+            least = min(r[0] for r in met.values())
+            contenders = [n for n, r in met.items() if r[0] <= 2 * least]
+            times = alternated_best(
+                [lambda: hey.run(h[1], stop)] +
+                [lambda n=n: fmu.run(n, ours[n][1], stop) for n in contenders])
+            h = (times[0],) + h[1:]
+            for n, t in zip(contenders, times[1:]):
+                ours[n] = (t,) + ours[n][1:]
+            fastest = min(contenders, key=lambda n: ours[n][0])
+            ratio = times[0] / ours[fastest][0]
         detail = (f"heyoka {_fmt(*h)}; FMU " + "; ".join(
             f"{n} {_fmt(*ours[n])}" for n in integrators))
         if ratio == ratio:
-            detail += (f" (heyoka and FMU {fastest} timed alternately; the other "
+            detail += (f" (heyoka and FMU {', '.join(contenders)} timed in turn; the other "
                        "integrators' times from their own runs)")
-        if ratio != ratio:
+        else:
+            fastest = min(ours, key=lambda n: ours[n][0] if ours[n][0] == ours[n][0]
+                          else math.inf)
             detail += (" -- no ratio: a path does not reach the target in double precision "
                        "at any tolerance of the grid")
         rows.append(Row(f"{case.model} {orbits} orbits, end-state error <= {target:g}: "

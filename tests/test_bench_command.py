@@ -89,3 +89,15 @@ def test_heyoka_bench_takes_the_loosest_refined_tolerance_that_meets_the_target(
     seconds, tol, err = found[1e-9]
     assert seconds != seconds and tol != tol
     assert err == pytest.approx(3e-7, rel=1e-12)     # the tightest grid point, 1e-7
+
+
+def test_heyoka_bench_times_the_contenders_in_turn(monkeypatch):
+    """bench_heyoka.alternated_best: the calls run in turn (a, b, c, a, b, c, ...) for at
+    least `repeat` rounds, so that a drift of the machine's speed reaches every call alike;
+    one least time per call."""
+    bench = _bench_heyoka(monkeypatch)
+    order: list[str] = []
+    calls = [lambda name=name: order.append(name) for name in "abc"]
+    times = bench.alternated_best(calls, repeat=3, budget=0.0)
+    assert order == list("abc") * 3
+    assert len(times) == 3 and all(t >= 0.0 for t in times)
