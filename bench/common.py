@@ -25,7 +25,9 @@ class Row:
     goal: str = ""
 
     def markdown(self) -> str:
-        ratio = "n/a" if self.ratio != self.ratio else f"{self.ratio:.1f}x"
+        # two decimals below 10: a goal of >= 1.0x is then not decided by the rounding
+        digits = 2 if abs(self.ratio) < 10 else 1
+        ratio = "n/a" if self.ratio != self.ratio else f"{self.ratio:.{digits}f}x"
         return f"| {self.comparison} | {ratio} | {self.goal} | {self.detail} |"
 
 
