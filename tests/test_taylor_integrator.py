@@ -104,6 +104,41 @@ def test_taylor_runs_agree_with_the_other_integrators(model, parameters, stop, t
     assert err < loose, (err, loose)
 
 
+def test_communication_steps_shorter_than_the_natural_step_take_a_lower_order():
+    """A controller sampling faster than the integrator steps (SpinningTether, Omega = 30,
+    100 samples per spin, cs_tolerance 1e-8): each short fmi2DoStep is one step whose
+    series stops at the lowest order that meets the step-size criterion over it (6
+    coefficients against the 14 of a full step: the log's right-hand-side count), and 2000
+    such steps end within 1e-8 of GBS at 1e-13 in one call, as 20 communication steps of
+    the full order (100x longer) do (measured: 1.1e-9 and 2.7e-9; 2000 full-order steps
+    were at 3e-12, far below what the tolerance asks)."""
+    fmu = ExtractedFMU(spintether_fmu.fmu_path("SpinningTether"))
+    states = [d.variable.derivative.name for d in fmu.model_description.derivatives]
+    parameters = dict(spin_rate0=30.0, eccentricity=0.2, inclination=50 * DEG)
+    h = (2 * math.pi / 30) / 100
+    stop = 2000 * h
+
+    def run(steps, integrator=TAYLOR, tolerance=1e-8):
+        with fmu.instantiate("CoSimulation", logging_on=True) as inst:
+            inst.setDebugLogging(True, ["logIntegrator"])
+            inst.initialize(dict(parameters, cs_integrator=integrator,
+                                 cs_tolerance=tolerance), 0.0, stop)
+            for k in range(steps):
+                inst.do_step(k * stop / steps, stop / steps)
+            rhs = [int(m.text.split(" rhs)")[0].rsplit(" ", 1)[1]) for m in inst.messages
+                   if "fmi2DoStep to" in m.text]
+            return inst.get(states), rhs
+
+    ref, _ = run(1, GBS, 1e-13)
+    short, rhs = run(2000)
+    per_call = np.diff(rhs)
+    assert rhs[0] == 14 and set(per_call.tolist()) == {6}, (rhs[:3], set(per_call.tolist()))
+    err_short = float(np.max(np.abs(short - ref)))
+    err_long = float(np.max(np.abs(run(20)[0] - ref)))
+    assert err_short < 1e-8, err_short
+    assert err_long < 1e-8, err_long
+
+
 def test_fixed_taylor_steps_are_equal_steps_of_the_order_for_the_tolerance():
     """cs_fixed_step with the Taylor integrator: ceil(T/h) equal steps (logged), a result
     within 1e-12 of the adaptive run, and the same arithmetic for nearby starts (a smooth

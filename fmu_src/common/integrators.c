@@ -427,6 +427,37 @@ static void taylor_sum(int n, const double *jet, int order, double h, double *y)
     }
 }
 
+/* A call shorter than the last natural step (a controller sampling faster than the
+ * integrator steps) is one step, and a series of lower order may meet the same criterion
+ * over it (the last two terms at the tolerance): with the coefficients decaying
+ * geometrically and the natural step at about e^-1.6 of their radius of convergence (the
+ * order rule above), a step of r times the natural one needs about p 1.6 / (1.6 - ln r)
+ * terms -- 5 instead of 14 for r = 0.04. That order is tried and kept only if its
+ * criterion admits the whole call and the model accepts the end point; otherwise
+ * (returns 0) nothing has changed and the call proceeds at the full order. The natural
+ * step stays that of the full order: the next short call estimates from it again. */
+static int taylor_short_call(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
+                             double t0, double t1, double *x, double *jet, double *nodes,
+                             double *y, double *f, int order)
+{
+    const double length = t1 - t0, natural = stats->h;
+    if (!(natural > 0.0) || !isfinite(natural) || !(length < natural)) return 0;
+    if (set->h_max > 0 && length > set->h_max) return 0;
+    if (set->max_steps < 1 || length < set->h_min) return 0;
+    const double q_real = ceil(order * 1.6 / (1.6 - log(length / natural)));
+    const int q = q_real < 3.0 ? 3 : (int)q_real;
+    if (q >= order) return 0;
+    if (taylor_jet(sys, stats, t0, x, q, jet, nodes) != ODE_OK) return 0;
+    if (taylor_step_size(sys, jet, x, q, set->rtol) < length) return 0;
+    taylor_sum(sys->n, jet, q, length, y);
+    for (int i = 0; i < sys->n; i++)
+        if (!isfinite(y[i])) return 0;
+    if (sys->rhs(sys->context, t1, y, f) != MODEL_OK_) return 0;
+    memcpy(x, y, sizeof(double) * (size_t)sys->n);
+    stats->n_steps++;
+    return 1;
+}
+
 static int taylor(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats, double t0,
                   double t1, double *x, double *work, double *t_reached, char *message,
                   size_t message_size)
@@ -438,6 +469,10 @@ static int taylor(const OdeSystem *sys, const OdeSettings *set, OdeStats *stats,
     double t = t0;
     *t_reached = t0;
     stats->order = order;
+    if (taylor_short_call(sys, set, stats, t0, t1, x, jet, nodes, y, f, order)) {
+        *t_reached = t1;
+        return ODE_OK;
+    }
     int st = taylor_jet(sys, stats, t, x, order, jet, nodes);
     if (st != ODE_OK) {
         snprintf(message, message_size, "the Taylor coefficients failed at the start of the "
