@@ -79,17 +79,6 @@ CASES = [
 ]
 
 
-def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:
-    """Least time of ``repeat`` calls, or of as many as fit in ``budget`` seconds (at most
-    ``most``)."""
-    times: list[float] = []
-    while len(times) < repeat or (sum(times) < budget and len(times) < most):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def alternated_best(calls, repeat: int = 5, budget: float = 0.5, most: int = 100
                     ) -> list[float]:
     """Least time of each call, the calls timed in turn (``a, b, c, a, b, c, …``),
@@ -104,6 +93,12 @@ def alternated_best(calls, repeat: int = 5, budget: float = 0.5, most: int = 100
             fn()
             kept.append(time.perf_counter() - t0)
     return [min(kept) for kept in times]
+
+
+def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:
+    """Least time of ``repeat`` calls, or of as many as fit in ``budget`` seconds (at most
+    ``most``)."""
+    return alternated_best([fn], repeat, budget, most)[0]
 
 
 class FMUPath:
@@ -224,8 +219,9 @@ def cheapest(run, tolerances, error, targets):
                 ratio = tol / previous
                 for k in range(1, REFINE):
                     finer = previous * ratio ** (k / REFINE)
-                    best = min(best, error_at(finer))
-                    if error_at(finer) <= target:
+                    err_finer = error_at(finer)
+                    best = min(best, err_finer)
+                    if err_finer <= target:
                         chosen = finer
                         break
             found[target] = (best_of(lambda: run(chosen)), chosen, errors[chosen])
@@ -257,7 +253,6 @@ def compare(case: Case, orbits: int, integrators=("taylor", "gbs", "dopri5")) ->
         ours = {n: results[n][target] for n in integrators}
         met = {n: r for n, r in ours.items() if r[0] == r[0]}
         h = results["heyoka"][target]
-        fastest, ratio = None, math.nan
         if h[0] == h[0] and met:
             # heyoka and our integrators within 2x of the fastest of their own runs,
             # timed in turn: which one is fastest and the ratio from the same minutes
@@ -271,16 +266,16 @@ def compare(case: Case, orbits: int, integrators=("taylor", "gbs", "dopri5")) ->
                 ours[n] = (t,) + ours[n][1:]
             fastest = min(contenders, key=lambda n: ours[n][0])
             ratio = times[0] / ours[fastest][0]
-        detail = (f"heyoka {_fmt(*h)}; FMU " + "; ".join(
-            f"{n} {_fmt(*ours[n])}" for n in integrators))
-        if ratio == ratio:
-            detail += (f" (heyoka and FMU {', '.join(contenders)} timed in turn; the other "
-                       "integrators' times from their own runs)")
+            note = (f" (heyoka and FMU {', '.join(contenders)} timed in turn; the other "
+                    "integrators' times from their own runs)")
         else:
             fastest = min(ours, key=lambda n: ours[n][0] if ours[n][0] == ours[n][0]
                           else math.inf)
-            detail += (" -- no ratio: a path does not reach the target in double precision "
-                       "at any tolerance of the grid")
+            ratio = math.nan
+            note = (" -- no ratio: a path does not reach the target in double precision at "
+                    "any tolerance of the grid")
+        detail = (f"heyoka {_fmt(*h)}; FMU " + "; ".join(
+            f"{n} {_fmt(*ours[n])}" for n in integrators) + note)
         rows.append(Row(f"{case.model} {orbits} orbits, end-state error <= {target:g}: "
                         f"heyoka / FMU ({fastest})", ratio, detail, goal=">= 1.0x"))
     fmu.close()
