@@ -407,7 +407,7 @@ class PeriodicOrbitLQR:
         except (OSError, FMUArchiveError) as exc:
             raise ValueError(f"model = {model!r}: {exc}") from None
         self.states = state_names(fmu)
-        self._refuse_unknown_names(fmu, state_scales)
+        self._refuse_unknown_names(fmu, state_scales, input_scales)
         n, m = len(self.states), len(self.inputs)
         # the weights before any design work (a scale whose 1/scale² is no double is refused)
         scales = self._scales(fmu, state_scales)
@@ -460,21 +460,23 @@ class PeriodicOrbitLQR:
                                  closed_loop_multipliers(Phi, Gam, K))
         self.open_loop_multipliers = self.orbit.multipliers
 
-    def _refuse_unknown_names(self, fmu, state_scales) -> None:
+    def _refuse_unknown_names(self, fmu, state_scales, input_scales) -> None:
         """Every name given is one of the model's, of the kind its keyword takes: a
         ValueError naming the keyword and the close names otherwise (a typo in
-        ``state_scales`` would else fall back to the nominal silently)."""
+        ``state_scales`` would else fall back to the nominal silently, an extra
+        ``input_scales`` entry be ignored)."""
         variables = fmu.model_description.modelVariables
         kinds = {"parameters": [v.name for v in variables],
                  "nominal": [v.name for v in variables if v.causality == "input"],
                  "fixed_inputs": [v.name for v in variables if v.causality == "input"],
-                 "state_scales": self.states}
+                 "state_scales": self.states, "input_scales": self.inputs}
         given = {"parameters": self.parameters, "nominal": self.inputs,
                  "fixed_inputs": self.fixed_inputs,
-                 "state_scales": state_scales if isinstance(state_scales, Mapping) else ()}
+                 "state_scales": state_scales if isinstance(state_scales, Mapping) else (),
+                 "input_scales": input_scales if isinstance(input_scales, Mapping) else ()}
         model = fmu.model_description.modelName
         what = {"parameters": "variable", "nominal": "input", "fixed_inputs": "input",
-                "state_scales": "state"}
+                "state_scales": "state", "input_scales": "controlled input"}
         for keyword, names in given.items():
             for name in names:
                 if name not in kinds[keyword]:

@@ -192,12 +192,14 @@ def test_weights_that_overflow_are_refused_by_name_without_a_numpy_warning(keywo
     ("nominal", {"epss": 0.1}, "nominal: OneBarTether has no input 'epss' (did you mean 'eps'"),
     ("parameters", {"inclinaton": 0.5}, "parameters: OneBarTether has no variable 'inclinaton'"),
     ("state_scales", {"thetta": 0.1}, "state_scales: OneBarTether has no state 'thetta'"),
+    ("input_scales", {"eps": 0.1, "epss": 0.1},
+     "input_scales: OneBarTether has no controlled input 'epss' (did you mean 'eps'"),
 ])
 def test_periodic_orbit_lqr_refuses_names_the_model_lacks_by_keyword(keyword, value, says):
     """A name that is not the model's (the fuzzer's fixed_inputs={'a': 1.0}) is a ValueError
     naming the keyword, the kind of variable it takes and the close names, before any
     design work; a misspelt state_scales entry no longer falls back to the nominal
-    silently."""
+    silently, nor is an input_scales entry for no controlled input ignored."""
     from spintether_fmu.controllers.lqr import PeriodicOrbitLQR
 
     kwargs = dict(parameters={"inclination": 0.5}, nominal={"eps": 0.1},
