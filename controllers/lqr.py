@@ -156,13 +156,16 @@ class SpinAxisLQR(SpinController):
              else bryson_weight("current_scale [A]", current_scale))
         self.R = np.diag(np.full(len(self.inputs), r))
         try:
-            self.gain = self._design(substeps)
+            # an overflow in the design's arithmetic (a model far too fast for the sampling)
+            # is an ArithmeticError like the others, not a numpy warning before it
+            with np.errstate(over="raise", invalid="raise"):
+                self.gain = self._design(substeps)
         except (np.linalg.LinAlgError, ValueError, ArithmeticError, FMIError) as exc:
             # e.g. a normal the currents cannot steer, or weights too far apart
             raise ValueError(f"{type(self).__name__}: no {design} LQR design at the commanded "
                              f"normal {np.round(self.normal, 6).tolist()} (normal or "
                              f"theta_ref/beta_ref), spin rate {self.spin_rate_ref:g}, "
-                             f"nominal_current {self.nominal.tolist()}, current_limit "
+                             f"nominal_current {self.nominal_current:g} A, current_limit "
                              f"{self.current_limit:g}: {exc}") from None
         self.reset(0.0)
 

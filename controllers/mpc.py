@@ -47,6 +47,7 @@ import scipy.sparse as sp
 
 from ..checks import count, number, optional_number
 from .lqr import SpinAxisLQR
+from .riccati import discretize
 from .spin import SPIN_INPUTS, SpinController, bound_command
 
 __all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
@@ -734,14 +735,23 @@ class CurrentMPC(SpinController):
             (np.max(np.abs(u_full - u_lin), axis=1) > self.relinearize * self.current_limit)
         todo = np.flatnonzero(~valid | moved)
         if len(todo):
-            M = np.zeros((len(todo), n + mm + 1, n + mm + 1))
+            A, B, c = np.empty((len(todo), n, n)), np.empty((len(todo), n, mm)), \
+                np.empty((len(todo), n))
             for i, j in enumerate(todo):
-                f, A, B = self.model.evaluate((grid + j + 0.5) * h, xm[j], u_full[j])
-                M[i, :n, :n], M[i, :n, n:n + mm] = A, B
-                M[i, :n, -1] = f - A @ xm[j] - B @ u_full[j]
-            # the exact zero-order-hold discretization, one exponential per new stage
-            E[todo] = scipy.linalg.expm(M * h)[:, :n]
-            x_lin[todo], u_lin[todo], valid[todo] = xm[todo], u_full[todo], True
+                f, A[i], B[i] = self.model.evaluate((grid + j + 0.5) * h, xm[j], u_full[j])
+                c[i] = f - A[i] @ xm[j] - B[i] @ u_full[j]
+            # the exact zero-order-hold discretization, one exponential per new stage; one
+            # that overflows leaves the new stages not finite and not kept: the QP then fails
+            # and the update falls back (previous plan, saturated LQR), as for any failed
+            # solve, and the next update linearizes them again
+            try:
+                Phi, Gam, d = discretize(A, B, c, h)
+                finite = True
+            except ValueError:
+                Phi, Gam, d = (np.full_like(a, np.nan) for a in (A, B, c))
+                finite = False
+            E[todo, :, :n], E[todo, :, n:n + mm], E[todo, :, -1] = Phi, Gam, d
+            x_lin[todo], u_lin[todo], valid[todo] = xm[todo], u_full[todo], finite
             self.linearizations += len(todo)
         self._stages = (grid, x_lin, u_lin, E, valid)
         return E[:, :, :n], E[:, :, n:n + mm], E[:, :, -1]

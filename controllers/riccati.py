@@ -81,32 +81,35 @@ def discretize(A: _Array, B: _Array, c: _Array, h: float
     """Exact zero-order-hold discretization of the frozen affine model
     ``x' = A x + B u + c`` over one sample ``h``: ``x(h) = Φ x(0) + Γ u + d``.
 
-    One matrix exponential of the augmented matrix ``[[A, B, c], [0, 0, 0]] h``.
+    One matrix exponential of the augmented matrix ``[[A, B, c], [0, 0, 0]] h`` (of each,
+    for stacks of models).
 
     Parameters
     ----------
-    A : array_like (n, n)
-        State matrix (1/time unit).
-    B : array_like (n, m)
+    A : array_like (..., n, n)
+        State matrix (1/time unit); leading dimensions stack models.
+    B : array_like (..., n, m)
         Input matrix.
-    c : array_like (n,)
+    c : array_like (..., n)
         Constant drift (state units per time unit).
     h : float
         Sample length (time units of ``A``).
 
     Returns
     -------
-    Phi : numpy.ndarray (n, n)
+    Phi : numpy.ndarray (..., n, n)
         State transition ``exp(A h)``.
-    Gamma : numpy.ndarray (n, m)
+    Gamma : numpy.ndarray (..., n, m)
         Response to the held input.
-    d : numpy.ndarray (n,)
+    d : numpy.ndarray (..., n)
         Response to the drift.
 
     Raises
     ------
     ValueError
-        When the shapes of ``A``, ``B`` and ``c`` do not fit (numpy's error).
+        When the shapes of ``A``, ``B`` and ``c`` do not fit (numpy's error), or the
+        exponential is not finite in double precision (the model grows by more than a
+        double holds over one sample: far too fast for the sampling).
 
     Examples
     --------
@@ -117,11 +120,17 @@ def discretize(A: _Array, B: _Array, c: _Array, h: float
     (array([[1.]]), array([[0.5]]), array([1.]))
     """
     A, B, c = np.asarray(A, float), np.asarray(B, float), np.asarray(c, float)
-    n, m = B.shape
-    M = np.zeros((n + m + 1, n + m + 1))
-    M[:n, :n], M[:n, n:n + m], M[:n, -1] = A, B, c
-    E = scipy.linalg.expm(M * h)
-    return E[:n, :n], E[:n, n:n + m], E[:n, -1]
+    n, m = B.shape[-2:]
+    M = np.zeros(A.shape[:-2] + (n + m + 1, n + m + 1))
+    M[..., :n, :n], M[..., :n, n:n + m], M[..., :n, -1] = A, B, c
+    with np.errstate(over="ignore", invalid="ignore"):      # refused below, by name
+        E = scipy.linalg.expm(M * h)
+    if not np.all(np.isfinite(E)):
+        raise ValueError(f"the exact discretization over a sample h = {h:g} is not finite in "
+                         f"double precision (largest |A h| entry "
+                         f"{float(np.max(np.abs(A))) * abs(h):.3g}): the linearized model "
+                         "grows far too fast for the sampling")
+    return E[..., :n, :n], E[..., :n, n:n + m], E[..., :n, -1]
 
 
 def compose(first: tuple[np.ndarray, np.ndarray, np.ndarray],

@@ -296,6 +296,7 @@ class SpinController(abc.ABC):
         self.inputs = list(inputs)
         self.current_limit = current_limit
         nominal_current = number("nominal_current [A]", nominal_current)
+        self.nominal_current = nominal_current
         self.nominal = np.array([nominal_current if n == "current" else 0.0
                                  for n in self.inputs])
         if "current" not in self.inputs and nominal_current:

@@ -152,6 +152,40 @@ def test_discretize_is_exact_for_a_double_integrator():
     assert np.allclose(d, [c * h * h / 2, c * h], atol=1e-15)
 
 
+def test_discretize_stacks_models_and_refuses_one_that_overflows():
+    """A stack of models is discretized model by model (the MPC's new stages in one call);
+    x' = 1000 x over one time unit (e^1000) is a ValueError naming the sample, with no
+    numpy RuntimeWarning first (the fuzzer's SpinAxisLQR at e = 0.999999999 and at
+    nominal_current = 1e6 overflowed inside scipy's expm before the design failed)."""
+    import warnings
+
+    h, c = 0.3, 0.7
+    Phi, Gam, d = discretize([[[0, 1], [0, 0]], [[0, 0], [0, 0]]], [[[0], [1]], [[1], [0]]],
+                             [[0, c], [c, 0]], h)
+    assert np.allclose(Phi[0], [[1, h], [0, 1]], atol=1e-15)
+    assert np.allclose(Phi[1], np.eye(2), atol=1e-15)
+    assert np.allclose(Gam[1, :, 0], [h, 0], atol=1e-15)
+    assert np.allclose(d[1], [c * h, 0], atol=1e-15)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="h = 1"):
+            discretize([[1000.0]], [[1.0]], [0.0], 1.0)
+
+
+@pytest.mark.parametrize("keyword, value", [("eccentricity", 0.999999999),
+                                            ("nominal_current", 1e6)])
+def test_a_design_whose_sampled_model_overflows_is_refused_without_warnings(keyword, value):
+    """SpinAxisLQR where the linearized spin-plane model grows past a double over one
+    sample: the ValueError of a failed design (naming the design point), and no numpy
+    RuntimeWarning from the matrix exponential before it."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="no periodic LQR design"):
+            SpinAxisLQR(**dict(CASE, **{keyword: value}))
+
+
 amplitudes = st.lists(st.floats(-30, 30, allow_nan=False), min_size=3, max_size=3)
 
 
