@@ -206,3 +206,43 @@ def test_generated_taylor_programs_are_up_to_date(model):
                             text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "up to date" in result.stdout
+
+
+@pytest.fixture(scope="module")
+def jet_program(tmp_path_factory):
+    """tests/c/taylor_jet.c linked with a model's shipped sources/model.c, per model."""
+    import zipfile
+
+    from spintether_fmu.build import compiler, fmi_headers_dir
+
+    built = {}
+
+    def build(model: str) -> Path:
+        if model not in built:
+            work = tmp_path_factory.mktemp(f"taylor_jet_{model}")
+            with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
+                zf.extractall(work)
+            sources = work / "sources"
+            exe = work / "taylor_jet"
+            subprocess.run([compiler(), "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
+                            f"-I{sources}", f"-I{fmi_headers_dir()}",
+                            str(Path(__file__).resolve().parent / "c" / "taylor_jet.c"),
+                            str(sources / "model.c"), "-o", str(exe), "-lm"], check=True)
+            built[model] = exe
+        return built[model]
+
+    return build
+
+
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_the_recurrences_stop_at_the_order_the_jet_needs(model, jet_program):
+    """x_[k+1] = f_[k]/(k+1): a jet of order p needs every node's coefficients up to p - 1
+    only. The generated recurrences write no workspace entry of index p or above (they
+    once computed a whole order more, the costliest: k terms per product at order k, 1.1x
+    to 1.3x of the step on TwoBarTether at orders 18 to 6), and their coefficients are bit
+    for bit those of a longer jet."""
+    for order in (1, 3, 8, 20):
+        out = subprocess.run([str(jet_program(model)), str(order)], capture_output=True,
+                             text=True, check=True).stdout.split()
+        report = dict(zip(out[::2], map(int, out[1::2])))
+        assert report == {"status": 0, "beyond": 0, "differ": 0}, (order, report)

@@ -448,7 +448,10 @@ class TaylorProgram:
         integrals = [(node, g) for node, g in self._g if node in needed]
         for node, _ in integrals:
             out.append(f"    {names[node]}[0] = {value.doprint(self._n(node).data)};\n")
-        out.append("    for (int k = 0; k <= order; k++) {\n")
+        # the states' coefficients of order k + 1 take the nodes' of order k: order - 1 is
+        # the last the jet needs (order 0 still evaluates the expansion point)
+        out.append("    const int last = order > 1 ? order - 1 : 0;\n")
+        out.append("    for (int k = 0; k <= last; k++) {\n")
         out.append("        if (k == 0) {\n")
         for i in arrays:
             out.append(self._value_code(self._n(i), names))
@@ -480,8 +483,12 @@ class TaylorProgram:
         out.append("        const double rk1 = 1.0 / (k + 1);\n")
         for i, f in enumerate(self._f):
             out.append(f"        X{i}[k + 1] = {self._coef(f, 'k', names)} * rk1;\n")
-        for node, g in integrals:
-            out.append(f"        {names[node]}[k + 1] = {self._coef(g, 'k', names)} * rk1;\n")
+        if integrals:                 # their order k + 1 is used by the nodes' order k + 1
+            out.append("        if (k < last) {\n")
+            for node, g in integrals:
+                out.append(f"            {names[node]}[k + 1] = "
+                           f"{self._coef(g, 'k', names)} * rk1;\n")
+            out.append("        }\n")
         out.append("    }\n")
         for i in needed:
             if self._n(i).const:

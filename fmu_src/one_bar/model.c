@@ -13,17 +13,26 @@ typedef struct OneBarPoint {
     real_t S_i, C_i, S_nu, C_nu, eps;
 } OneBarPoint;
 
+/* The states' domain: the coordinates are regular (what the Taylor coefficients check
+ * too, without the rest of a point's evaluation). */
+static int one_bar_domain(const real_t *v, ModelDiag *diag)
+{
+    const double c = RE(cos(v[VR_phi]));
+    if (c < COS_PHI_MIN && c > -COS_PHI_MIN)
+        return model_fail(diag, MODEL_DISCARD, "phi = %.17g reached the coordinate "
+                          "singularity cos(phi) = 0 (tether along the orbit normal)",
+                          RE(v[VR_phi]));
+    return MODEL_OK;
+}
+
 static int one_bar_point(double time, const real_t *v, OneBarPoint *p, ModelDiag *diag)
 {
     p->q[0] = v[VR_theta];
     p->q[1] = v[VR_phi];
     p->qd[0] = v[VR_theta_rate];
     p->qd[1] = v[VR_phi_rate];
-    const double c = RE(cos(p->q[1]));
-    if (c < COS_PHI_MIN && c > -COS_PHI_MIN)
-        return model_fail(diag, MODEL_DISCARD, "phi = %.17g reached the coordinate "
-                          "singularity cos(phi) = 0 (tether along the orbit normal)",
-                          RE(p->q[1]));
+    const int st = one_bar_domain(v, diag);
+    if (st != MODEL_OK) return st;
     p->S_i = sin(v[VR_inclination]);
     p->C_i = cos(v[VR_inclination]);
     p->S_nu = sin((real_t)time);
@@ -85,7 +94,8 @@ int model_event_indicators(double time, const double *v, double *z, ModelDiag *d
 }
 
 /* Taylor coefficients for cs_integrator = taylor (generated from derive.py's equations),
- * after the same domain check as derivatives(). */
+ * after the same domain check as derivatives() (the check alone: the point's sines and
+ * cosines were a sixth of a step's time, and the recurrences compute their own). */
 #include "one_bar_taylor.h"
 
 const int model_taylor_nodes = ONE_BAR_TAYLOR_NODES;
@@ -93,8 +103,7 @@ const int model_taylor_nodes = ONE_BAR_TAYLOR_NODES;
 int model_taylor(double time, const double *v, int order, double *jet, double *work,
                  ModelDiag *diag)
 {
-    OneBarPoint p;
-    const int st = one_bar_point(time, v, &p, diag);
+    const int st = one_bar_domain(v, diag);
     if (st != MODEL_OK) return st;
     return one_bar_taylor(time, v, order, jet, work);
 }

@@ -71,7 +71,8 @@ static int one_bar_plain_taylor(double t, const double *v, int order, double *je
     double *dX0 = work + 38 * ODE_TAYLOR_STRIDE;
     double *dX1 = work + 39 * ODE_TAYLOR_STRIDE;
     double r36 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
             n9[0] = sin(X0[0]);
@@ -282,7 +283,8 @@ static int one_bar_general_taylor(double t, const double *v, int order, double *
     double *dX0 = work + 45 * ODE_TAYLOR_STRIDE;
     double *dX1 = work + 46 * ODE_TAYLOR_STRIDE;
     double r44 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
             n9[0] = sin(X0[0]);

@@ -97,7 +97,8 @@ static int spin_plane_averaged_gg_taylor(double t, const double *v, int order, d
     double *n103 = work + 52 * ODE_TAYLOR_STRIDE;
     double *n104 = work + 53 * ODE_TAYLOR_STRIDE;
     double r83 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
             n16[0] = sin(n4[0]);
@@ -394,7 +395,8 @@ static int spin_plane_averaged_aligned_dc_taylor(double t, const double *v, int 
     double *n131 = work + 80 * ODE_TAYLOR_STRIDE;
     double *n132 = work + 81 * ODE_TAYLOR_STRIDE;
     double r111 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
             n16[0] = sin(n4[0]);
@@ -849,7 +851,8 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
     double r159 = 0.0;
     double r183 = 0.0;
     n20[0] = tau_of_true_anomaly(t, v[VR_eccentricity]);
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
             n16[0] = sin(n4[0]);
@@ -1252,7 +1255,9 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
         X1[k + 1] = n172[k] * rk1;
         X2[k + 1] = n179[k] * rk1;
         X3[k + 1] = n180[k] * rk1;
-        n20[k + 1] = n184[k] * rk1;
+        if (k < last) {
+            n20[k + 1] = n184[k] * rk1;
+        }
     }
     (void)c5;
     (void)c6;

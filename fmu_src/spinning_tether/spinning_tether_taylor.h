@@ -109,7 +109,8 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
     double *n102 = work + 59 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 60 * ODE_TAYLOR_STRIDE;
     double r68 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n20[0] = sin(X6[0]);
             n21[0] = cos(X6[0]);
@@ -441,7 +442,8 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
     double *n125 = work + 81 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 82 * ODE_TAYLOR_STRIDE;
     double r92 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n20[0] = sin(X6[0]);
             n21[0] = cos(X6[0]);
@@ -855,7 +857,8 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
     double *n133 = work + 94 * ODE_TAYLOR_STRIDE;
     double *dX6 = work + 95 * ODE_TAYLOR_STRIDE;
     double r100 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n10[0] = t;
             n20[0] = sin(X6[0]);

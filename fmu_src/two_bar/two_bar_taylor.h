@@ -386,7 +386,8 @@ static int two_bar_plain_taylor(double t, const double *v, int order, double *je
     double r140 = 0.0;
     double r343 = 0.0;
     double r349 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n8[0] = t;
             n19[0] = sin(X0[0]);
@@ -1683,7 +1684,8 @@ static int two_bar_general_taylor(double t, const double *v, int order, double *
     double r149 = 0.0;
     double r368 = 0.0;
     double r374 = 0.0;
-    for (int k = 0; k <= order; k++) {
+    const int last = order > 1 ? order - 1 : 0;
+    for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n8[0] = t;
             n19[0] = sin(X0[0]);
