@@ -11,9 +11,15 @@
   heyoka on the same equations, the master (Model Exchange, CVode), and SciPy (up to 100
   orbits: 10^4 would take hours). Reported: the exponent of a power-law fit over the runs of
   100 orbits and more (1 = linear; the shortest runs carry the fixed costs).
-* A stability sweep (the Fig. 5 grid of benchmark 2, 8 inclinations x n values of eps,
-  continuation) against the number of points and the workers: one process, two worker
-  processes, and a Dask LocalCluster of two workers; efficiency = speed-up / workers.
+* A stability sweep (the Fig. 5 problem of benchmark 2: chains of 8 values of eps from 0 to
+  0.6/sin i, continuation along each) against the number of points and the workers: one
+  process, two worker processes, and a Dask LocalCluster of two workers; efficiency =
+  speed-up / workers. The grid grows by its inclinations (8 … 64, spread over the same
+  7.5°–75°), not by its eps values: a denser chain takes shorter continuation steps, and
+  each point costs less (on 8 inclinations, 16 points took longer than 64), so more eps
+  values would measure the continuation's step, not the sweep's scaling. Each size and
+  backend is timed in turn over a few rounds and the least time kept (this machine's speed
+  drifts between minutes).
 """
 
 from __future__ import annotations
@@ -88,42 +94,63 @@ def length_rows(quick: bool) -> list[Row]:
     return rows
 
 
-def grid_seconds(n_eps: int, **backend) -> float:
+EPS_PER_CHAIN = 8
+
+
+def grid_seconds(n_inclinations: int, **backend) -> float:
+    """Wall time of the sweep over ``n_inclinations`` chains (7.5° … 75°, geometric) of
+    ``EPS_PER_CHAIN`` values of eps each."""
     chains = [[{"inclination": math.radians(d), "eps1": float(e)}
-               for e in np.linspace(0.0, 0.6 / math.sin(math.radians(d)), n_eps)]
-              for d in INCLINATIONS]
+               for e in np.linspace(0.0, 0.6 / math.sin(math.radians(d)), EPS_PER_CHAIN)]
+              for d in np.geomspace(INCLINATIONS[0], INCLINATIONS[-1], n_inclinations)]
     return sweep(two_bar_problem(PROSEDS, labels=False), chains, **backend).wall_seconds
 
 
 def sweep_rows(quick: bool) -> list[Row]:
-    sizes = (8, 16) if quick else (8, 16, 32)
-    serial = {n: grid_seconds(n, workers=0) for n in sizes}
-    local = {n: grid_seconds(n, workers=2) for n in sizes}
-    rows = []
-    points = {n: n * len(INCLINATIONS) for n in sizes}
-    per = ", ".join(f"{points[n]}: {serial[n]:.2f} s" for n in sizes)
-    rows.append(Row("stability sweep: time ~ points^p, 1 process", slope(
-        [points[n] for n in sizes], [serial[n] for n in sizes], smallest=0),
-        f"{per} ({serial[sizes[-1]] / points[sizes[-1]] * 1e3:.1f} ms/point)",
-        goal="p = 1.0 (linear)"))
+    sizes = (8, 16) if quick else (8, 16, 32, 64)
+    rounds = 2 if quick else 5
     n = sizes[-1]
-    rows.append(Row(f"stability sweep {points[n]} points: 1 process / 2 worker processes",
-                    serial[n] / local[n], f"1 process {serial[n]:.2f} s, 2 workers "
-                    f"{local[n]:.2f} s: efficiency {serial[n] / local[n] / 2:.0%}",
-                    goal=">= 1.7x"))
+    backends = {"serial": dict(workers=0), "local": dict(workers=2)}
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
         print("bench_scaling: dask.distributed not installed, no Dask row (pip install "
               "'spintether-fmu[dask]')", file=sys.stderr)
-        return rows
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        grid_seconds(sizes[0], scheduler=client)          # workers import and build once
-        dask_s = grid_seconds(n, scheduler=client)
-    rows.append(Row(f"stability sweep {points[n]} points: 1 process / Dask LocalCluster "
-                    "(2 workers)", serial[n] / dask_s, f"Dask {dask_s:.2f} s: efficiency "
-                    f"{serial[n] / dask_s / 2:.0%}", goal=">= 1.7x"))
+        cluster = client = None
+    else:
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+        backends["dask"] = dict(scheduler=client)
+    try:
+        for kw in backends.values():                # imports and FMU builds, untimed
+            grid_seconds(2, **kw)
+        serial = {m: math.inf for m in sizes}
+        best = {name: math.inf for name in backends}
+        for _ in range(rounds):                     # in turn: the drift hits all alike
+            for m in sizes:
+                serial[m] = min(serial[m], grid_seconds(m, **backends["serial"]))
+            for name, kw in backends.items():
+                if name != "serial":
+                    best[name] = min(best[name], grid_seconds(n, **kw))
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+    best["serial"] = serial[n]
+    points = {m: m * EPS_PER_CHAIN for m in sizes}
+    per = ", ".join(f"{points[m]}: {serial[m]:.2f} s" for m in sizes)
+    rows = [Row("stability sweep: time ~ points^p, 1 process", slope(
+        [points[m] for m in sizes], [serial[m] for m in sizes], smallest=0),
+        f"{per} ({serial[n] / points[n] * 1e3:.1f} ms/point; chains of {EPS_PER_CHAIN} eps "
+        f"values, least of {rounds} rounds)", goal="p = 1.0 (linear)")]
+    labels = {"local": "2 worker processes", "dask": "Dask LocalCluster (2 workers)"}
+    for name, label in labels.items():
+        if name in best:
+            rows.append(Row(f"stability sweep {points[n]} points: 1 process / {label}",
+                            serial[n] / best[name], f"1 process {serial[n]:.2f} s, {label} "
+                            f"{best[name]:.2f} s: efficiency {serial[n] / best[name] / 2:.0%} "
+                            f"(timed in turn, least of {rounds} rounds)", goal=">= 1.7x"))
     return rows
 
 
