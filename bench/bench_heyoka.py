@@ -39,7 +39,7 @@ import numpy as np
 import spintether_fmu
 from spintether_fmu.fmi import FMIError, open_fmu
 
-from common import Row
+from common import Row, alternated_best
 from taylor_programs import heyoka_system, program_for
 
 DEG = math.pi / 180
@@ -77,22 +77,6 @@ CASES = [
          ["theta1", "phi1", "theta2", "phi2", "theta1_rate", "phi1_rate", "theta2_rate",
           "phi2_rate"]),
 ]
-
-
-def alternated_best(calls, repeat: int = 5, budget: float = 0.5, most: int = 100
-                    ) -> list[float]:
-    """Least time of each call, the calls timed in turn (``a, b, c, a, b, c, …``),
-    ``repeat`` rounds or as many as fit in ``budget`` seconds (at most ``most``): ratios of
-    the times are then not shifted by the machine's speed drifting between them (on a
-    shared two-core machine the same run's best of 3 varied by up to 1.8x between
-    minutes)."""
-    times: list[list[float]] = [[] for _ in calls]
-    while len(times[0]) < repeat or (sum(map(sum, times)) < budget and len(times[0]) < most):
-        for fn, kept in zip(calls, times):
-            t0 = time.perf_counter()
-            fn()
-            kept.append(time.perf_counter() - t0)
-    return [min(kept) for kept in times]
 
 
 def best_of(fn, repeat: int = 3, budget: float = 0.1, most: int = 50) -> float:

@@ -27,7 +27,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-import time
 
 import numpy as np
 
@@ -38,10 +37,11 @@ from spintether_fmu.cosim.tether_stability import two_bar_problem
 from bench_heyoka import CASES, FMUPath, HeyokaPath
 from bench_stability import INCLINATIONS
 from bench_throughput import run_master, run_scipy
-from common import Row
+from common import Row, alternated_best
 
 TOLERANCE = 1e-10
 EPS1 = 0.1          # a bounded motion over 10^4 orbits (see the module docstring)
+ROUNDS = 3          # timing rounds, every run of a table in turn
 
 
 def slope(work, seconds, smallest: float = 100) -> float:
@@ -54,12 +54,6 @@ def slope(work, seconds, smallest: float = 100) -> float:
         return math.nan
     x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
     return float(np.polyfit(x, y, 1)[0])
-
-
-def timed(fn) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
 
 
 def length_rows(quick: bool) -> list[Row]:
@@ -79,14 +73,21 @@ def length_rows(quick: bool) -> list[Row]:
         paths["heyoka"] = (lambda stop: hey.run(TOLERANCE, stop), counts)
     except ImportError:
         print("bench_scaling: heyoka not installed, no heyoka row", file=sys.stderr)
+    # every path and length timed in turn, least of ROUNDS (one-shot times drifted with the
+    # machine: a fitted exponent of 0.88 on the same linear cost)
+    runs = [(name, o) for name, (_, orbits) in paths.items() for o in orbits]
+    least = dict(zip(runs, alternated_best(
+        [lambda fn=paths[name][0], o=o: fn(2 * math.pi * o) for name, o in runs],
+        repeat=2 if quick else ROUNDS, budget=0.0)))
     rows = []
     for name, (fn, orbits) in paths.items():
-        seconds = [timed(lambda: fn(2 * math.pi * o)) for o in orbits]
+        seconds = [least[(name, o)] for o in orbits]
         p = slope(orbits, seconds)
         per = ", ".join(f"{o}: {s * 1e3:.4g} ms" for o, s in zip(orbits, seconds))
         fitted = [o for o in orbits if o >= 100]
         first = fitted[0] if len(fitted) > 1 else orbits[0]
-        per += f" (p fitted over {first}-{orbits[-1]} orbits)"
+        per += (f" (p fitted over {first}-{orbits[-1]} orbits; least of "
+                f"{2 if quick else ROUNDS} rounds in turn)")
         rows.append(Row(f"two-bar run length (eps1 {EPS1:g}): wall time ~ orbits^p, {name} (tol "
                         f"{TOLERANCE:g})", p, f"{per}; {seconds[-1] / orbits[-1] * 1e3:.3g} "
                         f"ms/orbit at {orbits[-1]} orbits", goal="p = 1.0 (linear)"))
@@ -110,7 +111,7 @@ def sweep_rows(quick: bool) -> list[Row]:
     sizes = (8, 16) if quick else (8, 16, 32, 64)
     rounds = 2 if quick else 5
     n = sizes[-1]
-    backends = {"serial": dict(workers=0), "local": dict(workers=2)}
+    backends: dict[str, dict] = {"serial": dict(workers=0), "local": dict(workers=2)}
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
@@ -125,14 +126,13 @@ def sweep_rows(quick: bool) -> list[Row]:
     try:
         for kw in backends.values():                # imports and FMU builds, untimed
             grid_seconds(2, **kw)
-        serial = {m: math.inf for m in sizes}
-        best = {name: math.inf for name in backends}
-        for _ in range(rounds):                     # in turn: the drift hits all alike
-            for m in sizes:
-                serial[m] = min(serial[m], grid_seconds(m, **backends["serial"]))
-            for name, kw in backends.items():
-                if name != "serial":
-                    best[name] = min(best[name], grid_seconds(n, **kw))
+        # in turn: a drift of the machine's speed reaches every size and backend alike
+        runs = [("serial", m) for m in sizes] + [(b, n) for b in backends if b != "serial"]
+        least = dict(zip(runs, alternated_best(
+            [lambda b=b, m=m: grid_seconds(m, **backends[b]) for b, m in runs],
+            repeat=rounds, budget=0.0)))
+        serial = {m: least[("serial", m)] for m in sizes}
+        best = {b: least[(b, n)] for b in backends if b != "serial"}
     finally:
         if client is not None:
             client.close()

@@ -13,7 +13,7 @@ from spintether_fmu.cosim.sweep import sweep
 from spintether_fmu.cosim.tether_stability import (PROSEDS, TWO_BAR_ORDER, TWO_BAR_STEP,
                                                    two_bar_problem)
 
-from common import Row
+from common import Row, alternated_best
 
 INCLINATIONS = (7.5, 10, 15, 20, 30, 45, 60, 75)
 
@@ -64,8 +64,9 @@ def run(quick: bool = False) -> list[Row]:
     adaptive, runs_a, det_a = one_point(runs="adaptive")
     forward, runs_f, det_f = one_point("forward")
     n_eps = 16 if quick else 61
-    serial = grid(n_eps, 0)
-    parallel = grid(n_eps, 2)
+    # in turn, least of 3 rounds: one-shot times drifted with the machine
+    serial, parallel = alternated_best([lambda: grid(n_eps, 0), lambda: grid(n_eps, 2)],
+                                       repeat=2 if quick else 3, budget=0.0)
     points = len(INCLINATIONS) * n_eps
     default = (f"default (fixed steps pi/{math.pi / TWO_BAR_STEP:.0f}, GBS order "
                f"{TWO_BAR_ORDER}, central differences) {central * 1e3:.1f} ms ({runs_c} runs, "
@@ -83,7 +84,8 @@ def run(quick: bool = False) -> list[Row]:
         Row(f"Fig. 5 grid ({len(INCLINATIONS)} x {n_eps}, continuation): 1 process vs 2 "
             "workers", serial / parallel,
             f"1 process {serial:.2f} s ({serial / points * 1e3:.1f} ms/point), 2 workers "
-            f"{parallel:.2f} s", goal=">= 1.7x; grid <= 10 s"),
+            f"{parallel:.2f} s (timed in turn, least of {2 if quick else 3} rounds)",
+            goal=">= 1.7x; grid <= 10 s"),
     ]
 
 

@@ -42,6 +42,22 @@ def best_time(fn: Callable[[], object], repeat: int = 3, number: int = 1) -> flo
     return min(times)
 
 
+def alternated_best(calls: list[Callable[[], object]], repeat: int = 5, budget: float = 0.5,
+                    most: int = 100) -> list[float]:
+    """Least time of each call, the calls timed in turn (``a, b, c, a, b, c, …``),
+    ``repeat`` rounds or as many as fit in ``budget`` seconds (at most ``most``): ratios of
+    the times are then not shifted by the machine's speed drifting between them (on a
+    shared two-core machine the same run's best of 3 varied by up to 1.8x between
+    minutes)."""
+    times: list[list[float]] = [[] for _ in calls]
+    while len(times[0]) < repeat or (sum(map(sum, times)) < budget and len(times[0]) < most):
+        for fn, kept in zip(calls, times):
+            t0 = time.perf_counter()
+            fn()
+            kept.append(time.perf_counter() - t0)
+    return [min(kept) for kept in times]
+
+
 def median_and_p99(samples: list[float]) -> tuple[float, float]:
     ordered = sorted(samples)
     p99 = ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))]

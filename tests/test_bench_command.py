@@ -92,9 +92,10 @@ def test_heyoka_bench_takes_the_loosest_refined_tolerance_that_meets_the_target(
 
 
 def test_heyoka_bench_times_the_contenders_in_turn(monkeypatch):
-    """bench_heyoka.alternated_best: the calls run in turn (a, b, c, a, b, c, ...) for at
-    least `repeat` rounds, so that a drift of the machine's speed reaches every call alike;
-    one least time per call."""
+    """The benchmarks' alternated_best (bench/common.py; bench_heyoka, bench_scaling and
+    bench_stability time their comparisons with it): the calls run in turn (a, b, c, a, b,
+    c, ...) for at least `repeat` rounds, so that a drift of the machine's speed reaches
+    every call alike; one least time per call."""
     bench = _bench_heyoka(monkeypatch)
     order: list[str] = []
     calls = [lambda name=name: order.append(name) for name in "abc"]
