@@ -137,7 +137,6 @@ def sweep_rows(quick: bool) -> list[Row]:
         if client is not None:
             client.close()
             cluster.close()
-    best["serial"] = serial[n]
     points = {m: m * EPS_PER_CHAIN for m in sizes}
     per = ", ".join(f"{points[m]}: {serial[m]:.2f} s" for m in sizes)
     rows = [Row("stability sweep: time ~ points^p, 1 process", slope(

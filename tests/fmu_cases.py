@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import zipfile
 from functools import lru_cache
 from pathlib import Path
 
@@ -10,6 +12,7 @@ from spintether_fmu.build import build_fmu
 from spintether_fmu.declaration import ModelDeclaration, read_declaration
 
 TEST_MODELS = Path(__file__).resolve().parent / "models"
+C_PROGRAMS = Path(__file__).resolve().parent / "c"
 
 #: parametrization ids: registered model names, and "test:<folder>" for tests/models/
 ALL_FMUS = spintether_fmu.models() + [f"test:{p.name}" for p in sorted(TEST_MODELS.iterdir())
@@ -67,3 +70,20 @@ def output_sensitivity(case: str, states: dict[str, float], outputs: list[str],
         inst.initialize(parameters or {})
         inst.set_states([states[n] for n in names])
         return names, np.abs(inst.jacobian(outputs, names))
+
+
+def program_with_shipped_sources(model: str, program: str, work: Path,
+                                 sources: tuple[str, ...] = ("model.c",)) -> Path:
+    """tests/c/<program> compiled (warnings as errors) with ``sources`` from the model's
+    built FMU's sources/ (what an importer building from source gets), in ``work``."""
+    from spintether_fmu.build import compiler, fmi_headers_dir
+
+    with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
+        zf.extractall(work)
+    shipped = work / "sources"
+    exe = work / Path(program).stem
+    subprocess.run([compiler(), "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
+                    f"-I{shipped}", f"-I{fmi_headers_dir()}", str(C_PROGRAMS / program),
+                    *(str(shipped / name) for name in sources), "-o", str(exe), "-lm"],
+                   check=True)
+    return exe

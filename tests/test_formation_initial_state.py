@@ -11,25 +11,17 @@ from pathlib import Path
 import pytest
 
 import spintether_fmu
-from spintether_fmu.build import compiler, fmi_headers_dir
 
-C_DIR = Path(__file__).resolve().parent / "c"
+from fmu_cases import program_with_shipped_sources
 
 
 @pytest.fixture(scope="module")
 def solver(tmp_path_factory) -> Path:
     """tests/c/formation_initial_state.c linked with the FMU's shipped model.c and
     initial_state.c."""
-    work = tmp_path_factory.mktemp("formation_init")
-    with zipfile.ZipFile(spintether_fmu.fmu_path("TetheredFormation")) as zf:
-        zf.extractall(work)
-    sources = work / "sources"
-    exe = work / "formation_initial_state"
-    subprocess.run([compiler(), "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
-                    f"-I{sources}", f"-I{fmi_headers_dir()}",
-                    str(C_DIR / "formation_initial_state.c"), str(sources / "model.c"),
-                    str(sources / "initial_state.c"), "-o", str(exe), "-lm"], check=True)
-    return exe
+    return program_with_shipped_sources("TetheredFormation", "formation_initial_state.c",
+                                        tmp_path_factory.mktemp("formation_init"),
+                                        ("model.c", "initial_state.c"))
 
 
 def test_initial_state_solver_is_its_own_source_file():

@@ -18,6 +18,8 @@ BENCH = Path(__file__).resolve().parent.parent / "bench"
 sys.path.insert(0, str(BENCH))
 from taylor_programs import Numbers, evaluate, program_for, programs  # noqa: E402
 
+from fmu_cases import program_with_shipped_sources  # noqa: E402
+
 DEG = math.pi / 180
 TAYLOR, GBS, DOPRI5 = 2, 1, 0
 
@@ -211,24 +213,12 @@ def test_generated_taylor_programs_are_up_to_date(model):
 @pytest.fixture(scope="module")
 def jet_program(tmp_path_factory):
     """tests/c/taylor_jet.c linked with a model's shipped sources/model.c, per model."""
-    import zipfile
-
-    from spintether_fmu.build import compiler, fmi_headers_dir
-
     built = {}
 
     def build(model: str) -> Path:
         if model not in built:
-            work = tmp_path_factory.mktemp(f"taylor_jet_{model}")
-            with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
-                zf.extractall(work)
-            sources = work / "sources"
-            exe = work / "taylor_jet"
-            subprocess.run([compiler(), "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
-                            f"-I{sources}", f"-I{fmi_headers_dir()}",
-                            str(Path(__file__).resolve().parent / "c" / "taylor_jet.c"),
-                            str(sources / "model.c"), "-o", str(exe), "-lm"], check=True)
-            built[model] = exe
+            built[model] = program_with_shipped_sources(
+                model, "taylor_jet.c", tmp_path_factory.mktemp(f"taylor_jet_{model}"))
         return built[model]
 
     return build
