@@ -12,14 +12,14 @@ The protocol these controllers follow (``period``, ``reset``, ``step``) is the m
 * :mod:`spintether_fmu.controllers.lqr` — ``SpinAxisLQR`` (spinning tether, designed on the
   averaged FMU) and ``PeriodicOrbitLQR`` (regulation about an FMU's periodic orbit, e.g.
   the two-bar tether).
-* :mod:`spintether_fmu.controllers.mpc` — ``CurrentMPC`` (OSQP, linearized along the prediction) and its
-  QP, ``LTVQP``.
+* :mod:`spintether_fmu.controllers.mpc` — ``CurrentMPC`` (DAQP or OSQP, linearized along the prediction)
+  and its QP, ``LTVQP``.
 * :mod:`spintether_fmu.controllers.maneuver` — ``SpinningManeuver`` (orbital maneuvers of
   ``SpinningTetherOrbit``: the optimal first-harmonic law, the spin plane free or held) and
   ``ManeuverMPC`` (the MPC that allocates the peak current between thrust and attitude).
 
 The names are importable from the package too (loaded on first use, so that importing the
-package does not load SciPy and OSQP).
+package does not load SciPy and the QP solvers).
 """
 
 _WHERE = {

@@ -255,7 +255,7 @@ class ManeuverMPC(CurrentMPC):
         g = np.full(len(G), self.current_limit)
         self.qp = LTVQP(4, m, self.horizon, self.Q, R, G, g, None,
                         x_scale=self.qp.x_scale, u_scale=self.current_limit,
-                        **{"eps_abs": 1e-4, "eps_rel": 1e-4})
+                        **self.qp_settings({"eps_abs": 1e-4, "eps_rel": 1e-4}))
         self._context = None
         lqr_command = self.lqr.lqr_command     # the fallback commands no thrust
         self.lqr.lqr_command = lambda nu, x: np.r_[lqr_command(nu, x), 0.0]

@@ -1,4 +1,4 @@
-"""Model-predictive control of the tether current: a condensed QP solved by OSQP every update.
+"""Model-predictive control of the tether current: a condensed QP solved every update.
 
 :class:`LTVQP` is the QP of a linear time-varying prediction model::
 
@@ -10,14 +10,23 @@
 
 condensed: the states are eliminated (``x_{1…N} = S u + w``, one triangular solve of the
 lifted dynamics per update), leaving the ``N m`` inputs as the variables, a dense Hessian
-and only the polytope and slew rows as constraints. On the QPs of the slew of
-``bench/bench_mpc.py`` (eps 1e-4) an ADMM iteration costs 3.2 us against 8.2 us in the
-sparse form in ``(x, u)`` with the dynamics as equality rows; it takes more iterations at
-the median (225 against 125) and as many in the tail (p99 1400 against 1375): a solve is
-30 % faster at the median, 35 % at p99. It is set up once with a fixed sparsity pattern
-(the dense upper triangle of the Hessian, every entry of the polytope blocks stored); each
-solve only updates the values (OSQP's ``update()``) and warm-starts OSQP from the previous
-solution shifted by one stage.
+and only the polytope and slew rows as constraints.
+
+Two solvers take it, set up once and updated in place at every solve:
+
+* ``"daqp"`` (the default): DAQP, a dual active-set method for small dense QPs (the
+  condensed MPC QP is one: 32 variables and 160 rows in ``bench/bench_mpc.py``). It solves
+  to its primal tolerance (1e-6) and starts from the working set of the previous solve.
+  In the bench's slew (161 updates) a solve took median 32 us, p99 95 us (20 and 46
+  active-set iterations), the whole update median 0.34 ms, p99 0.52 ms; the first moves
+  are within 1.4e-7 A of OSQP's at eps 1e-9.
+* ``"osqp"``: OSQP (ADMM) on the same QP in CSC form with a fixed sparsity pattern (the
+  dense upper triangle of the Hessian, every entry of the polytope blocks stored),
+  ``update()`` of the values, warm-started from the previous solution shifted by one
+  stage. The slew is nearly bang-bang (27-38 of the 160 rows active for 32 variables),
+  which is ADMM's slow case: at eps 1e-3 a solve took median 0.21 ms, p99 0.88 ms (125
+  and 575 iterations), the update p99 1.6 ms, and the first moves are up to 0.19 A (1.9 %
+  of the limit) from the exact solution.
 
 :class:`CurrentMPC` uses it for the spinning tether's spin plane: the prediction model is
 ``SpinPlaneAveraged`` linearized (directional derivatives) along the predicted trajectory —
@@ -27,8 +36,8 @@ harmonics ``(I0, I_c, I_s)``, the terminal cost is the periodic LQR's cost-to-go
 (:class:`spintether_fmu.controllers.lqr.SpinAxisLQR`, same weights), and the magnitude constraint is an
 inscribed polygon of the peak-current bound ``|I0| + sqrt(I_c² + I_s²) ≤ I_max``.
 
-Each update records the solver status (:attr:`CurrentMPC.history`). When OSQP does not
-solve (infeasible, iteration limit, …) the controller falls back to the previous plan's
+Each update records the solver status (:attr:`CurrentMPC.history`). When the QP is not
+solved (infeasible, iteration limit, …) the controller falls back to the previous plan's
 next input, then (plan used up) to the saturated LQR; whatever the source, the command is
 projected onto the magnitude and slew bounds before it is sent (where both cannot hold —
 an input already outside the magnitude bound — the magnitude bound wins).
@@ -55,8 +64,22 @@ __all__ = ["LTVQP", "QPSolution", "current_polytope", "CurrentMPC"]
 # an array argument: an array or (nested) sequences of numbers, as numpy.asarray takes
 _Array = np.ndarray | Sequence
 
-#: OSQP statuses whose solution is used
+#: the solvers :class:`LTVQP` takes
+QP_SOLVERS = ("daqp", "osqp")
+
+#: statuses whose solution is used
 _ACCEPTED = ("solved",)
+
+#: DAQP's exit flags as statuses, in OSQP's words where they mean the same
+_DAQP_STATUS = {1: "solved", 2: "solved with soft constraints relaxed",
+                -1: "primal infeasible", -2: "cycling detected", -3: "dual infeasible",
+                -4: "maximum iterations reached", -5: "problem non convex",
+                -6: "initial working set overdetermined", -7: "run time limit reached",
+                -8: "unsupported"}
+
+#: the status (and its code, which neither solver uses) of an instance not handed to the
+#: solver because its data are not finite (a stage model that overflowed)
+_NOT_FINITE = ("data not finite", 0)
 
 
 def current_polytope(inputs: Sequence[str], limit: float, sides: int = 8,
@@ -127,19 +150,22 @@ def _polytope_rows(names: list[str], sides: int, vertices: np.ndarray) -> np.nda
 
 @dataclass
 class QPSolution:
-    """One solve of :class:`LTVQP`: OSQP's status and the plan.
+    """One solve of :class:`LTVQP`: the solver's status and the plan.
 
     Parameters
     ----------
     status : str
-        OSQP's status (e.g. ``"solved"``, ``"maximum iterations reached"``); only
-        ``"solved"`` with a finite solution gives a plan.
+        The solver's status (e.g. ``"solved"``, ``"primal infeasible"``, ``"maximum
+        iterations reached"``, DAQP's exit flags in OSQP's words), or ``"data not
+        finite"`` when the instance was not handed to the solver; only ``"solved"`` with a
+        finite solution gives a plan.
     status_val : int
-        OSQP's status code.
+        The solver's status code (OSQP's status value, DAQP's exit flag; 0: data not
+        finite).
     iterations : int
-        ADMM iterations taken.
+        Iterations taken (active-set changes for DAQP, ADMM iterations for OSQP).
     solve_seconds : float
-        Wall time of OSQP's solve [s].
+        Wall time of the solver's solve [s].
     x : numpy.ndarray (N+1, n) or None
         Predicted states (unscaled), None when not solved.
     u : numpy.ndarray (N, m) or None
@@ -158,7 +184,7 @@ class QPSolution:
 
 
 class LTVQP:
-    """The MPC QP above, condensed and set up once for OSQP (see the module docstring).
+    """The MPC QP above, condensed and set up once for its solver (see the module docstring).
 
     Parameters
     ----------
@@ -176,14 +202,18 @@ class LTVQP:
         on ``x/x_scale`` (a change of variables that leaves the solution unchanged and
         makes the problem well conditioned for a first-order method; Bryson weights are
         then identities).
-    settings : dict
-        OSQP settings (defaults: eps 1e-6, polish, warm start).
+    solver : {"daqp", "osqp"}
+        The QP solver (see the module docstring).
+    **settings
+        The solver's settings: DAQP's (``primal_tol``, ``iter_limit``, …; its defaults),
+        or OSQP's (defaults: eps 1e-6, polish, warm start).
 
     Raises
     ------
     ValueError
         When a dimension is not a whole number in range, a matrix is not numeric, finite
-        and of its shape, or a scale is not positive.
+        and of its shape, a scale is not positive, the solver is not one of
+        :data:`QP_SOLVERS` or a setting is not one of its solver's (the message names it).
 
     Examples
     --------
@@ -198,7 +228,7 @@ class LTVQP:
     """
 
     def __init__(self, n: int, m: int, N: int, Q, R, G, g, slew=None, x_scale=None,
-                 u_scale=None, **settings):
+                 u_scale=None, solver: str = "daqp", **settings):
         self.n, self.m = count("n", n, maximum=1000), count("m", m, maximum=1000)
         self.N = count("N", N, maximum=4096)
         n, m = self.n, self.m
@@ -229,12 +259,64 @@ class LTVQP:
         Qs, Rs = self.Q * np.outer(sx, sx), self.R * np.outer(su, su)
         # cost normalization: the solution does not change, OSQP's tolerances become relative
         self.cost_scale = 1.0 / max(float(np.max(np.abs(Qs))), float(np.max(np.abs(Rs))))
-        self.settings = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polishing=True,
-                             warm_starting=True, verbose=False)
+        if solver not in QP_SOLVERS:
+            raise ValueError(f"solver = {solver!r}: one of {', '.join(QP_SOLVERS)}")
+        self.solver = solver
+        if solver == "osqp":
+            self.settings = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polishing=True,
+                                 warm_starting=True, verbose=False)
+        else:
+            self.settings = {}
+        self._check_settings(settings)
         self.settings.update(settings)
         self._build()
         self._const = self._constants()
         self._solver = None
+        self.reset_warm_start()
+
+    def _check_settings(self, settings: Mapping) -> None:
+        """Raise ValueError naming a setting its solver does not have (DAQP would ignore
+        it) or a value it does not take (DAQP's own check; OSQP checks at setup)."""
+        if self.solver != "daqp":
+            return
+        import daqp
+
+        probe = daqp.Model()
+        known = probe.settings
+        for name, value in settings.items():
+            if name not in known:
+                raise ValueError(f"daqp setting {name!r}: DAQP has no such setting (it has "
+                                 f"{', '.join(sorted(known))})")
+            try:
+                probe.settings = {name: value}
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise ValueError(f"daqp setting {name} = {value!r}: {exc}") from None
+
+    def update_settings(self, **settings) -> None:
+        """Change solver settings, for the next solves too (e.g. an iteration limit).
+
+        Parameters
+        ----------
+        **settings
+            Settings of the QP's solver (``solver``, as constructed).
+
+        Raises
+        ------
+        ValueError
+            When a setting is not one of the solver's (DAQP), or the solver rejects it.
+        """
+        self._check_settings(settings)
+        self.settings.update(settings)
+        if self._solver is None:
+            return
+        if self.solver == "daqp":
+            self._solver.settings = dict(settings)
+        else:
+            self._solver.update_settings(**settings)
+
+    def reset_warm_start(self) -> None:
+        """Forget the previous solution: the next solve starts cold (OSQP from zero, DAQP
+        from an empty working set)."""
         self._last_z = self._last_y = None
 
     def ui(self, j: int) -> slice:
@@ -288,8 +370,13 @@ class LTVQP:
         ju, ru, cu = np.meshgrid(np.arange(N), np.arange(n), np.arange(m), indexing="ij")
         iu = np.triu_indices(N * m)
         R2 = 2 * cs * np.kron(np.eye(N), self.R * np.outer(su, su))
-        return {"A": np.concatenate(entries)[self._A.data.astype(int) - 1],
-                "G": where_a[: N * p * m], "l": l, "u": u,
+        A = np.concatenate(entries)[self._A.data.astype(int) - 1]
+        jg, ag, bg = np.meshgrid(np.arange(N), np.arange(p), np.arange(m), indexing="ij")
+        return {"A": A, "G": where_a[: N * p * m], "l": l, "u": u,
+                # the same as a dense matrix, and the flat positions of the polytope blocks
+                "A_dense": sp.csc_matrix((A, self._A.indices, self._A.indptr),
+                                         shape=self._A.shape).toarray(),
+                "G_dense": ((jg * p + ag) * (N * m) + jg * m + bg).ravel(),
                 # flat positions in the lifted matrix (N n x N n) of -Phi_1 … -Phi_{N-1}
                 # (below the diagonal) and of Gam_j in the right-hand side (N n x N m + 1)
                 "Phi": (((jj[1:] * n + rr[1:]) * (N * n)) + (jj[1:] - 1) * n + cc[1:]).ravel(),
@@ -390,12 +477,28 @@ class LTVQP:
         l, u : numpy.ndarray (rows,)
             Constraint bounds.
         """
-        return self._condense(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages,
-                              first_slew)[:5]
+        H, q, Gs, l, u = self._condense(x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev,
+                                        G_stages, first_slew)[:5]
+        return H.ravel()[self._const["P"]], q, self._a_values(Gs), l, u
+
+    def _a_values(self, Gs: np.ndarray | None) -> np.ndarray:
+        """The CSC data of ``A`` with the (scaled) polytope blocks ``Gs`` (None: ``G``)."""
+        Adata = self._const["A"].copy()
+        if Gs is not None:
+            Adata[self._const["G"]] = Gs.ravel()
+        return Adata
+
+    def _a_dense(self, Gs: np.ndarray | None) -> np.ndarray:
+        """``A`` as a dense matrix, with the (scaled) polytope blocks ``Gs``."""
+        A = self._const["A_dense"].copy()
+        if Gs is not None:
+            A.flat[self._const["G_dense"]] = Gs.ravel()
+        return A
 
     def _condense(self, x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages, first_slew):
-        """:meth:`values`, the predicted states ``x/x_scale = S z + w`` of stages 1 … N and
-        the cost's constant: the states eliminated by one triangular solve of the lifted
+        """The dense Hessian ``H``, ``q``, the scaled polytope blocks (None: ``G``), ``l``,
+        ``u``, the predicted states ``x/x_scale = S z + w`` of stages 1 … N and the cost's
+        constant: the states eliminated by one triangular solve of the lifted
         dynamics ``(I − L) X = B z + c`` (``L`` the Φ_j below the diagonal), whole-horizon
         array operations, no loop over the stages."""
         n, m, N = self.n, self.m, self.N
@@ -428,9 +531,7 @@ class LTVQP:
         q = S.T @ We + S[-n:].T @ sN - Ru
         e0 = x0 - r[0]
         const = e0 @ c["Q0"] @ e0 + 0.5 * (e @ We + u_ref @ Ru) + sN @ e[-n:]
-        Adata = c["A"].copy()
-        if G_stages is not None:
-            Adata[c["G"]] = (np.asarray(G_stages, float) * su).ravel()
+        Gs = None if G_stages is None else np.asarray(G_stages, float) * su
         l, u = c["l"].copy(), c["u"].copy()
         u[: self._slew_rows].reshape(N, -1)[:] = self.g                # g may change
         if self.slew is not None:
@@ -438,37 +539,94 @@ class LTVQP:
             u0 = np.asarray(u_prev, float) / su
             k = self._slew_rows
             l[k: k + m], u[k: k + m] = u0 - d0, u0 + d0
-        return H.ravel()[c["P"]], q, Adata, l, u, S, w, const
+        return H, q, Gs, l, u, S, w, const
 
     def solve(self, x0: _Array, Phi: _Array, Gam: _Array, d: _Array, r: _Array,
               u_ref: _Array, P_N: _Array, s_N: _Array, u_prev: _Array,
               warm: tuple[np.ndarray, np.ndarray] | None = None,
               G_stages: _Array | None = None, first_slew: _Array | None = None
               ) -> QPSolution:
-        """Solve one instance (set up OSQP at the first call, ``update()`` afterwards).
+        """Solve one instance (the solver set up at the first call, updated afterwards).
 
         Parameters
         ----------
         x0, Phi, Gam, d, r, u_ref, P_N, s_N, u_prev, G_stages, first_slew
             The instance, as in :meth:`matrices`.
         warm : tuple of numpy.ndarray, optional
-            ``(z, y)`` (scaled primal and dual vectors) to warm-start from; default: the
-            previous solution shifted by one stage (:meth:`shifted`).
+            ``(z, y)`` (scaled primal and dual vectors) to start from. OSQP starts from
+            them; DAQP from the working set they give (the rows with ``y ≠ 0``, at the
+            lower bound where ``y < 0``). Default: OSQP the previous solution shifted by
+            one stage (:meth:`shifted`), DAQP the previous solve's working set (the
+            shifted one took more time on the QPs of ``bench/bench_mpc.py``: p99 283 us
+            against 121 us).
 
         Returns
         -------
         QPSolution
-            OSQP's status and, when solved, the predicted states and planned inputs. A
-            failed solve is reported in the status, not raised.
+            The solver's status and, when solved, the predicted states and planned inputs.
+            A failed solve is reported in the status, not raised; so are data that are not
+            finite (``"data not finite"``, not handed to the solver).
 
         Examples
         --------
         See :class:`LTVQP`.
         """
+        # data that are not finite (or overflow in the condensing) are checked below
+        with np.errstate(over="ignore", invalid="ignore"):
+            H, q, Gs, l, u, S, w, const = self._condense(x0, Phi, Gam, d, r, u_ref, P_N,
+                                                         s_N, u_prev, G_stages, first_slew)
+        finite = (np.all(np.isfinite(H)) and np.all(np.isfinite(q))
+                  and (Gs is None or np.all(np.isfinite(Gs)))
+                  and not np.any(np.isnan(l)) and not np.any(np.isnan(u)))
+        if not finite:
+            self.reset_warm_start()
+            return QPSolution(*_NOT_FINITE, 0, 0.0, None, None, math.nan)
+        run = self._solve_daqp if self.solver == "daqp" else self._solve_osqp
+        status, status_val, iterations, seconds, z, y, obj = run(H, q, Gs, l, u, warm)
+        if status in _ACCEPTED and z is not None and np.all(np.isfinite(z)):
+            self._last_z, self._last_y = z.copy(), y.copy()
+            us = z.reshape(self.N, self.m) * self.u_scale
+            xs = np.vstack([np.asarray(x0, float)[None],
+                            (S @ z + w).reshape(self.N, self.n) * self.x_scale])
+            obj = (obj + const) / self.cost_scale
+        else:
+            self.reset_warm_start()
+            xs = us = None
+            obj = math.nan
+        return QPSolution(status, status_val, iterations, seconds, xs, us, obj)
+
+    def _solve_daqp(self, H, q, Gs, l, u, warm):
+        """One DAQP solve: ``(status, code, iterations, seconds, z, y, ½z'Hz + q'z)``."""
+        import daqp
+
+        A = self._a_dense(Gs)
+        if warm is not None:
+            y = np.asarray(warm[1], float)
+            sense = np.where(y != 0, 1, 0) | np.where(y < 0, 2, 0)
+        elif self._last_z is None:
+            sense = np.zeros(self.n_rows)          # cold: an empty working set
+        else:
+            sense = None                           # the previous solve's working set
+        if self._solver is None:
+            self._solver = daqp.Model()
+            self._solver.setup(H, q, A, u, l, (np.zeros(self.n_rows) if sense is None
+                                               else sense).astype(np.intc))
+            self._solver.settings = dict(self.settings)
+        else:
+            self._solver.update(H=H, f=q, A=A, bupper=u, blower=l,
+                                sense=None if sense is None else sense.astype(np.intc))
+        t0 = time.perf_counter()
+        z, fval, flag, info = self._solver.solve()
+        seconds = time.perf_counter() - t0
+        status = _DAQP_STATUS.get(int(flag), f"exit flag {int(flag)}")
+        return (status, int(flag), int(info["iterations"]), seconds, np.array(z, float),
+                np.array(info["lam"], float), float(fval))
+
+    def _solve_osqp(self, H, q, Gs, l, u, warm):
+        """One OSQP solve: ``(status, code, iterations, seconds, z, y, ½z'Pz + q'z)``."""
         import osqp
 
-        Px, q, Ax, l, u, S, w, const = self._condense(x0, Phi, Gam, d, r, u_ref, P_N, s_N,
-                                                      u_prev, G_stages, first_slew)
+        Px, Ax = H.ravel()[self._const["P"]], self._a_values(Gs)
         if self._solver is None:
             P, A = self._P.copy(), self._A.copy()
             P.data, A.data = Px, Ax
@@ -483,19 +641,10 @@ class LTVQP:
         t0 = time.perf_counter()
         res = self._solver.solve(raise_error=False)
         seconds = time.perf_counter() - t0
-        status = str(res.info.status)
-        if status in _ACCEPTED and res.x is not None and np.all(np.isfinite(res.x)):
-            z = np.asarray(res.x)
-            self._last_z, self._last_y = z.copy(), np.asarray(res.y).copy()
-            us = z.reshape(self.N, self.m) * self.u_scale
-            xs = np.vstack([np.asarray(x0, float)[None],
-                            (S @ z + w).reshape(self.N, self.n) * self.x_scale])
-            obj = (float(res.info.obj_val) + const) / self.cost_scale
-        else:
-            xs = us = None
-            obj = math.nan
-        return QPSolution(status, int(res.info.status_val), int(res.info.iter), seconds, xs,
-                          us, obj)
+        z = None if res.x is None else np.asarray(res.x)
+        y = None if res.y is None else np.asarray(res.y)
+        return (str(res.info.status), int(res.info.status_val), int(res.info.iter), seconds,
+                z, y, float(res.info.obj_val))
 
     def shifted(self, z: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Primal and dual vectors moved one stage ahead (last stage repeated): the warm
@@ -558,13 +707,20 @@ class CurrentMPC(SpinController):
         update.
     polygon_sides : int
         Sides of the polygon approximating the peak-current disc.
+    qp_solver : {"daqp", "osqp"}
+        The QP solver (see the module docstring). DAQP solves the QP exactly (to 1e-6) and
+        took a ninth of OSQP's time at eps 1e-3 on the slew of ``bench/bench_mpc.py``
+        (p99 of a solve 95 us against 0.88 ms).
+    daqp : dict
+        DAQP settings, with ``qp_solver="daqp"`` (default: DAQP's own).
     osqp : dict
-        OSQP settings (default: eps_abs = eps_rel = 1e-3, no polishing). On the slew of
-        bench_mpc 1e-3 takes half the ADMM iterations of 1e-4 (median 125, p99 575 against
-        275 and 1200) with the same closed loop (settled in 3.0 orbits, within 0.27° after
-        4); the QP's moves then meet the slew and magnitude bounds to 0.018 A (0.002 A at
-        1e-4) before the projection onto them. Polishing costs a factorization per solve
-        and changes the commands by less than 1% of the limit.
+        OSQP settings, with ``qp_solver="osqp"`` (default: eps_abs = eps_rel = 1e-3, no
+        polishing). On the slew of bench_mpc 1e-3 takes half the ADMM iterations of 1e-4
+        (median 125, p99 575 against 275 and 1200) with the same closed loop (settled in
+        3.0 orbits, within 0.27° after 4); the QP's moves then meet the slew and magnitude
+        bounds to 0.018 A (0.002 A at 1e-4) before the projection onto them. Polishing
+        costs a factorization per solve and changes the commands by less than 1% of the
+        limit.
     **options
         The keywords of :class:`~spintether_fmu.controllers.spin.SpinController` (orbit,
         commanded normal and spin rate, ``nominal_current`` and ``current_limit`` [A],
@@ -578,7 +734,7 @@ class CurrentMPC(SpinController):
     qp : LTVQP
         The QP solved at every update.
     history : list of dict
-        Per update: ``nu``, OSQP ``status``, ``iterations``, ``solve_seconds``,
+        Per update: ``nu``, the QP solver's ``status``, ``iterations``, ``solve_seconds``,
         ``update_seconds``, the ``source`` of the command (``"qp"``, ``"previous plan"``,
         ``"saturated LQR"``) and how much the bounds ``clipped`` it [A].
     linearizations : int
@@ -604,16 +760,24 @@ class CurrentMPC(SpinController):
     def __init__(self, *, horizon: int = 16, slew_rate_limit: float | None = None,
                  pointing_scale: float = math.radians(1.0), spin_rate_scale: float = 0.0,
                  current_scale: float | None = None, first_iterations: int = 3,
-                 polygon_sides: int = 8, osqp: dict | None = None, relinearize: float = 1.0,
-                 **options):
+                 polygon_sides: int = 8, qp_solver: str = "daqp", daqp: dict | None = None,
+                 osqp: dict | None = None, relinearize: float = 1.0, **options):
         super().__init__(**options)
         self.relinearize = number("relinearize", relinearize, nonnegative=True)
         self.horizon = count("horizon", horizon, maximum=4096)
         self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
         first_iterations = count("first_iterations", first_iterations, maximum=100)
         polygon_sides = count("polygon_sides", polygon_sides, minimum=3, maximum=360)
-        if osqp is not None and not isinstance(osqp, Mapping):
-            raise ValueError(f"osqp = {osqp!r} must be a mapping of OSQP settings")
+        if qp_solver not in QP_SOLVERS:
+            raise ValueError(f"qp_solver = {qp_solver!r}: one of {', '.join(QP_SOLVERS)}")
+        for name, given in (("daqp", daqp), ("osqp", osqp)):
+            if given is not None and not isinstance(given, Mapping):
+                raise ValueError(f"{name} = {given!r} must be a mapping of "
+                                 f"{name.upper()} settings")
+            if given is not None and name != qp_solver:
+                raise ValueError(f"{name} settings given with qp_solver = {qp_solver!r}")
+        self.qp_solver = qp_solver
+        self.solver_settings = dict((daqp if qp_solver == "daqp" else osqp) or {})
         self.lqr = SpinAxisLQR(pointing_scale=pointing_scale, spin_rate_scale=spin_rate_scale,
                                current_scale=current_scale, **options)
         nd = self.lqr.n_design          # the LQR leaves Ω out when it cannot steer it
@@ -627,14 +791,31 @@ class CurrentMPC(SpinController):
         u_scale = self.current_limit if current_scale is None else current_scale
         self.qp = LTVQP(4, len(self.inputs), self.horizon, self.Q, self.R, G, g, slew,
                         x_scale=x_scale, u_scale=u_scale,
-                        **{"eps_abs": 1e-3, "eps_rel": 1e-3, "polishing": False,
-                           **(osqp or {})})
+                        **self.qp_settings({"eps_abs": 1e-3, "eps_rel": 1e-3,
+                                            "polishing": False}))
         self.first_iterations = int(first_iterations)
         self.model = self.averaged_model()
         self._cols = [SPIN_INPUTS.index(n) for n in self.inputs]
         self._fixed_cols = [k for k in range(len(SPIN_INPUTS)) if k not in self._cols]
         self.history: list[dict] = []
         self._plan = None
+
+    def qp_settings(self, osqp_defaults: Mapping) -> dict:
+        """The keywords of this controller's :class:`LTVQP`: the solver and its settings
+        (the user's over ``osqp_defaults`` for OSQP, the user's alone for DAQP).
+
+        Parameters
+        ----------
+        osqp_defaults : mapping
+            OSQP settings the user's override.
+
+        Returns
+        -------
+        dict
+            ``solver`` and the settings.
+        """
+        defaults = dict(osqp_defaults) if self.qp_solver == "osqp" else {}
+        return {"solver": self.qp_solver, **defaults, **self.solver_settings}
 
     def reset(self, t0: float) -> None:
         """Start a run: as
@@ -652,7 +833,7 @@ class CurrentMPC(SpinController):
         self._stages = None        # (grid point of stage 0, linearization points, models)
         self.linearizations = 0
         if hasattr(self, "qp"):
-            self.qp._last_z = self.qp._last_y = None
+            self.qp.reset_warm_start()
 
     # -- the prediction model -------------------------------------------------------------
 
@@ -898,7 +1079,7 @@ class CurrentMPC(SpinController):
         self.qp.g = current_polytope(self.inputs, self.current_limit, self.polygon_sides)[1]
 
     def statuses(self) -> dict[str, int]:
-        """How many updates of the run ended with each OSQP status.
+        """How many updates of the run ended with each QP solver status.
 
         Returns
         -------

@@ -45,7 +45,7 @@ nitpicky = True
 default_role = "literal"         # `x` in the READMEs' and docstrings' prose is code
 
 # ---- our own API: every reference must resolve; other projects' names are plain text --
-_EXTERNAL = ("numpy", "np", "scipy", "fmpy", "matplotlib", "control", "osqp", "dask",
+_EXTERNAL = ("numpy", "np", "scipy", "fmpy", "matplotlib", "control", "osqp", "daqp", "dask",
              "distributed", "pathlib", "collections", "typing", "concurrent", "argparse",
              "ctypes", "dataclasses", "multiprocessing", "os", "io", "types", "enum",
              "contextlib", "threading", "tomllib", "xml", "datetime", "tqdm", "markdown",

@@ -219,7 +219,7 @@ def _controllers():
                                       "nominal_current": 0.0, "samples_per_spin": 8}),
         "CurrentMPC": (CurrentMPC, {**spin, "horizon": 4, "first_iterations": 1,
                                     "polygon_sides": 8, "slew_rate_limit": None,
-                                    "osqp": None}),
+                                    "qp_solver": "daqp", "daqp": None, "osqp": None}),
         "PeriodicOrbitLQR": (PeriodicOrbitLQR, {
             "model": "OneBarTether", "parameters": {"inclination": 0.5},
             "nominal": {"eps": 0.1}, "bounds": {"eps": [0.0, 0.2]}, "samples": 16,
@@ -227,7 +227,7 @@ def _controllers():
             "input_scales": None, "symmetry": None, "fixed_inputs": None,
             "orbit_step": None}),
         "LTVQP": (LTVQP, {"n": 2, "m": 1, "N": 3, "Q": np.eye(2), "R": np.eye(1),
-                          "G": np.ones((1, 1)), "g": np.ones(1)}),
+                          "G": np.ones((1, 1)), "g": np.ones(1), "solver": "daqp"}),
         "SpinningManeuver": (SpinningManeuver, {
             "element": "a", "sign": -1.0, "current_limit": 1.0, "hold": None,
             "normal": "optimal", "orbit": {"inclination0": 1.0}, "spin_rate": 20.0,

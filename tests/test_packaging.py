@@ -178,7 +178,7 @@ def test_the_sdist_carries_every_file_of_the_checkout(sdist):
 
 #: a smoke subset of the fast tier that touches every core dependency: fmpy's CVode and
 #: the FMU build (markdown), the CLI with its progress bar (tqdm) and plot (matplotlib),
-#: control and scipy (LQR), osqp (MPC), the README snippets, and files only the sdist
+#: control and scipy (LQR), daqp and osqp (MPC), the README snippets, and files only the sdist
 #: carries (tests/models, scenarios/, examples/)
 SMOKE = ["tests/test_master.py::test_results_round_trip_through_csv_and_npz",
          "tests/test_master.py::test_scenario_runs_from_the_command_line",

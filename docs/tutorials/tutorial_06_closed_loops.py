@@ -86,7 +86,8 @@ for label, (orbits, dev) in deviation.items():
 # * ``lqr``: the saturated LQR, magnitude bound only;
 # * ``clipped``: the same LQR with its commands rate-clipped to 15 A per radian of true
 #   anomaly;
-# * ``mpc``: OSQP-based MPC over half an orbit, both limits inside the optimization.
+# * ``mpc``: MPC over half an orbit (a QP solved by DAQP at every update), both limits
+#   inside the optimization.
 DEG = math.pi / 180
 design = dict(inclination=50 * DEG, eccentricity=0.2, spin_rate=30.0, theta_ref=0.0,
               beta_ref=80 * DEG, current_limit=10.0,
