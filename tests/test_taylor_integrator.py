@@ -236,3 +236,100 @@ def test_the_recurrences_stop_at_the_order_the_jet_needs(model, jet_program):
                              text=True, check=True).stdout.split()
         report = dict(zip(out[::2], map(int, out[1::2])))
         assert report == {"status": 0, "beyond": 0, "differ": 0}, (order, report)
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def _versioned_platform() -> bool:
+    """Where ODE_TAYLOR_CLONES versions the recurrences: GCC on x86-64 glibc Linux."""
+    import platform
+
+    from spintether_fmu.build import compiler
+
+    version = subprocess.run([compiler(), "-dumpfullversion"], capture_output=True,
+                             text=True).stdout
+    return (sys.platform == "linux" and platform.machine() == "x86_64"
+            and platform.libc_ver()[0] == "glibc"
+            and "clang" not in Path(compiler()).name and version.split(".")[0].isdigit()
+            and int(version.split(".")[0]) >= 11)
+
+
+def _baseline_only(model: str, work: Path) -> Path:
+    """A copy of the model's FMU whose binary is rebuilt from its shipped sources with the
+    package's flags and -DODE_TAYLOR_CLONES= (the baseline x86-64 recurrences alone)."""
+    import shutil
+    import zipfile
+
+    from spintether_fmu.build import COMPILE_FLAGS, compiler, fmi_headers_dir
+
+    unzipped = work / "fmu"
+    with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
+        zf.extractall(unzipped)
+    binary = next((unzipped / "binaries" / "linux64").glob("*.so"))
+    sources = sorted(map(str, (unzipped / "sources").glob("*.c")))
+    subprocess.run([compiler(), *COMPILE_FLAGS, "-DODE_TAYLOR_CLONES=",
+                    f"-I{unzipped / 'sources'}", f"-I{fmi_headers_dir()}", *sources,
+                    "-o", str(binary), "-lm"], check=True)
+    out = work / f"{model}.fmu"
+    shutil.make_archive(str(out.with_suffix("")), "zip", unzipped)
+    out.with_suffix(".zip").rename(out)
+    return out
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_the_cpu_versions_of_the_recurrences_run_bit_for_bit_alike(model, tmp_path):
+    """The generated recurrences are built for x86-64-v4 and -v3 besides the baseline (GCC
+    target_clones; the loader takes the widest the CPU has). The versions do the same
+    operations in the same order: a 20-orbit Taylor run (one fmi2DoStep) of the shipped
+    FMU on this CPU and of the same sources built for the baseline alone end in the same
+    state bit for bit, for every parameter set of CASES (every program variant). Skipped
+    where the versions are not built (not GCC on x86-64 glibc Linux) or the CPU has no
+    AVX2 (both builds would then run the baseline)."""
+    if not _versioned_platform():
+        pytest.skip("the recurrences are versioned by GCC on x86-64 glibc Linux only")
+    if "avx2" not in _cpu_flags():
+        pytest.skip("this CPU has no AVX2: the shipped FMU runs the baseline version")
+    fmus = [open_fmu(spintether_fmu.fmu_path(model)),
+            open_fmu(_baseline_only(model, tmp_path))]
+    names = [v.name for v in fmus[0].model_description.modelVariables if v.type == "Real"]
+    stop = 2 * math.pi * 20
+    for parameters in CASES[model]:
+        ends = []
+        for fmu in fmus:
+            with fmu.instantiate("CoSimulation") as inst:
+                inst.initialize(dict(parameters, cs_integrator=2, cs_tolerance=1e-10), 0.0,
+                                stop)
+                inst.do_step(0.0, stop)
+                ends.append(np.asarray(inst.get(names)))
+        assert np.all(np.isfinite(ends[0])), (model, parameters)
+        assert np.array_equal(ends[0], ends[1]), (model, parameters,
+                                                  np.max(np.abs(ends[0] - ends[1])))
+
+
+def test_the_shipped_binaries_carry_the_avx2_and_avx512_versions(tmp_path):
+    """On GCC/x86-64/glibc every Taylor program of the shipped binaries has its x86-64-v3
+    and -v4 versions beside the baseline (the symbols GCC gives target_clones)."""
+    import shutil
+    import zipfile
+
+    if not _versioned_platform() or shutil.which("nm") is None:
+        pytest.skip("versions are built by GCC on x86-64 glibc Linux (and nm reads them)")
+    for model in sorted(CASES):
+        with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
+            binary = next(n for n in zf.namelist() if n.endswith(".so"))
+            zf.extract(binary, tmp_path / model)
+        symbols = subprocess.run(["nm", str(tmp_path / model / binary)], capture_output=True,
+                                 text=True, check=True).stdout
+        for name in programs(model):
+            for version in ("default", "arch_x86_64_v3", "arch_x86_64_v4"):
+                assert f"{name}_taylor.{version}" in symbols, (model, name, version)

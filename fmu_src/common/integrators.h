@@ -27,6 +27,27 @@ typedef enum { ODE_DOPRI5 = 0, ODE_GBS = 1, ODE_TAYLOR = 2, ODE_SPLITTING = 3 } 
 
 enum { ODE_TAYLOR_MAX_ORDER = 32, ODE_TAYLOR_STRIDE = ODE_TAYLOR_MAX_ORDER + 1 };
 
+/* The generated Taylor recurrences (<model>_taylor.h) are the Taylor integrator's hot loop.
+ * Where the compiler can pick a version at load time (GCC 11+ on x86-64 Linux with glibc:
+ * an ifunc) they are built for x86-64-v4 (AVX-512) and x86-64-v3 (AVX2) besides the baseline,
+ * and the loader takes the widest the CPU has: the FMU stays portable. The versions do the
+ * same operations in the same order (no reassociation, and no FMA contraction under
+ * -std=c11), so their results are the same bit for bit. On an AVX-512 CPU: 1.17-1.20x on
+ * TwoBarTether's runs, 1.06-1.11x on the other models'. Compiling with -DODE_TAYLOR_CLONES=
+ * builds the baseline alone. */
+#ifndef ODE_TAYLOR_CLONES
+#if defined(__linux__)
+#include <features.h>
+#endif
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 11 && defined(__x86_64__) && \
+    defined(__GLIBC__)
+#define ODE_TAYLOR_CLONES \
+    __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define ODE_TAYLOR_CLONES
+#endif
+#endif
+
 typedef struct OdeSystem {
     int n;
     OdeRhs rhs;

@@ -427,8 +427,8 @@ class TaylorProgram:
                                **{s: f"v[VR_{v}]" for s, v in self.parameters.items()},
                                self.time: "t"})
         out = [f"/* {self.work_arrays()} coefficient arrays */\n",
-               f"static int {self.name}_taylor(double t, const double *v, int order, "
-               "double *jet, double *work)\n{\n    (void)t;\n"]
+               f"ODE_TAYLOR_CLONES\nstatic int {self.name}_taylor(double t, const double *v, "
+               "int order, double *jet, double *work)\n{\n    (void)t;\n"]
         needed = self._needed()
         for i in needed:                      # constants
             n = self._n(i)
@@ -701,7 +701,9 @@ def generated_files(variants, generator: str, guard: str) -> tuple[str, str]:
     sources = [p.c_source() for p, _ in variants]
     model = generator.split("/")[-2]
     nodes = max(p.work_arrays() for p, _ in variants)
-    choice = [f"static int {model}_taylor(double t, const double *v, int order, double *jet,"
+    # the choice is versioned too: a program called once is inlined into it
+    choice = [f"ODE_TAYLOR_CLONES\nstatic int {model}_taylor(double t, const double *v, "
+              "int order, double *jet,"
               " double *work)\n{\n"]
     for program, conditions in variants:
         call = f"return {program.name}_taylor(t, v, order, jet, work);"

@@ -13,6 +13,7 @@
 #define ONE_BAR_TAYLOR_NODES 47
 
 /* 40 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int one_bar_plain_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -215,6 +216,7 @@ static int one_bar_plain_taylor(double t, const double *v, int order, double *je
 }
 
 /* 47 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int one_bar_general_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -447,6 +449,7 @@ static int one_bar_general_taylor(double t, const double *v, int order, double *
 }
 
 /* the program specialized for what the parameters and inputs make zero */
+ODE_TAYLOR_CLONES
 static int one_bar_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     if (v[VR_current_modulation] == 0.0) return one_bar_plain_taylor(t, v, order, jet, work);

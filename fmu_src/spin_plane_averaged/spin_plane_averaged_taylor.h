@@ -13,6 +13,7 @@
 #define SPIN_PLANE_AVERAGED_TAYLOR_NODES 144
 
 /* 54 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spin_plane_averaged_gg_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -278,6 +279,7 @@ static int spin_plane_averaged_gg_taylor(double t, const double *v, int order, d
 }
 
 /* 82 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spin_plane_averaged_aligned_dc_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -657,6 +659,7 @@ static int spin_plane_averaged_aligned_dc_taylor(double t, const double *v, int 
 }
 
 /* 144 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spin_plane_averaged_general_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -1301,6 +1304,7 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
 }
 
 /* the program specialized for what the parameters and inputs make zero */
+ODE_TAYLOR_CLONES
 static int spin_plane_averaged_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     if (v[VR_current] == 0.0 && v[VR_current_cos2phi] == 0.0 && v[VR_current_sin2phi] == 0.0) return spin_plane_averaged_gg_taylor(t, v, order, jet, work);

@@ -13,6 +13,7 @@
 #define SPINNING_TETHER_TAYLOR_NODES 96
 
 /* 61 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spinning_tether_gg_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -321,6 +322,7 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
 }
 
 /* 83 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spinning_tether_aligned_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -718,6 +720,7 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
 }
 
 /* 96 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int spinning_tether_general_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -1166,6 +1169,7 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
 }
 
 /* the program specialized for what the parameters and inputs make zero */
+ODE_TAYLOR_CLONES
 static int spinning_tether_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     if (v[VR_current] == 0.0) return spinning_tether_gg_taylor(t, v, order, jet, work);

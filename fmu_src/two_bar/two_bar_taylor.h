@@ -13,6 +13,7 @@
 #define TWO_BAR_TAYLOR_NODES 323
 
 /* 293 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int two_bar_plain_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -1282,6 +1283,7 @@ static int two_bar_plain_taylor(double t, const double *v, int order, double *je
 }
 
 /* 323 coefficient arrays */
+ODE_TAYLOR_CLONES
 static int two_bar_general_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     (void)t;
@@ -2660,6 +2662,7 @@ static int two_bar_general_taylor(double t, const double *v, int order, double *
 }
 
 /* the program specialized for what the parameters and inputs make zero */
+ODE_TAYLOR_CLONES
 static int two_bar_taylor(double t, const double *v, int order, double *jet, double *work)
 {
     if (v[VR_current_modulation] == 0.0 && v[VR_hinge_damping] == 0.0) return two_bar_plain_taylor(t, v, order, jet, work);
