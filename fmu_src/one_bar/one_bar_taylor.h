@@ -76,12 +76,21 @@ static int one_bar_plain_taylor(double t, const double *v, int order, double *je
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            n9[0] = sin(X0[0]);
-            n10[0] = cos(X0[0]);
-            n11[0] = sin(X1[0]);
-            n12[0] = cos(X1[0]);
-            n13[0] = sin(n4[0]);
-            n14[0] = cos(n4[0]);
+            {
+                const double angle = X0[0];
+                n9[0] = sin(angle);
+                n10[0] = cos(angle);
+            }
+            {
+                const double angle = X1[0];
+                n11[0] = sin(angle);
+                n12[0] = cos(angle);
+            }
+            {
+                const double angle = n4[0];
+                n13[0] = sin(angle);
+                n14[0] = cos(angle);
+            }
             n18[0] = c17 * n11[0];
             n19[0] = n11[0] * n12[0];
             n20[0] = X2[0] * X2[0];
@@ -289,15 +298,27 @@ static int one_bar_general_taylor(double t, const double *v, int order, double *
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            n9[0] = sin(X0[0]);
-            n10[0] = cos(X0[0]);
-            n11[0] = sin(X1[0]);
-            n12[0] = cos(X1[0]);
-            n13[0] = sin(n4[0]);
-            n14[0] = cos(n4[0]);
+            {
+                const double angle = X0[0];
+                n9[0] = sin(angle);
+                n10[0] = cos(angle);
+            }
+            {
+                const double angle = X1[0];
+                n11[0] = sin(angle);
+                n12[0] = cos(angle);
+            }
+            {
+                const double angle = n4[0];
+                n13[0] = sin(angle);
+                n14[0] = cos(angle);
+            }
             n21[0] = c18 * n4[0] + c20;
-            n22[0] = sin(n21[0]);
-            n23[0] = cos(n21[0]);
+            {
+                const double angle = n21[0];
+                n22[0] = sin(angle);
+                n23[0] = cos(angle);
+            }
             n24[0] = c7 * n23[0];
             n25[0] = n24[0] + c17;
             n26[0] = c6 * n25[0];
