@@ -4,6 +4,7 @@
 #ifndef SPINTETHER_INTEGRATORS_H
 #define SPINTETHER_INTEGRATORS_H
 
+#include <math.h>
 #include <stddef.h>
 
 /* Right-hand side; returns MODEL_OK, MODEL_DISCARD (outside the model's domain: the
@@ -35,6 +36,15 @@ enum { ODE_TAYLOR_MAX_ORDER = 32, ODE_TAYLOR_STRIDE = ODE_TAYLOR_MAX_ORDER + 1 }
  * -std=c11), so their results are the same bit for bit. On an AVX-512 CPU: 1.17-1.20x on
  * TwoBarTether's runs, 1.06-1.11x on the other models'. Compiling with -DODE_TAYLOR_CLONES=
  * builds the baseline alone. */
+/* sin and cos of one value (an angle's coefficient 0 in the recurrences): the argument is
+ * passed by value, read once, so the compiler makes the two calls one sincos (read from an
+ * array after a store to another, it would be read twice: the arrays may alias). */
+static inline void ode_sin_cos(double angle, double *s, double *c)
+{
+    *s = sin(angle);
+    *c = cos(angle);
+}
+
 #ifndef ODE_TAYLOR_CLONES
 #if defined(__linux__)
 #include <features.h>

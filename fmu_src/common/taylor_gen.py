@@ -572,10 +572,8 @@ class TaylorProgram:
                     f"{ind}r{n.id} = 1.0 / {a[0]}[0];\n")
         if n.op == "sin":
             C = names[self._memo[("cos", n.args, repr(None))]]
-            # the argument read once: a store to N[0] may alias it for the compiler, and
-            # sin and cos of one value are one sincos call
-            return (f"{ind}{{\n{ind}    const double angle = {a[0]}[0];\n"
-                    f"{ind}    {N}[0] = sin(angle);\n{ind}    {C}[0] = cos(angle);\n{ind}}}\n")
+            # one sincos call (integrators.h)
+            return f"{ind}ode_sin_cos({a[0]}[0], &{N}[0], &{C}[0]);\n"
         raise AssertionError(n.op)
 
     def _lin_code(self, n: Node, names, k: str) -> str:

@@ -76,21 +76,9 @@ static int one_bar_plain_taylor(double t, const double *v, int order, double *je
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            {
-                const double angle = X0[0];
-                n9[0] = sin(angle);
-                n10[0] = cos(angle);
-            }
-            {
-                const double angle = X1[0];
-                n11[0] = sin(angle);
-                n12[0] = cos(angle);
-            }
-            {
-                const double angle = n4[0];
-                n13[0] = sin(angle);
-                n14[0] = cos(angle);
-            }
+            ode_sin_cos(X0[0], &n9[0], &n10[0]);
+            ode_sin_cos(X1[0], &n11[0], &n12[0]);
+            ode_sin_cos(n4[0], &n13[0], &n14[0]);
             n18[0] = c17 * n11[0];
             n19[0] = n11[0] * n12[0];
             n20[0] = X2[0] * X2[0];
@@ -298,27 +286,11 @@ static int one_bar_general_taylor(double t, const double *v, int order, double *
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            {
-                const double angle = X0[0];
-                n9[0] = sin(angle);
-                n10[0] = cos(angle);
-            }
-            {
-                const double angle = X1[0];
-                n11[0] = sin(angle);
-                n12[0] = cos(angle);
-            }
-            {
-                const double angle = n4[0];
-                n13[0] = sin(angle);
-                n14[0] = cos(angle);
-            }
+            ode_sin_cos(X0[0], &n9[0], &n10[0]);
+            ode_sin_cos(X1[0], &n11[0], &n12[0]);
+            ode_sin_cos(n4[0], &n13[0], &n14[0]);
             n21[0] = c18 * n4[0] + c20;
-            {
-                const double angle = n21[0];
-                n22[0] = sin(angle);
-                n23[0] = cos(angle);
-            }
+            ode_sin_cos(n21[0], &n22[0], &n23[0]);
             n24[0] = c7 * n23[0];
             n25[0] = n24[0] + c17;
             n26[0] = c6 * n25[0];

@@ -102,11 +102,7 @@ static int spin_plane_averaged_gg_taylor(double t, const double *v, int order, d
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            {
-                const double angle = n4[0];
-                n16[0] = sin(angle);
-                n17[0] = cos(angle);
-            }
+            ode_sin_cos(n4[0], &n16[0], &n17[0]);
             n39[0] = c15 * n16[0];
             n40[0] = c14 * n16[0];
             n45[0] = c6 * n17[0];
@@ -404,11 +400,7 @@ static int spin_plane_averaged_aligned_dc_taylor(double t, const double *v, int 
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            {
-                const double angle = n4[0];
-                n16[0] = sin(angle);
-                n17[0] = cos(angle);
-            }
+            ode_sin_cos(n4[0], &n16[0], &n17[0]);
             n39[0] = c15 * n16[0];
             n40[0] = c14 * n16[0];
             n45[0] = c6 * n17[0];
@@ -864,18 +856,10 @@ static int spin_plane_averaged_general_taylor(double t, const double *v, int ord
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n4[0] = t;
-            {
-                const double angle = n4[0];
-                n16[0] = sin(angle);
-                n17[0] = cos(angle);
-            }
+            ode_sin_cos(n4[0], &n16[0], &n17[0]);
             n21[0] = c13 * n20[0];
             n22[0] = n21[0] + c12;
-            {
-                const double angle = n22[0];
-                n23[0] = sin(angle);
-                n24[0] = cos(angle);
-            }
+            ode_sin_cos(n22[0], &n23[0], &n24[0]);
             n25[0] = X0[0] * X0[0];
             n26[0] = X1[0] * X1[0];
             n27[0] = n25[0] + n26[0];

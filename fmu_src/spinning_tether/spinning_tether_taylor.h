@@ -113,11 +113,7 @@ static int spinning_tether_gg_taylor(double t, const double *v, int order, doubl
     const int last = order > 1 ? order - 1 : 0;
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
-            {
-                const double angle = X6[0];
-                n20[0] = sin(angle);
-                n21[0] = cos(angle);
-            }
+            ode_sin_cos(X6[0], &n20[0], &n21[0]);
             n32[0] = c19 * n20[0];
             n33[0] = c18 * n20[0];
             n39[0] = c12 * n21[0];
@@ -450,11 +446,7 @@ static int spinning_tether_aligned_taylor(double t, const double *v, int order, 
     const int last = order > 1 ? order - 1 : 0;
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
-            {
-                const double angle = X6[0];
-                n20[0] = sin(angle);
-                n21[0] = cos(angle);
-            }
+            ode_sin_cos(X6[0], &n20[0], &n21[0]);
             n32[0] = c19 * n20[0];
             n33[0] = c18 * n20[0];
             n39[0] = c12 * n21[0];
@@ -870,18 +862,10 @@ static int spinning_tether_general_taylor(double t, const double *v, int order, 
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n10[0] = t;
-            {
-                const double angle = X6[0];
-                n20[0] = sin(angle);
-                n21[0] = cos(angle);
-            }
+            ode_sin_cos(X6[0], &n20[0], &n21[0]);
             n24[0] = c17 * n10[0];
             n25[0] = n24[0] + c16;
-            {
-                const double angle = n25[0];
-                n26[0] = sin(angle);
-                n27[0] = cos(angle);
-            }
+            ode_sin_cos(n25[0], &n26[0], &n27[0]);
             n32[0] = c19 * n20[0];
             n33[0] = c18 * n20[0];
             n39[0] = c12 * n21[0];

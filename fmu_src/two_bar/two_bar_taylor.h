@@ -391,31 +391,11 @@ static int two_bar_plain_taylor(double t, const double *v, int order, double *je
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n8[0] = t;
-            {
-                const double angle = X0[0];
-                n19[0] = sin(angle);
-                n20[0] = cos(angle);
-            }
-            {
-                const double angle = X1[0];
-                n21[0] = sin(angle);
-                n22[0] = cos(angle);
-            }
-            {
-                const double angle = X2[0];
-                n23[0] = sin(angle);
-                n24[0] = cos(angle);
-            }
-            {
-                const double angle = X3[0];
-                n25[0] = sin(angle);
-                n26[0] = cos(angle);
-            }
-            {
-                const double angle = n8[0];
-                n27[0] = sin(angle);
-                n28[0] = cos(angle);
-            }
+            ode_sin_cos(X0[0], &n19[0], &n20[0]);
+            ode_sin_cos(X1[0], &n21[0], &n22[0]);
+            ode_sin_cos(X2[0], &n23[0], &n24[0]);
+            ode_sin_cos(X3[0], &n25[0], &n26[0]);
+            ode_sin_cos(n8[0], &n27[0], &n28[0]);
             n39[0] = n20[0] * n24[0];
             n40[0] = n19[0] * n23[0];
             n41[0] = n39[0] + n40[0];
@@ -1705,37 +1685,13 @@ static int two_bar_general_taylor(double t, const double *v, int order, double *
     for (int k = 0; k <= last; k++) {
         if (k == 0) {
             n8[0] = t;
-            {
-                const double angle = X0[0];
-                n19[0] = sin(angle);
-                n20[0] = cos(angle);
-            }
-            {
-                const double angle = X1[0];
-                n21[0] = sin(angle);
-                n22[0] = cos(angle);
-            }
-            {
-                const double angle = X2[0];
-                n23[0] = sin(angle);
-                n24[0] = cos(angle);
-            }
-            {
-                const double angle = X3[0];
-                n25[0] = sin(angle);
-                n26[0] = cos(angle);
-            }
-            {
-                const double angle = n8[0];
-                n27[0] = sin(angle);
-                n28[0] = cos(angle);
-            }
+            ode_sin_cos(X0[0], &n19[0], &n20[0]);
+            ode_sin_cos(X1[0], &n21[0], &n22[0]);
+            ode_sin_cos(X2[0], &n23[0], &n24[0]);
+            ode_sin_cos(X3[0], &n25[0], &n26[0]);
+            ode_sin_cos(n8[0], &n27[0], &n28[0]);
             n35[0] = c32 * n8[0] + c34;
-            {
-                const double angle = n35[0];
-                n36[0] = sin(angle);
-                n37[0] = cos(angle);
-            }
+            ode_sin_cos(n35[0], &n36[0], &n37[0]);
             n38[0] = c15 * n37[0];
             n39[0] = n38[0] + c31;
             n40[0] = c17 * n39[0];
