@@ -219,18 +219,19 @@ def cvxpy_row(mpc: RecordingMPC, name: str) -> Row:
 def run(quick: bool = False) -> list[Row]:
     orbits = 1.5 if quick else 5.0
     names = {"daqp": "DAQP", "osqp": "OSQP"}
+    def p99(mpc: RecordingMPC) -> float:
+        return median_and_p99([h["update_seconds"] for h in mpc.history])[1]
+
     best: dict[str, RecordingMPC] = {}
     for _ in range(1 if quick else 3):           # in turn: the machine's drift shared
         for solver in names:
             mpc = run_slew(orbits, solver)
-            p99 = median_and_p99([h["update_seconds"] for h in mpc.history])[1]
-            if solver not in best or p99 < median_and_p99(
-                    [h["update_seconds"] for h in best[solver].history])[1]:
-                if solver in best:
-                    best[solver].close()
-                best[solver] = mpc
-            else:
+            if solver in best and p99(mpc) >= p99(best[solver]):
                 mpc.close()
+                continue
+            if solver in best:
+                best[solver].close()
+            best[solver] = mpc
     rows = update_rows(best["daqp"], "DAQP", goals=True) + \
         update_rows(best["osqp"], "OSQP", goals=False)
     try:

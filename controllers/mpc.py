@@ -607,10 +607,9 @@ class LTVQP:
             sense = np.zeros(self.n_rows)          # cold: an empty working set
         else:
             sense = None                           # the previous solve's working set
-        if self._solver is None:
+        if self._solver is None:               # no solve yet: sense is a cold or warm set
             self._solver = daqp.Model()
-            self._solver.setup(H, q, A, u, l, (np.zeros(self.n_rows) if sense is None
-                                               else sense).astype(np.intc))
+            self._solver.setup(H, q, A, u, l, sense.astype(np.intc))
             self._solver.settings = dict(self.settings)
         else:
             self._solver.update(H=H, f=q, A=A, bupper=u, blower=l,

@@ -72,15 +72,20 @@ def output_sensitivity(case: str, states: dict[str, float], outputs: list[str],
         return names, np.abs(inst.jacobian(outputs, names))
 
 
+def extract_built_fmu(model: str, work: Path) -> Path:
+    """The model's built FMU extracted into ``work`` (sources/, binaries/, ...); ``work``."""
+    with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
+        zf.extractall(work)
+    return work
+
+
 def program_with_shipped_sources(model: str, program: str, work: Path,
                                  sources: tuple[str, ...] = ("model.c",)) -> Path:
     """tests/c/<program> compiled (warnings as errors) with ``sources`` from the model's
     built FMU's sources/ (what an importer building from source gets), in ``work``."""
     from spintether_fmu.build import compiler, fmi_headers_dir
 
-    with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
-        zf.extractall(work)
-    shipped = work / "sources"
+    shipped = extract_built_fmu(model, work) / "sources"
     exe = work / Path(program).stem
     subprocess.run([compiler(), "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
                     f"-I{shipped}", f"-I{fmi_headers_dir()}", str(C_PROGRAMS / program),

@@ -18,7 +18,7 @@ BENCH = Path(__file__).resolve().parent.parent / "bench"
 sys.path.insert(0, str(BENCH))
 from taylor_programs import Numbers, evaluate, program_for, programs  # noqa: E402
 
-from fmu_cases import program_with_shipped_sources  # noqa: E402
+from fmu_cases import extract_built_fmu, program_with_shipped_sources  # noqa: E402
 
 DEG = math.pi / 180
 TAYLOR, GBS, DOPRI5 = 2, 1, 0
@@ -264,21 +264,18 @@ def _versioned_platform() -> bool:
 
 
 def _baseline_only(model: str, work: Path) -> Path:
-    """A copy of the model's FMU whose binary is rebuilt from its shipped sources with the
-    package's flags and -DODE_TAYLOR_CLONES= (the baseline x86-64 recurrences alone)."""
+    """A copy of the model's FMU whose binary is rebuilt from its shipped sources by the
+    package's own compile step (its flags) with -DODE_TAYLOR_CLONES= (the baseline x86-64
+    recurrences alone)."""
     import shutil
-    import zipfile
 
-    from spintether_fmu.build import COMPILE_FLAGS, compiler, fmi_headers_dir
+    from spintether_fmu.build import _compile, compiler, fmi_headers_dir
 
-    unzipped = work / "fmu"
-    with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
-        zf.extractall(unzipped)
+    unzipped = extract_built_fmu(model, work / "fmu")
+    shipped = unzipped / "sources"
     binary = next((unzipped / "binaries" / "linux64").glob("*.so"))
-    sources = sorted(map(str, (unzipped / "sources").glob("*.c")))
-    subprocess.run([compiler(), *COMPILE_FLAGS, "-DODE_TAYLOR_CLONES=",
-                    f"-I{unzipped / 'sources'}", f"-I{fmi_headers_dir()}", *sources,
-                    "-o", str(binary), "-lm"], check=True)
+    _compile(compiler(), sorted(shipped.glob("*.c")), [shipped, fmi_headers_dir()], binary,
+             ["-DODE_TAYLOR_CLONES="])
     out = work / f"{model}.fmu"
     shutil.make_archive(str(out.with_suffix("")), "zip", unzipped)
     out.with_suffix(".zip").rename(out)
@@ -320,16 +317,14 @@ def test_the_shipped_binaries_carry_the_avx2_and_avx512_versions(tmp_path):
     """On GCC/x86-64/glibc every Taylor program of the shipped binaries has its x86-64-v3
     and -v4 versions beside the baseline (the symbols GCC gives target_clones)."""
     import shutil
-    import zipfile
 
     if not _versioned_platform() or shutil.which("nm") is None:
         pytest.skip("versions are built by GCC on x86-64 glibc Linux (and nm reads them)")
     for model in sorted(CASES):
-        with zipfile.ZipFile(spintether_fmu.fmu_path(model)) as zf:
-            binary = next(n for n in zf.namelist() if n.endswith(".so"))
-            zf.extract(binary, tmp_path / model)
-        symbols = subprocess.run(["nm", str(tmp_path / model / binary)], capture_output=True,
-                                 text=True, check=True).stdout
+        unzipped = extract_built_fmu(model, tmp_path / model)
+        binary = next((unzipped / "binaries" / "linux64").glob("*.so"))
+        symbols = subprocess.run(["nm", str(binary)], capture_output=True, text=True,
+                                 check=True).stdout
         for name in programs(model):
             for version in ("default", "arch_x86_64_v3", "arch_x86_64_v4"):
                 assert f"{name}_taylor.{version}" in symbols, (model, name, version)
