@@ -446,8 +446,9 @@ def test_an_instantiation_that_fails_without_a_message_names_the_importers_cause
     def fail(self, *args, **kwargs):
         raise RuntimeError("the shared library could not be loaded")
 
-    monkeypatch.setattr(FMU2Model, "instantiate", fail)
+    # the FMU built (its build instantiates it through FMPy) before FMPy is broken
     fmu = ExtractedFMU(fmu_file(case))
+    monkeypatch.setattr(FMU2Model, "instantiate", fail)
     with pytest.raises(FMIError, match=r"logged no reason \(RuntimeError: the shared "
                                        r"library could not be loaded\)"):
         fmu.instantiate("ModelExchange")
