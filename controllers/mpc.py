@@ -54,7 +54,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from ..checks import count, number, optional_number
+from ..checks import choice, count, number, optional_number
 from .lqr import SpinAxisLQR
 from .riccati import discretize
 from .spin import SPIN_INPUTS, SpinController, bound_command
@@ -259,9 +259,7 @@ class LTVQP:
         Qs, Rs = self.Q * np.outer(sx, sx), self.R * np.outer(su, su)
         # cost normalization: the solution does not change, OSQP's tolerances become relative
         self.cost_scale = 1.0 / max(float(np.max(np.abs(Qs))), float(np.max(np.abs(Rs))))
-        if solver not in QP_SOLVERS:
-            raise ValueError(f"solver = {solver!r}: one of {', '.join(QP_SOLVERS)}")
-        self.solver = solver
+        self.solver = solver = choice("solver", solver, QP_SOLVERS)
         if solver == "osqp":
             self.settings = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=10000, polishing=True,
                                  warm_starting=True, verbose=False)
@@ -767,8 +765,7 @@ class CurrentMPC(SpinController):
         self.slew_rate_limit = optional_number("slew_rate_limit", slew_rate_limit, positive=True)
         first_iterations = count("first_iterations", first_iterations, maximum=100)
         polygon_sides = count("polygon_sides", polygon_sides, minimum=3, maximum=360)
-        if qp_solver not in QP_SOLVERS:
-            raise ValueError(f"qp_solver = {qp_solver!r}: one of {', '.join(QP_SOLVERS)}")
+        qp_solver = choice("qp_solver", qp_solver, QP_SOLVERS)
         for name, given in (("daqp", daqp), ("osqp", osqp)):
             if given is not None and not isinstance(given, Mapping):
                 raise ValueError(f"{name} = {given!r} must be a mapping of "

@@ -309,11 +309,13 @@ def test_daqp_starts_from_the_previous_working_set():
 
 @pytest.mark.parametrize("kwargs, named", [
     ({"solver": "qpoases"}, "solver"), ({"solver": None}, "solver"),
+    ({"solver": np.array([1.0, 2.0])}, "solver"),
     ({"iter_limt": 10}, "iter_limt"), ({"iter_limit": "many"}, "iter_limit"),
 ])
 def test_ltvqp_refuses_an_unknown_solver_or_setting_by_name(kwargs, named):
-    """An unknown solver, a DAQP setting DAQP does not have (it would ignore it) or one of
-    the wrong type: ValueError naming it."""
+    """An unknown solver (an array too: never compared element by element), a DAQP setting
+    DAQP does not have (it would ignore it) or one of the wrong type: ValueError naming
+    it."""
     with pytest.raises(ValueError, match=named):
         LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5], **kwargs)
     qp = LTVQP(1, 1, 2, [[1.0]], [[1.0]], [[1.0], [-1.0]], [0.5, 0.5])
@@ -323,7 +325,8 @@ def test_ltvqp_refuses_an_unknown_solver_or_setting_by_name(kwargs, named):
 
 
 @pytest.mark.parametrize("kwargs, named", [
-    ({"qp_solver": "cvxpy"}, "qp_solver"), ({"osqp": {"max_iter": 5}}, "osqp"),
+    ({"qp_solver": "cvxpy"}, "qp_solver"), ({"qp_solver": ["daqp"]}, "qp_solver"),
+    ({"osqp": {"max_iter": 5}}, "osqp"),
     ({"qp_solver": "osqp", "daqp": {"iter_limit": 5}}, "daqp"), ({"daqp": [1]}, "daqp"),
 ])
 def test_current_mpc_refuses_settings_of_another_solver_by_name(kwargs, named):
